@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.22)
+project(excellgen VERSION 0.1.0 LANGUAGES C CXX)
+
+option(EXG_BUILD_OFFLINE "Build the offline toolchain and the excellgen CLI" ON)
+option(EXG_BUILD_TESTS "Build the doctest suite and benchmarks" ON)
+option(EXG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# Warnings are errors for the project's own code (applied per target, not to
+# third-party headers, which are included as SYSTEM).
+set(EXG_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Werror)
+# No contraction into FMA: results must be bit-identical between builds and
+# between scalar and vector paths (determinism).
+add_compile_options(-ffp-contract=off)
+
+if(EXG_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+function(exg_target_defaults target)
+  target_compile_options(${target} PRIVATE ${EXG_WARNINGS})
+endfunction()
+
+find_package(Threads REQUIRED)
+
+add_subdirectory(runtime)
+if(EXG_BUILD_OFFLINE)
+  add_subdirectory(offline)
+endif()
+if(EXG_BUILD_TESTS AND EXG_BUILD_OFFLINE)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

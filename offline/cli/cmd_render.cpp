@@ -1,0 +1,65 @@
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include "cli/args.h"
+#include "cli/commands.h"
+#include "image/png.h"
+#include "io/scene_io.h"
+#include "render/cpu_rasterizer.h"
+#include "render/orbit_views.h"
+#include "util/thread_pool.h"
+
+namespace exg::cli {
+
+int cmd_render(int argc, char** argv) {
+  Args args;
+  Status st = args.parse(argc, argv, {"out", "width", "height", "view", "backend", "threads", "background", "sh-degree"}, {});
+  if (!st.ok()) return fail("render", st.message());
+  if (args.positional().size() != 1) return fail("render", "expected one FILE argument");
+  if (!args.has("out")) return fail("render", "missing --out X.png");
+  long width, height, view, threads, sh_degree;
+  for (const Status& s : {args.get_int("width", 1, 16384, 1280, width), args.get_int("height", 1, 16384, 720, height),
+                          args.get_int("view", 0, kOrbitViewCount - 1, 0, view),
+                          args.get_int("threads", 0, 256, 0, threads), args.get_int("sh-degree", 0, 3, 3, sh_degree)})
+    if (!s.ok()) return fail("render", s.message());
+  const std::string backend = args.get("backend", "cpu");
+  if (backend != "cpu") return fail("render", "unknown --backend '" + backend + "' (this build has: cpu)");
+  RasterSettings settings;
+  std::vector<float> bg;
+  st = args.get_floats("background", 3, bg);
+  if (!st.ok()) return fail("render", st.message());
+  if (!bg.empty())
+    for (int c = 0; c < 3; ++c) settings.background[c] = bg[static_cast<size_t>(c)];
+  settings.max_sh_degree = static_cast<int>(sh_degree);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  GaussianScene scene;
+  st = io::read_scene_file(args.positional()[0], scene);
+  if (!st.ok()) return fail("render", st.message());
+  const auto t1 = std::chrono::steady_clock::now();
+
+  const Camera cam = orbit_view(robust_bounds(scene), scene.axes, static_cast<int>(view), static_cast<int>(width),
+                                static_cast<int>(height));
+  ThreadPool pool(static_cast<int>(threads));
+  Image image;
+  st = render_reference(scene, cam, settings, pool.parallel(), image);
+  if (!st.ok()) return fail("render", st.message());
+  const auto t2 = std::chrono::steady_clock::now();
+
+  std::vector<uint8_t> rgb(static_cast<size_t>(image.width) * static_cast<size_t>(image.height) * 3);
+  for (size_t p = 0; p < rgb.size() / 3; ++p)
+    for (int c = 0; c < 3; ++c) rgb[3 * p + c] = to_unorm8(image.rgba[4 * p + c]);
+  const std::string out = args.get("out");
+  st = write_png(out, image.width, image.height, 3, rgb.data());
+  if (!st.ok()) return fail("render", st.message());
+
+  auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+  std::printf("view: %ld (%s)\n", view, orbit_view_name(static_cast<int>(view)));
+  std::printf("load_ms: %.1f\n", ms(t0, t1));
+  std::printf("render_ms: %.1f (cpu reference, %d threads)\n", ms(t1, t2), pool.threads());
+  std::printf("wrote: %s\n", out.c_str());
+  return 0;
+}
+
+}  // namespace exg::cli

@@ -1,0 +1,39 @@
+// excellgen: the offline tool (bake, info, render, ...). Sub-commands live in
+// cmd_*.cpp; this file only dispatches.
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "cli/commands.h"
+
+namespace exg::cli {
+
+int fail(const char* command, const std::string& message) {
+  std::fprintf(stderr, "excellgen %s: error: %s\n", command, message.c_str());
+  return 1;
+}
+
+}  // namespace exg::cli
+
+static void usage(FILE* to) {
+  std::fprintf(to,
+               "usage: excellgen <command> [options]\n"
+               "commands:\n"
+               "  info FILE                      summary of a Gaussian scene (.ply, .splat, .spz)\n"
+               "  render FILE --out X.png [--width W] [--height H] [--view K] [--backend cpu]\n"
+               "         [--threads T] [--background r,g,b] [--sh-degree D]\n"
+               "                                 render one of the documented orbit views (K = 0..8)\n");
+}
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
+    usage(argc < 2 ? stderr : stdout);
+    return argc < 2 ? 1 : 0;
+  }
+  const std::string cmd = argv[1];
+  if (cmd == "info") return exg::cli::cmd_info(argc - 2, argv + 2);
+  if (cmd == "render") return exg::cli::cmd_render(argc - 2, argv + 2);
+  std::fprintf(stderr, "excellgen: error: unknown command '%s'\n", cmd.c_str());
+  usage(stderr);
+  return 1;
+}

@@ -1,0 +1,61 @@
+#include <cctype>
+#include <cstring>
+
+#include "io/scene_io.h"
+#include "util/file.h"
+
+namespace exg::io {
+
+const char* scene_format_name(SceneFormat f) {
+  switch (f) {
+    case SceneFormat::ply: return "ply";
+    case SceneFormat::compressed_ply: return "compressed-ply (PlayCanvas)";
+    case SceneFormat::splat: return "splat";
+    case SceneFormat::spz: return "spz";
+    case SceneFormat::unknown: break;
+  }
+  return "unknown";
+}
+
+static bool ends_with(const std::string& s, const char* suffix) {
+  const size_t n = std::strlen(suffix);
+  if (s.size() < n) return false;
+  for (size_t i = 0; i < n; ++i)
+    if (std::tolower(static_cast<unsigned char>(s[s.size() - n + i])) != suffix[i]) return false;
+  return true;
+}
+
+SceneFormat detect_scene_format(const uint8_t* data, size_t size, const std::string& name) {
+  if (size >= 4 && std::memcmp(data, "ply", 3) == 0 && (data[3] == '\n' || data[3] == '\r')) {
+    static const char kChunk[] = "element chunk";
+    const size_t scan = size < 4096 ? size : 4096;
+    const void* hit = memmem(data, scan, kChunk, sizeof kChunk - 1);
+    return hit ? SceneFormat::compressed_ply : SceneFormat::ply;
+  }
+  if (size >= 2 && data[0] == 0x1f && data[1] == 0x8b) return SceneFormat::spz;  // gzip (SPZ v1-v3)
+  if (size >= 4 && std::memcmp(data, "NGSP", 4) == 0) return SceneFormat::spz;   // SPZ v4
+  if (ends_with(name, ".splat")) return SceneFormat::splat;
+  if (ends_with(name, ".spz")) return SceneFormat::spz;
+  if (ends_with(name, ".ply")) return SceneFormat::ply;
+  return SceneFormat::unknown;
+}
+
+Status read_scene_file(const std::string& path, GaussianScene& out, SceneFormat* format_out) {
+  out = GaussianScene();
+  std::vector<uint8_t> bytes;
+  EXG_RETURN_IF_ERROR(read_file_bytes(path, bytes));
+  const SceneFormat format = detect_scene_format(bytes.data(), bytes.size(), path);
+  if (format_out) *format_out = format;
+  switch (format) {
+    case SceneFormat::ply:
+    case SceneFormat::compressed_ply: return read_ply(bytes.data(), bytes.size(), path, out);
+    case SceneFormat::splat: return read_splat(bytes.data(), bytes.size(), path, out);
+    case SceneFormat::spz: return read_spz(bytes.data(), bytes.size(), path, out);
+    case SceneFormat::unknown: break;
+  }
+  if (bytes.empty()) return make_error(StatusCode::malformed, path, "empty file");
+  return make_error(StatusCode::unsupported, path,
+                    "unknown scene format (expected .ply, .splat, .spz or PlayCanvas compressed .ply)");
+}
+
+}  // namespace exg::io

@@ -1,0 +1,41 @@
+// Readers and writers for the Gaussian scene formats users have. Every reader takes
+// the bytes plus a display name (used in error messages: "<name>: <place>: <reason>")
+// and either fills `out` completely and returns ok, or returns an error and leaves
+// `out` empty. Readers never trust counts in a header: sizes are checked against
+// the bytes before anything is allocated.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "scene/gaussian_scene.h"
+
+namespace exg::io {
+
+enum class SceneFormat { unknown, ply, compressed_ply, splat, spz };
+const char* scene_format_name(SceneFormat f);
+
+// Guesses the format from the first bytes (PLY magic, gzip/NGSP magic) and the
+// file name's extension (.splat has no magic).
+SceneFormat detect_scene_format(const uint8_t* data, size_t size, const std::string& name);
+
+// PLY (binary little endian or ASCII). Dispatches to the PlayCanvas compressed
+// layout when the header has a `chunk` element.
+Status read_ply(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out);
+Status read_compressed_ply(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out);
+Status read_splat(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out);
+// SPZ v1-v3 (gzip) and v4 (zstd streams); converted from RUB to RDF axes.
+Status read_spz(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out);
+
+// Reads a whole file and dispatches on its format. `format_out` may be null.
+Status read_scene_file(const std::string& path, GaussianScene& out, SceneFormat* format_out = nullptr);
+
+// Binary little-endian PLY in the original trainer's property order
+// (x y z nx ny nz f_dc_0..2 f_rest_* opacity scale_0..2 rot_0..3, then f_feat_*).
+std::vector<uint8_t> encode_ply(const GaussianScene& scene);
+Status write_ply_file(const GaussianScene& scene, const std::string& path);
+
+}  // namespace exg::io

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# One-time (and idempotent) setup: installs exactly the Debian packages the
+# project builds with, then configures and builds into build/ (Release).
+#   sdk/scripts/setup.sh              install + build Release into build/
+#   sdk/scripts/setup.sh --sanitize   also build the ASan+UBSan Debug tree build-asan/
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+cd "$root"
+
+packages=(
+  cmake g++ make pkg-config
+  zlib1g-dev libzstd-dev   # SPZ (gzip, zstd) readers
+  libstb-dev               # PNG output
+  doctest-dev              # tests
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}"
+  sudo_cmd=()
+  [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -q
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+jobs="$(nproc)"
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build -j"$jobs"
+if [[ "${1:-}" == "--sanitize" ]]; then
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DEXG_SANITIZE=ON >/dev/null
+  cmake --build build-asan -j"$jobs"
+fi

@@ -1,0 +1,23 @@
+find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
+
+file(GLOB EXG_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
+add_executable(exg_tests ${EXG_UNIT_TESTS})
+target_include_directories(exg_tests SYSTEM PRIVATE ${DOCTEST_INCLUDE_DIR})
+target_include_directories(exg_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(exg_tests PRIVATE exg_offline)
+target_compile_definitions(exg_tests PRIVATE
+  EXG_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
+  EXG_CLI_PATH="$<TARGET_FILE:excellgen>")
+exg_target_defaults(exg_tests)
+add_dependencies(exg_tests excellgen)
+add_test(NAME unit COMMAND exg_tests)
+
+# Benchmarks are built with the tests but never run by ctest.
+file(GLOB EXG_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+foreach(src ${EXG_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE exg_offline)
+  target_compile_definitions(${name} PRIVATE EXG_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
+  exg_target_defaults(${name})
+endforeach()

@@ -1,0 +1,70 @@
+// Foundation benchmark: load time of the shared plant in each format, and the
+// CPU reference render at 1280x720 with 1 and 2 threads. Prints `name: value`
+// lines (median of repeated runs). Not part of the test suite.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "io/scene_io.h"
+#include "render/cpu_rasterizer.h"
+#include "render/orbit_views.h"
+#include "util/file.h"
+#include "util/thread_pool.h"
+
+using namespace exg;
+
+namespace {
+
+double now_ms() {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+template <class F>
+double median_ms(int runs, F&& f) {
+  std::vector<double> t;
+  for (int i = 0; i < runs; ++i) {
+    const double t0 = now_ms();
+    f();
+    t.push_back(now_ms() - t0);
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+}  // namespace
+
+int main() {
+  const std::string dir = std::string(EXG_SHARED_DATA) + "/exemplars/plant/";
+  GaussianScene scene;
+  for (const char* file : {"plant.splat", "plant.ply"}) {
+    std::vector<uint8_t> bytes;
+    if (!read_file_bytes(dir + file, bytes).ok()) {
+      std::fprintf(stderr, "cannot read %s\n", file);
+      return 1;
+    }
+    // The PLY is also decoded as ASCII to show the text path's cost.
+    const double ms = median_ms(7, [&] {
+      GaussianScene s;
+      if (!io::read_scene_file(dir + file, s).ok()) std::abort();
+      scene = std::move(s);
+    });
+    std::printf("load_ms %s: %.2f (%zu splats, %zu bytes, file read included)\n", file, ms, scene.size(), bytes.size());
+  }
+  const std::vector<uint8_t> ply = io::encode_ply(scene);
+  std::printf("encode_ply_bytes: %zu\n", ply.size());
+
+  const Camera cam = orbit_view(robust_bounds(scene), scene.axes, 0, 1280, 720);
+  for (int threads : {1, 2}) {
+    ThreadPool pool(threads);
+    const Parallel par = pool.parallel();
+    RasterSettings settings;
+    Image image;
+    const double ms = median_ms(5, [&] {
+      if (!render_reference(scene, cam, settings, par, image).ok()) std::abort();
+    });
+    std::printf("render_ms threads=%d 1280x720 view 0: %.1f\n", threads, ms);
+  }
+  return 0;
+}
