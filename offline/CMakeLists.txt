@@ -1,5 +1,6 @@
 # The offline toolchain a studio runs: file readers, baker, trainer, CLI.
 find_package(ZLIB REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
 find_library(ZSTD_LIBRARY zstd REQUIRED)
 find_path(STB_INCLUDE_DIR stb/stb_image_write.h REQUIRED)
@@ -7,11 +8,14 @@ find_path(STB_INCLUDE_DIR stb/stb_image_write.h REQUIRED)
 file(GLOB EXG_OFFLINE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/image/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/util/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/util/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/select/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/voxelize/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/bake/*.cpp)
 add_library(exg_offline STATIC ${EXG_OFFLINE_SOURCES})
 target_include_directories(exg_offline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(exg_offline SYSTEM PRIVATE ${ZSTD_INCLUDE_DIR} ${STB_INCLUDE_DIR})
-target_link_libraries(exg_offline PUBLIC exg_runtime Threads::Threads PRIVATE ZLIB::ZLIB ${ZSTD_LIBRARY})
+target_link_libraries(exg_offline PUBLIC exg_runtime Threads::Threads PRIVATE ZLIB::ZLIB ${ZSTD_LIBRARY} Eigen3::Eigen)
 exg_target_defaults(exg_offline)
 
 file(GLOB EXG_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)

@@ -87,23 +87,27 @@ Status has_color_range(const PlyElement& chunk, const std::string& name, bool& h
   return Status();
 }
 
-Status read_chunks(const PlyHeader& header, const uint8_t* data, size_t size, const std::string& name, size_t element,
-                   uint64_t vertices, ChunkTable& table) {
-  const PlyElement& e = header.elements[element];
+// Checks the chunk element's row count and columns; fills `cols` with the property
+// index of each kChunkProps entry in use.
+Status chunk_layout(const PlyElement& e, uint64_t vertices, const std::string& name, ChunkTable& table,
+                    std::vector<size_t>& cols) {
   const uint64_t expected = (vertices + kChunkSize - 1) / kChunkSize;
   if (e.count != expected)
     return malformed(name, "compressed PLY element 'chunk' has " + std::to_string(e.count) + " rows, but " +
                                std::to_string(vertices) + " vertices need " + std::to_string(expected) + " (one per 256)");
   EXG_RETURN_IF_ERROR(has_color_range(e, name, table.has_color));
-  const size_t cols = table.has_color ? 18 : kRequiredChunkProps;
-  std::vector<size_t> idx;
-  EXG_RETURN_IF_ERROR(find_props(e, kChunkProps, cols, nullptr, name, idx));
+  return find_props(e, kChunkProps, table.has_color ? 18 : kRequiredChunkProps, nullptr, name, cols);
+}
+
+Status read_chunks(const PlyHeader& header, const uint8_t* data, size_t size, const std::string& name, size_t element,
+                   const std::vector<size_t>& cols, ChunkTable& table) {
   PlyElementValues values;
   EXG_RETURN_IF_ERROR(values.open(header, data, size, name, element));
-  table.values.assign(static_cast<size_t>(expected) * 18, 0.0f);
-  for (size_t c = 0; c < expected; ++c) {
-    for (size_t k = 0; k < cols; ++k) {
-      const float v = values.get_float(c, idx[k]);
+  const size_t rows = static_cast<size_t>(values.rows());
+  table.values.assign(rows * 18, 0.0f);
+  for (size_t c = 0; c < rows; ++c) {
+    for (size_t k = 0; k < cols.size(); ++k) {
+      const float v = values.get_float(c, cols[k]);
       if (!std::isfinite(v))
         return malformed(name, "chunk " + std::to_string(c) + ", property '" + kChunkProps[k] + "': value is " +
                                    (std::isnan(v) ? "NaN" : "infinite"));
@@ -180,36 +184,51 @@ void decode_vertex(const ChunkTable& chunks, const uint32_t packed[4], size_t i,
   s.opacity_logits[i] = static_cast<float>(std::log(a / (1.0 - a)));
 }
 
-Status read_compressed_ply_impl(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out) {
-  PlyHeader header;
-  EXG_RETURN_IF_ERROR(parse_ply_header(data, size, name, header));
+// Everything about the header a decode relies on, checked before any body access.
+struct Layout {
+  size_t chunk_el = 0, vertex_el = 0;
+  uint64_t n = 0;
+  std::vector<size_t> vertex_cols, chunk_cols, sh_cols;
+  int sh_degree = 0;
+};
+
+Status check_layout(const PlyHeader& header, const std::string& name, ChunkTable& chunks, Layout& l) {
   const int chunk_el = header.find("chunk");
   const int vertex_el = header.find("vertex");
   if (chunk_el < 0) return malformed(name, "compressed PLY has no 'chunk' element");
   if (vertex_el < 0) return malformed(name, "compressed PLY has no 'vertex' element");
-  const PlyElement& vertex = header.elements[static_cast<size_t>(vertex_el)];
-  const uint64_t n = vertex.count;
-  if (n > kMaxPoints)
-    return malformed(name, "compressed PLY element 'vertex' declares " + std::to_string(n) +
+  l.chunk_el = static_cast<size_t>(chunk_el);
+  l.vertex_el = static_cast<size_t>(vertex_el);
+  const PlyElement& vertex = header.elements[l.vertex_el];
+  l.n = vertex.count;
+  if (l.n > kMaxPoints)
+    return malformed(name, "compressed PLY element 'vertex' declares " + std::to_string(l.n) +
                                " Gaussians, more than this reader accepts (" + std::to_string(kMaxPoints) + ")");
-  std::vector<size_t> vidx;
   const PlyType uint_type = PlyType::uint32;
-  EXG_RETURN_IF_ERROR(find_props(vertex, kVertexProps, 4, &uint_type, name, vidx));
-  PlyElementValues vertices;
-  EXG_RETURN_IF_ERROR(vertices.open(header, data, size, name, static_cast<size_t>(vertex_el)));
+  EXG_RETURN_IF_ERROR(find_props(vertex, kVertexProps, 4, &uint_type, name, l.vertex_cols));
+  EXG_RETURN_IF_ERROR(chunk_layout(header.elements[l.chunk_el], l.n, name, chunks, l.chunk_cols));
+  return sh_layout(header, l.n, name, l.sh_degree, l.sh_cols);
+}
+
+Status read_compressed_ply_impl(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out) {
+  PlyHeader header;
+  EXG_RETURN_IF_ERROR(parse_ply_header(data, size, name, header));
   ChunkTable chunks;
-  EXG_RETURN_IF_ERROR(read_chunks(header, data, size, name, static_cast<size_t>(chunk_el), n, chunks));
+  Layout l;
+  EXG_RETURN_IF_ERROR(check_layout(header, name, chunks, l));
+  PlyElementValues vertices;
+  EXG_RETURN_IF_ERROR(vertices.open(header, data, size, name, l.vertex_el));
+  EXG_RETURN_IF_ERROR(read_chunks(header, data, size, name, l.chunk_el, l.chunk_cols, chunks));
   GaussianScene s;
-  std::vector<size_t> sh_idx;
-  EXG_RETURN_IF_ERROR(sh_layout(header, n, name, s.sh_degree, sh_idx));
+  s.sh_degree = l.sh_degree;
   s.source_axes = s.axes = AxisConvention::rdf;
-  s.resize(static_cast<size_t>(n));
-  for (size_t i = 0; i < n; ++i) {
+  s.resize(static_cast<size_t>(l.n));
+  for (size_t i = 0; i < s.size(); ++i) {
     uint32_t packed[4];
-    for (size_t k = 0; k < 4; ++k) packed[k] = vertices.get_uint(i, vidx[k]);
+    for (size_t k = 0; k < 4; ++k) packed[k] = vertices.get_uint(i, l.vertex_cols[k]);
     decode_vertex(chunks, packed, i, s);
   }
-  EXG_RETURN_IF_ERROR(read_sh(header, data, size, name, sh_idx, s));
+  EXG_RETURN_IF_ERROR(read_sh(header, data, size, name, l.sh_cols, s));
   out = std::move(s);
   return Status();
 }

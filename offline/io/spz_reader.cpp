@@ -24,7 +24,8 @@
 // Flags: 0x1 (trained with anti-aliasing / mip-splatting) has no GaussianScene field
 // and is ignored; 0x2 extension records ([u32 type][u32 length][payload]) are skipped
 // except the Adobe coordinate-system record (0xADBE0003), which names the axes the
-// data is stored in (RUB unless it says otherwise). Other flag bits are ignored.
+// data is stored in (RUB unless it says otherwise). Other flag bits and the v4
+// reserved bytes are not checked, so later writers' additions still load.
 // Choices: a point count of 0 gives an empty scene; SH degree 4 (valid SPZ) is
 // unsupported because GaussianScene stops at 3; more than kMaxPoints is refused.
 //

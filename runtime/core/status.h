@@ -13,7 +13,9 @@ enum class StatusCode {
   invalid_argument,  // a parameter or API call is wrong
   io_error,          // the file could not be opened, read or written
   malformed,         // the bytes are not a valid file of the claimed format
-  unsupported,       // valid but a version or feature this build does not handle
+  unsupported,       // valid but a feature this build does not handle
+  version_mismatch,  // a bundle or API of another format version
+  corrupt,           // checksum mismatch: the bytes were damaged
   out_of_memory,
   internal,
 };

@@ -115,24 +115,11 @@ int tile_bound(float value, int grid) {
   return static_cast<int>(clamped);
 }
 
-void project(const GaussianScene& scene, size_t i, const View& v, ProjectedGaussian& g) {
-  g = ProjectedGaussian{};
-  const float* p = &scene.positions[3 * i];
-  if (!all_finite(p, 3)) return;  // cull = non_finite
-  float pv[3];
-  for (int r = 0; r < 3; ++r) pv[r] = v.R[r * 3] * p[0] + v.R[r * 3 + 1] * p[1] + v.R[r * 3 + 2] * p[2] + v.t[r];
-  if (!all_finite(pv, 3)) return;
-  g.depth = pv[2];
-  if (pv[2] <= kNearZ) {
-    g.cull = CullReason::near_plane;
-    return;
-  }
-  const float txtz = pv[0] / pv[2], tytz = pv[1] / pv[2];
-  g.mean[0] = v.fx * txtz + v.cx;
-  g.mean[1] = v.fy * tytz + v.cy;
-
+// The 2D footprint: cov2d with the low-pass, (anti-aliased) opacity and conic.
+// Returns false when culled (g.cull is set to the reason, non_finite by default).
+bool project_footprint(const GaussianScene& scene, size_t i, const View& v, const float pv[3], ProjectedGaussian& g) {
   float sigma[6];
-  if (!covariance3d(&scene.log_scales[3 * i], &scene.rotations[4 * i], sigma)) return;
+  if (!covariance3d(&scene.log_scales[3 * i], &scene.rotations[4 * i], sigma)) return false;
   float cov[3];
   covariance2d(v, pv, sigma, cov);
   const float det_raw = cov[0] * cov[2] - cov[1] * cov[1];
@@ -140,10 +127,10 @@ void project(const GaussianScene& scene, size_t i, const View& v, ProjectedGauss
   cov[2] += kLowPass;
   std::memcpy(g.cov2d, cov, sizeof cov);
   const float det = cov[0] * cov[2] - cov[1] * cov[1];
-  if (!all_finite(cov, 3) || !std::isfinite(det) || !all_finite(g.mean, 2)) return;
+  if (!all_finite(cov, 3) || !std::isfinite(det)) return false;
   if (det <= 0.0f) {
     g.cull = CullReason::degenerate;
-    return;
+    return false;
   }
   g.opacity = sigmoid(scene.opacity_logits[i]);
   if (v.antialiased) g.opacity *= std::sqrt(std::max(0.000025f, det_raw / det));
@@ -151,9 +138,15 @@ void project(const GaussianScene& scene, size_t i, const View& v, ProjectedGauss
   g.conic[0] = cov[2] * det_inv;
   g.conic[1] = -cov[1] * det_inv;
   g.conic[2] = cov[0] * det_inv;
-  if (!all_finite(g.conic, 3) || !std::isfinite(g.opacity)) return;
+  return all_finite(g.conic, 3) && std::isfinite(g.opacity);
+}
 
-  const float mid = 0.5f * (cov[0] + cov[2]);
+// Radius from the larger eigenvalue and the square it covers in tiles. The float
+// radius is used for the rectangle (as the original's int converted back); the
+// reported int is capped so the conversion cannot overflow.
+bool tile_extent(const View& v, ProjectedGaussian& g) {
+  const float mid = 0.5f * (g.cov2d[0] + g.cov2d[2]);
+  const float det = g.cov2d[0] * g.cov2d[2] - g.cov2d[1] * g.cov2d[1];
   const float disc = std::sqrt(std::max(0.1f, mid * mid - det));
   const float radius = std::ceil(3.0f * std::sqrt(std::max(mid + disc, mid - disc)));
   g.radius = static_cast<int>(std::min(radius, 1073741824.0f));
@@ -162,16 +155,39 @@ void project(const GaussianScene& scene, size_t i, const View& v, ProjectedGauss
   g.tile_min[1] = tile_bound((g.mean[1] - radius) / tile, v.grid_y);
   g.tile_max[0] = tile_bound((g.mean[0] + radius + tile - 1.0f) / tile, v.grid_x);
   g.tile_max[1] = tile_bound((g.mean[1] + radius + tile - 1.0f) / tile, v.grid_y);
-  if ((g.tile_max[0] - g.tile_min[0]) * (g.tile_max[1] - g.tile_min[1]) == 0) {
-    g.cull = CullReason::off_screen;
-    return;
-  }
+  return (g.tile_max[0] - g.tile_min[0]) * (g.tile_max[1] - g.tile_min[1]) != 0;
+}
 
+// SH colour seen along normalize(mean - camera centre).
+void shade(const GaussianScene& scene, size_t i, const View& v, ProjectedGaussian& g) {
+  const float* p = &scene.positions[3 * i];
   float dir[3];
   for (int k = 0; k < 3; ++k) dir[k] = p[k] - v.campos[k];
   const float len = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
   for (float& d : dir) d = d / len;
   eval_sh_color(v.sh_degree, &scene.sh[i * static_cast<size_t>(v.sh_stride)], dir, g.color);
+}
+
+void project(const GaussianScene& scene, size_t i, const View& v, ProjectedGaussian& g) {
+  g = ProjectedGaussian{};  // cull = non_finite until a step says otherwise
+  const float* p = &scene.positions[3 * i];
+  if (!all_finite(p, 3)) return;
+  float pv[3];
+  for (int r = 0; r < 3; ++r) pv[r] = v.R[r * 3] * p[0] + v.R[r * 3 + 1] * p[1] + v.R[r * 3 + 2] * p[2] + v.t[r];
+  if (!all_finite(pv, 3)) return;
+  g.depth = pv[2];
+  if (pv[2] <= kNearZ) {
+    g.cull = CullReason::near_plane;
+    return;
+  }
+  g.mean[0] = v.fx * (pv[0] / pv[2]) + v.cx;
+  g.mean[1] = v.fy * (pv[1] / pv[2]) + v.cy;
+  if (!all_finite(g.mean, 2) || !project_footprint(scene, i, v, pv, g)) return;
+  if (!tile_extent(v, g)) {
+    g.cull = CullReason::off_screen;
+    return;
+  }
+  shade(scene, i, v, g);
   g.cull = CullReason::none;
 }
 
@@ -381,7 +397,7 @@ Status validate_render_inputs(const GaussianScene& scene, const Camera& cam, con
 ProjectedGaussian preprocess_gaussian(const GaussianScene& scene, size_t index, const Camera& cam,
                                       const RasterSettings& s) {
   ProjectedGaussian g;
-  project(scene, index, make_view(scene, cam, s), g);
+  if (index < scene.size()) project(scene, index, make_view(scene, cam, s), g);
   return g;
 }
 

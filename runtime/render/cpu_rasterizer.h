@@ -64,7 +64,8 @@ struct ProjectedGaussian {
 // Checks camera, scene and settings; ok or invalid_argument with the reason.
 Status validate_render_inputs(const GaussianScene& scene, const Camera& cam, const RasterSettings& s);
 
-// Preprocess of Gaussian `index` (inputs assumed valid: see validate_render_inputs).
+// Preprocess of Gaussian `index` (inputs assumed valid: see validate_render_inputs;
+// an index out of range gives cull = non_finite).
 ProjectedGaussian preprocess_gaussian(const GaussianScene& scene, size_t index, const Camera& cam,
                                       const RasterSettings& s);
 

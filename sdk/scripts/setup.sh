@@ -11,6 +11,8 @@ packages=(
   cmake g++ make pkg-config
   zlib1g-dev libzstd-dev   # SPZ (gzip, zstd) readers
   libstb-dev               # PNG output
+  libeigen3-dev            # baker: PCA
+  libflatbuffers-dev flatbuffers-compiler  # bundle schema
   doctest-dev              # tests
 )
 

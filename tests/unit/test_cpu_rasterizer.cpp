@@ -117,7 +117,7 @@ TEST_CASE("raster: preprocess radius and tiles; whole tiles are evaluated beyond
   CHECK(pg.depth == 4.0f);
   const exg::Image img = render(scene, cam);
   // Pixel (40, 33) is 8.06 px away (> radius), in touched tile (2, 2), alpha 0.0069.
-  const double expected = 0.99 * std::exp(-0.5 * 65.0 / 6.55);
+  const double expected = 1.0 / (1.0 + std::exp(-8.0)) * std::exp(-0.5 * 65.0 / 6.55);
   CHECK(img.pixel(40, 33)[3] == doctest::Approx(expected).epsilon(1e-5));
   CHECK(img.pixel(32, 32)[3] == doctest::Approx(0.99).epsilon(1e-6));
 }
@@ -129,7 +129,7 @@ TEST_CASE("raster: preprocess matches an independent double computation") {
   exg::GaussianScene scene;
   scene.sh_degree = 1;
   scene.resize(2);
-  const float pos[2][3] = {{0.2f, -0.3f, 0.4f}, {2.6f, 0.4f, 0.5f}};  // the second beyond 1.3 tan(fov/2)
+  const float pos[2][3] = {{0.2f, -0.3f, 0.4f}, {3.5f, 0.4f, 0.5f}};  // the second beyond 1.3 tan(fov/2)
   const float log_scale[3] = {std::log(0.05f), std::log(0.2f), std::log(0.01f)};
   const float quat[4] = {0.9f, 0.3f, -0.2f, 0.4f};  // not unit length
   for (int i = 0; i < 2; ++i) {
@@ -295,7 +295,8 @@ TEST_CASE("raster: background and the transmittance stop") {
     const exg::GaussianScene scene = make_scene(shuffled);
     // The 0.5 colour is exact: (0.5 - 0.5) / C0 = 0.
     REQUIRE(exg::preprocess_gaussian(scene, 19, cam, settings).color[0] == 0.5f);
-    const float* p = render(scene, cam, settings).pixel(16, 16);
+    const exg::Image img = render(scene, cam, settings);
+    const float* p = img.pixel(16, 16);
     // C = 0.25 * (1 + 1/2 + ... + 2^-12) = 0.5 - 2^-14, T = 2^-13: all exact in float.
     const double T = std::ldexp(1.0, -13);
     for (int c = 0; c < 3; ++c) CHECK(p[c] == doctest::Approx(0.5 - std::ldexp(1.0, -14) + T * settings.background[c]).epsilon(1e-7));
@@ -309,7 +310,8 @@ TEST_CASE("raster: background and the transmittance stop") {
     TestGaussian back{{0, 0, 3}, {0.05f, 0.05f, 0.05f}};
     back.opacity_logit = 9.0f;
     back.rgb[0] = back.rgb[1] = back.rgb[2] = 1.0f;
-    const float* p = render(make_scene({back, front}), cam, settings).pixel(16, 16);
+    const exg::Image img = render(make_scene({back, front}), cam, settings);
+    const float* p = img.pixel(16, 16);
     const float T = 1.0f - 0.99f;
     CHECK(p[0] == doctest::Approx(0.99f + T * 0.2f).epsilon(1e-6));
     CHECK(p[1] == doctest::Approx(T * 0.4f).epsilon(1e-6));

@@ -1,0 +1,300 @@
+#include "select/kmeans.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace exg {
+
+namespace {
+
+uint64_t mix64(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+Status invalid(const std::string& message) { return make_error(StatusCode::invalid_argument, "kmeans", message); }
+
+// Fixed row blocks: the unit of parallel work and of partial sums, independent
+// of the thread count.
+struct Blocks {
+  size_t rows = 0;
+  uint32_t count = 0;
+  explicit Blocks(size_t n) : rows(n), count(static_cast<uint32_t>((n + kKMeansBlockRows - 1) / kKMeansBlockRows)) {}
+  size_t begin(uint32_t b) const { return static_cast<size_t>(b) * kKMeansBlockRows; }
+  size_t end(uint32_t b) const { return std::min(rows, begin(b) + kKMeansBlockRows); }
+};
+
+// Sum of per-block values in block order (the fixed combination order).
+double ordered_sum(const std::vector<double>& per_block) {
+  double s = 0;
+  for (double v : per_block) s += v;
+  return s;
+}
+
+// Centroids as dim x k doubles, so the distance loop below runs over clusters
+// contiguously: it vectorises without reassociating any sum.
+std::vector<double> transpose(const std::vector<float>& centroids, uint32_t k, uint32_t dim) {
+  std::vector<double> t(static_cast<size_t>(k) * dim);
+  for (uint32_t c = 0; c < k; ++c)
+    for (uint32_t d = 0; d < dim; ++d) t[static_cast<size_t>(d) * k + c] = centroids[static_cast<size_t>(c) * dim + d];
+  return t;
+}
+
+// Nearest of k centroids (transposed) to row x, lowest index on ties; its squared
+// distance in `best_dist`. `acc` is k doubles of scratch.
+uint32_t nearest(const float* x, const double* ct, uint32_t k, uint32_t dim, double* acc, double& best_dist) {
+  std::fill(acc, acc + k, 0.0);
+  for (uint32_t d = 0; d < dim; ++d) {
+    const double xd = x[d];
+    const double* row = ct + static_cast<size_t>(d) * k;
+    for (uint32_t c = 0; c < k; ++c) {
+      const double diff = xd - row[c];
+      acc[c] += diff * diff;
+    }
+  }
+  uint32_t best = 0;
+  for (uint32_t c = 1; c < k; ++c)
+    if (acc[c] < acc[best]) best = c;
+  best_dist = acc[best];
+  return best;
+}
+
+double squared_distance(const float* a, const float* b, uint32_t dim) {
+  double s = 0;
+  for (uint32_t d = 0; d < dim; ++d) {
+    const double diff = static_cast<double>(a[d]) - static_cast<double>(b[d]);
+    s += diff * diff;
+  }
+  return s;
+}
+
+// Assignment step: nearest centroid and its squared distance for every row.
+void assign_rows(const std::vector<float>& data, uint32_t dim, const std::vector<float>& centroids, uint32_t k,
+                 const Parallel& par, std::vector<uint32_t>& assign, std::vector<double>& dist) {
+  const Blocks blocks(data.size() / dim);
+  const std::vector<double> ct = transpose(centroids, k, dim);
+  assign.resize(blocks.rows);
+  dist.resize(blocks.rows);
+  par.for_each(blocks.count, [&](uint32_t b) {
+    std::vector<double> acc(k);
+    for (size_t i = blocks.begin(b); i < blocks.end(b); ++i)
+      assign[i] = nearest(&data[i * dim], ct.data(), k, dim, acc.data(), dist[i]);
+  });
+}
+
+// Per-cluster sums (double) and counts of the rows under `assign`: per block,
+// then combined in block order.
+void accumulate(const std::vector<float>& data, uint32_t dim, const std::vector<uint32_t>& assign, uint32_t k,
+                const Parallel& par, std::vector<double>& sums, std::vector<uint64_t>& counts) {
+  const Blocks blocks(assign.size());
+  const size_t width = static_cast<size_t>(k) * dim;
+  std::vector<double> part_sums(blocks.count * width, 0.0);
+  std::vector<uint64_t> part_counts(static_cast<size_t>(blocks.count) * k, 0);
+  par.for_each(blocks.count, [&](uint32_t b) {
+    double* s = &part_sums[b * width];
+    uint64_t* n = &part_counts[static_cast<size_t>(b) * k];
+    for (size_t i = blocks.begin(b); i < blocks.end(b); ++i) {
+      const uint32_t c = assign[i];
+      ++n[c];
+      for (uint32_t d = 0; d < dim; ++d) s[static_cast<size_t>(c) * dim + d] += data[i * dim + d];
+    }
+  });
+  sums.assign(width, 0.0);
+  counts.assign(k, 0);
+  for (uint32_t b = 0; b < blocks.count; ++b) {
+    for (size_t j = 0; j < width; ++j) sums[j] += part_sums[b * width + j];
+    for (uint32_t c = 0; c < k; ++c) counts[c] += part_counts[static_cast<size_t>(b) * k + c];
+  }
+}
+
+// Row with the largest distance that may move to an empty cluster: positive
+// distance and a cluster of more than one row. Lowest row index on ties; returns
+// rows (no candidate) when none qualifies.
+size_t farthest_movable(const std::vector<uint32_t>& assign, const std::vector<double>& dist,
+                        const std::vector<uint64_t>& counts, const Parallel& par) {
+  const Blocks blocks(assign.size());
+  std::vector<size_t> best(blocks.count, blocks.rows);
+  par.for_each(blocks.count, [&](uint32_t b) {
+    double top = 0;
+    for (size_t i = blocks.begin(b); i < blocks.end(b); ++i)
+      if (dist[i] > top && counts[assign[i]] > 1) {
+        top = dist[i];
+        best[b] = i;
+      }
+  });
+  size_t pick = blocks.rows;
+  for (uint32_t b = 0; b < blocks.count; ++b)
+    if (best[b] != blocks.rows && (pick == blocks.rows || dist[best[b]] > dist[pick])) pick = best[b];
+  return pick;
+}
+
+// Moves the farthest movable rows into empty clusters (ascending cluster order).
+// Returns true when any row moved; the moved row becomes the cluster's centroid.
+bool reseed_empty(const std::vector<float>& data, uint32_t dim, uint32_t k, const Parallel& par,
+                  std::vector<uint32_t>& assign, std::vector<double>& dist, std::vector<uint64_t>& counts,
+                  std::vector<float>& centroids) {
+  bool moved = false;
+  for (uint32_t c = 0; c < k; ++c) {
+    if (counts[c] != 0) continue;
+    const size_t i = farthest_movable(assign, dist, counts, par);
+    if (i == assign.size()) break;  // every row sits on its centroid: fewer distinct rows than clusters
+    --counts[assign[i]];
+    assign[i] = c;
+    counts[c] = 1;
+    dist[i] = 0;
+    std::copy(&data[i * dim], &data[i * dim] + dim, &centroids[static_cast<size_t>(c) * dim]);
+    moved = true;
+  }
+  return moved;
+}
+
+// Row index for a uniform u in [0, 1) over n rows.
+size_t uniform_row(double u, size_t n) {
+  return std::min(n - 1, static_cast<size_t>(u * static_cast<double>(n)));
+}
+
+// Row sampled with probability proportional to d2 (k-means++): the first row whose
+// running sum exceeds u * total, the sum taken in block order.
+size_t sample_weighted(const std::vector<double>& d2, const std::vector<double>& block_sums, double u) {
+  const Blocks blocks(d2.size());
+  double target = u * ordered_sum(block_sums);
+  uint32_t b = 0;
+  uint32_t last_positive = 0;
+  for (; b < blocks.count; ++b) {
+    if (block_sums[b] > 0) last_positive = b;
+    if (block_sums[b] > target) break;
+    target -= block_sums[b];
+  }
+  if (b == blocks.count) b = last_positive;  // rounding left the target past the end
+  double run = 0;
+  size_t last = blocks.begin(b);
+  for (size_t i = blocks.begin(b); i < blocks.end(b); ++i) {
+    if (d2[i] <= 0) continue;
+    last = i;
+    run += d2[i];
+    if (run > target) return i;
+  }
+  return last;
+}
+
+// k-means++ seeds: the first row uniform, each next one with probability
+// proportional to its squared distance to the nearest seed so far (draw c of the
+// seed's stream picks seed c).
+std::vector<float> seed_plus_plus(const std::vector<float>& data, uint32_t dim, uint32_t k, uint64_t seed,
+                                  const Parallel& par) {
+  const Blocks blocks(data.size() / dim);
+  std::vector<float> centroids(static_cast<size_t>(k) * dim);
+  std::vector<double> d2(blocks.rows, std::numeric_limits<double>::infinity());
+  std::vector<double> block_sums(blocks.count);
+  size_t pick = uniform_row(kmeans_uniform(seed, 0), blocks.rows);
+  for (uint32_t c = 0;; ++c) {
+    float* centre = &centroids[static_cast<size_t>(c) * dim];
+    std::copy(&data[pick * dim], &data[pick * dim] + dim, centre);
+    if (c + 1 == k) break;
+    par.for_each(blocks.count, [&](uint32_t b) {
+      double s = 0;
+      for (size_t i = blocks.begin(b); i < blocks.end(b); ++i) {
+        d2[i] = std::min(d2[i], squared_distance(&data[i * dim], centre, dim));
+        s += d2[i];
+      }
+      block_sums[b] = s;
+    });
+    const double u = kmeans_uniform(seed, c + 1);
+    // All rows on a seed already: any row duplicates one; the cluster ends up empty.
+    pick = ordered_sum(block_sums) > 0 ? sample_weighted(d2, block_sums, u) : uniform_row(u, blocks.rows);
+  }
+  return centroids;
+}
+
+// New centroids = cluster means; an empty cluster keeps its centroid.
+void update_centroids(const std::vector<double>& sums, const std::vector<uint64_t>& counts, uint32_t k, uint32_t dim,
+                      std::vector<float>& centroids) {
+  for (uint32_t c = 0; c < k; ++c) {
+    if (counts[c] == 0) continue;
+    const double n = static_cast<double>(counts[c]);
+    for (uint32_t d = 0; d < dim; ++d) {
+      const size_t j = static_cast<size_t>(c) * dim + d;
+      centroids[j] = static_cast<float>(sums[j] / n);
+    }
+  }
+}
+
+Status validate(const std::vector<float>& data, uint32_t dim, const KMeansOptions& options) {
+  if (dim == 0) return invalid("dim must be at least 1");
+  if (data.size() % dim != 0)
+    return invalid("data has " + std::to_string(data.size()) + " values, not a multiple of dim " + std::to_string(dim));
+  const size_t rows = data.size() / dim;
+  if (options.clusters == 0) return invalid("clusters must be at least 1");
+  if (options.clusters > rows)
+    return invalid(std::to_string(options.clusters) + " clusters for " + std::to_string(rows) + " rows");
+  if (rows > std::numeric_limits<uint32_t>::max()) return invalid("more than 2^32-1 rows");
+  for (size_t j = 0; j < data.size(); ++j)
+    if (!std::isfinite(data[j]))
+      return invalid("row " + std::to_string(j / dim) + ", column " + std::to_string(j % dim) + ": value is " +
+                     (std::isnan(data[j]) ? "NaN" : "infinite"));
+  return Status::ok_status();
+}
+
+}  // namespace
+
+double kmeans_uniform(uint64_t seed, uint64_t index) {
+  const uint64_t bits = mix64(mix64(seed) + (index + 1) * 0x9E3779B97F4A7C15ull);
+  return static_cast<double>(bits >> 11) * 0x1.0p-53;
+}
+
+Status kmeans(const std::vector<float>& data, uint32_t dim, const KMeansOptions& options, const Parallel& par,
+              KMeansResult& out) {
+  EXG_RETURN_IF_ERROR(validate(data, dim, options));
+  const uint32_t k = options.clusters;
+  std::vector<float> centroids = seed_plus_plus(data, dim, k, options.seed, par);
+  std::vector<uint32_t> assign, previous;
+  std::vector<double> dist, sums;
+  std::vector<uint64_t> counts;
+  uint32_t run = 0;
+  for (; run < options.iterations; ++run) {
+    assign_rows(data, dim, centroids, k, par, assign, dist);
+    accumulate(data, dim, assign, k, par, sums, counts);
+    // Same assignment as the one that made these centroids and nothing to
+    // re-seed: the update would reproduce them, so the rest are no-ops.
+    const bool any_empty = std::find(counts.begin(), counts.end(), 0) != counts.end();
+    if (assign == previous && !any_empty) break;
+    // Sums are recomputed rather than patched so they stay a pure function of
+    // the assignment (what makes the early stop above exact).
+    if (any_empty && reseed_empty(data, dim, k, par, assign, dist, counts, centroids))
+      accumulate(data, dim, assign, k, par, sums, counts);
+    update_centroids(sums, counts, k, dim, centroids);
+    previous.swap(assign);
+  }
+  assign_rows(data, dim, centroids, k, par, assign, dist);
+
+  KMeansResult r;
+  r.clusters = k;
+  r.dim = dim;
+  r.centroids = std::move(centroids);
+  r.sizes.assign(k, 0);
+  for (uint32_t c : assign) ++r.sizes[c];
+  const Blocks blocks(assign.size());
+  std::vector<double> block_inertia(blocks.count, 0.0);
+  par.for_each(blocks.count, [&](uint32_t b) {
+    for (size_t i = blocks.begin(b); i < blocks.end(b); ++i) block_inertia[b] += dist[i];
+  });
+  r.inertia = ordered_sum(block_inertia);
+  r.assignment = std::move(assign);
+  r.iterations_run = run;
+  out = std::move(r);
+  return Status::ok_status();
+}
+
+std::vector<uint32_t> kmeans_assign(const KMeansResult& model, const std::vector<float>& data, const Parallel& par) {
+  std::vector<uint32_t> assign;
+  if (model.dim == 0 || model.clusters == 0 || model.centroids.size() != static_cast<size_t>(model.clusters) * model.dim)
+    return assign;
+  std::vector<double> dist;
+  assign_rows(data, model.dim, model.centroids, model.clusters, par, assign, dist);
+  return assign;
+}
+
+}  // namespace exg

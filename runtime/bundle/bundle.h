@@ -1,0 +1,71 @@
+// Loading and verifying an exemplar bundle. Loading from memory is zero-copy:
+// the Bundle points into the caller's bytes, which must outlive it (and stay
+// 8-byte aligned for the FlatBuffers reads; file loads own an aligned copy).
+//
+// Verification runs in tiers, cheapest first, and stops at the first failure:
+//   1. header and section table: magic, version, sizes, bounds, alignment, overlap, header CRC
+//   2. the FlatBuffers verifier on every section
+//   3. semantics: counts agree, keys sorted and in range, offsets monotonic, floats finite
+//   4. section CRCs (skippable with LoadOptions::verify_checksums = false, for fuzzing)
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bundle/bundle_format.h"
+#include "core/status.h"
+
+namespace exg::schema {
+struct Metadata;
+struct ExemplarVoxels;
+struct GaussianBank;
+struct NetworkWeights;
+}  // namespace exg::schema
+
+namespace exg {
+
+struct BundleLoadOptions {
+  bool verify_checksums = true;
+};
+
+class Bundle {
+ public:
+  // Zero-copy: `data` must stay alive and unchanged while the Bundle is used.
+  static Status load_memory(const uint8_t* data, size_t size, const std::string& name,
+                            const BundleLoadOptions& options, Bundle& out);
+  // Reads the file into memory the Bundle owns, then verifies.
+  static Status load_file(const std::string& path, const BundleLoadOptions& options, Bundle& out);
+
+  bool loaded() const { return metadata_ != nullptr; }
+  bool trained() const { return (flags_ & bundle::kFlagTrained) != 0; }
+  uint32_t format_version() const { return bundle::kFormatVersion; }
+  const uint8_t* data() const { return data_; }
+  size_t size() const { return size_; }
+
+  const schema::Metadata& metadata() const { return *metadata_; }
+  const schema::ExemplarVoxels& voxels() const { return *voxels_; }
+  const schema::GaussianBank& bank() const { return *bank_; }
+  const schema::NetworkWeights& weights() const { return *weights_; }
+
+ private:
+  Status verify(const std::string& name, const BundleLoadOptions& options);
+
+  std::shared_ptr<std::vector<uint64_t>> owned_;  // file loads: 8-byte aligned storage
+  const uint8_t* data_ = nullptr;
+  size_t size_ = 0;
+  uint32_t flags_ = 0;
+  const schema::Metadata* metadata_ = nullptr;
+  const schema::ExemplarVoxels* voxels_ = nullptr;
+  const schema::GaussianBank* bank_ = nullptr;
+  const schema::NetworkWeights* weights_ = nullptr;
+};
+
+// Packs 3 voxel coordinates into the key the bundle uses: x + R (y + R z).
+inline uint32_t voxel_key(uint32_t x, uint32_t y, uint32_t z, uint32_t resolution) {
+  return x + resolution * (y + resolution * z);
+}
+
+}  // namespace exg
