@@ -69,4 +69,26 @@ Status Args::get_floats(const std::string& name, size_t count, std::vector<float
   return Status();
 }
 
+Status Args::get_uint_list(const std::string& name, uint32_t limit, std::vector<uint32_t>& out) const {
+  out.clear();
+  auto it = values_.find(name);
+  if (it == values_.end()) return Status();
+  const std::string& s = it->second;
+  size_t pos = 0;
+  while (pos <= s.size()) {
+    size_t comma = s.find(',', pos);
+    if (comma == std::string::npos) comma = s.size();
+    const std::string tok = s.substr(pos, comma - pos);
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long v = std::strtoul(tok.c_str(), &end, 10);
+    if (tok.empty() || tok[0] == '-' || *end != '\0' || errno == ERANGE || v >= limit)
+      return Status(StatusCode::invalid_argument, "option --" + name + ": '" + tok +
+                                                      "' is not an integer in [0, " + std::to_string(limit) + ")");
+    out.push_back(static_cast<uint32_t>(v));
+    pos = comma + 1;
+  }
+  return Status();
+}
+
 }  // namespace exg::cli

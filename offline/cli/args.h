@@ -2,6 +2,7 @@
 // "--flag" options, with errors that name the option and what was wrong.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <set>
 #include <string>
@@ -23,6 +24,8 @@ class Args {
   Status get_int(const std::string& name, long lo, long hi, long fallback, long& out) const;
   // Comma-separated floats, exactly `count` of them.
   Status get_floats(const std::string& name, size_t count, std::vector<float>& out) const;
+  // Comma-separated non-negative integers below `limit` (any count).
+  Status get_uint_list(const std::string& name, uint32_t limit, std::vector<uint32_t>& out) const;
 
  private:
   std::vector<std::string> positional_;

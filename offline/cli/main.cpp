@@ -19,10 +19,20 @@ static void usage(FILE* to) {
   std::fprintf(to,
                "usage: excellgen <command> [options]\n"
                "commands:\n"
+               "  bake EXEMPLAR --out NAME.exgb [--center x,y,z --size S --yaw DEG --up x,y,z]\n"
+               "       [--finest 128 --fine 64 --coarse 16] [--opacity-threshold 0.1]\n"
+               "       [--clusters 10 --kmeans-iterations 10 --seed 1] [--keep-clusters a,b | --drop-clusters a,b]\n"
+               "       [--iterations 0] [--threads T] [--credit TEXT | --credit-file F] [--licence TEXT | --licence-file F]\n"
+               "                                 bake an exemplar into a versioned bundle\n"
+               "  convert IN --out OUT [--spz-version 3|4]\n"
+               "                                 rewrite a scene as .ply, .spz or .compressed.ply (by OUT's extension)\n"
                "  info FILE                      summary of a Gaussian scene (.ply, .splat, .spz)\n"
                "  render FILE --out X.png [--width W] [--height H] [--view K] [--backend cpu]\n"
                "         [--threads T] [--background r,g,b] [--sh-degree D]\n"
-               "                                 render one of the documented orbit views (K = 0..8)\n");
+               "                                 render one of the documented orbit views (K = 0..8)\n"
+               "  select FILE --preview X.png [--clusters K] [--iterations I] [--seed S] [--threads T]\n"
+               "         [--width W --height H] [--view V] [--sheet Y.png] [--opacity-threshold O]\n"
+               "                                 k-means of the Gaussians' features, previewed by cluster\n");
 }
 
 int main(int argc, char** argv) {
@@ -33,6 +43,9 @@ int main(int argc, char** argv) {
   const std::string cmd = argv[1];
   if (cmd == "info") return exg::cli::cmd_info(argc - 2, argv + 2);
   if (cmd == "render") return exg::cli::cmd_render(argc - 2, argv + 2);
+  if (cmd == "convert") return exg::cli::cmd_convert(argc - 2, argv + 2);
+  if (cmd == "bake") return exg::cli::cmd_bake(argc - 2, argv + 2);
+  if (cmd == "select") return exg::cli::cmd_select(argc - 2, argv + 2);
   std::fprintf(stderr, "excellgen: error: unknown command '%s'\n", cmd.c_str());
   usage(stderr);
   return 1;

@@ -38,4 +38,25 @@ Status read_scene_file(const std::string& path, GaussianScene& out, SceneFormat*
 std::vector<uint8_t> encode_ply(const GaussianScene& scene);
 Status write_ply_file(const GaussianScene& scene, const std::string& path);
 
+// SPZ writer. version 3 = one gzip stream (what every SPZ loader reads), 4 = zstd
+// streams. Positions are 24-bit fixed point with `fractional_bits` (12: 1/4096
+// steps, |x| < 2048). Scenes in RDF or unknown axes are converted to SPZ's RUB
+// exactly (read_spz converts back); feature channels are dropped.
+struct SpzWriteOptions {
+  int version = 3;
+  int fractional_bits = 12;
+};
+// Error (invalid_argument) for bad options, an inconsistent scene, or a position
+// that does not fit 24 bits (the message names the Gaussian); `out` is then empty.
+Status encode_spz(const GaussianScene& scene, const SpzWriteOptions& options, std::vector<uint8_t>& out);
+// Same bytes; empty on any error the form above reports (a valid file never is).
+std::vector<uint8_t> encode_spz(const GaussianScene& scene, const SpzWriteOptions& options);
+Status write_spz_file(const GaussianScene& scene, const std::string& path, const SpzWriteOptions& options = {});
+
+// PlayCanvas compressed PLY (chunks of 256; see compressed_ply_writer.cpp). Keeps
+// the Gaussians' order; RDF output; feature channels are dropped. Empty for an
+// inconsistent scene.
+std::vector<uint8_t> encode_compressed_ply(const GaussianScene& scene);
+Status write_compressed_ply_file(const GaussianScene& scene, const std::string& path);
+
 }  // namespace exg::io

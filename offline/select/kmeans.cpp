@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 namespace exg {
 
@@ -180,31 +181,80 @@ size_t sample_weighted(const std::vector<double>& d2, const std::vector<double>&
   return last;
 }
 
-// k-means++ seeds: the first row uniform, each next one with probability
-// proportional to its squared distance to the nearest seed so far (draw c of the
-// seed's stream picks seed c).
+// Squared distance of every row to its nearest seed so far, and per-block sums.
+struct SeedState {
+  std::vector<double> d2;
+  std::vector<double> block_sums;
+};
+
+// Adds row `pick` as a seed: d2 = min(d2, distance to it), block sums refreshed.
+void add_seed(const std::vector<float>& data, uint32_t dim, size_t pick, const Blocks& blocks, const Parallel& par,
+              SeedState& st) {
+  const float* centre = &data[pick * dim];
+  par.for_each(blocks.count, [&](uint32_t b) {
+    double s = 0;
+    for (size_t i = blocks.begin(b); i < blocks.end(b); ++i) {
+      st.d2[i] = std::min(st.d2[i], squared_distance(&data[i * dim], centre, dim));
+      s += st.d2[i];
+    }
+    st.block_sums[b] = s;
+  });
+}
+
+// Index of the candidate row whose addition leaves the smallest potential
+// (sum over rows of min(d2, distance to it)); lowest candidate on ties.
+size_t best_candidate(const std::vector<float>& data, uint32_t dim, const std::vector<size_t>& candidates,
+                      const Blocks& blocks, const SeedState& st, const Parallel& par) {
+  const size_t m = candidates.size();
+  std::vector<double> part(blocks.count * m, 0.0);
+  par.for_each(blocks.count, [&](uint32_t b) {
+    for (size_t i = blocks.begin(b); i < blocks.end(b); ++i)
+      for (size_t j = 0; j < m; ++j)
+        part[b * m + j] += std::min(st.d2[i], squared_distance(&data[i * dim], &data[candidates[j] * dim], dim));
+  });
+  std::vector<double> potential(m, 0.0);
+  for (uint32_t b = 0; b < blocks.count; ++b)
+    for (size_t j = 0; j < m; ++j) potential[j] += part[b * m + j];
+  size_t best = 0;
+  for (size_t j = 1; j < m; ++j)
+    if (potential[j] < potential[best]) best = j;
+  return candidates[best];
+}
+
+// Candidates per greedy k-means++ step: 2 + floor(ln k) (as scikit-learn), with
+// ln computed by exact comparisons so no libm result is involved.
+uint32_t candidates_per_step(uint32_t k) {
+  uint32_t m = 0;
+  for (double p = 2.718281828459045; p <= static_cast<double>(k); p *= 2.718281828459045) ++m;
+  return 2 + m;
+}
+
+// Greedy k-means++ seeds: the first row uniform (draw 0); each next seed is the
+// best of L rows drawn with probability proportional to their squared distance
+// to the nearest seed so far (draws 1 + c * L + j). Greedy, because plain
+// k-means++ puts two seeds into one of several well-separated blobs now and then.
 std::vector<float> seed_plus_plus(const std::vector<float>& data, uint32_t dim, uint32_t k, uint64_t seed,
                                   const Parallel& par) {
   const Blocks blocks(data.size() / dim);
+  const uint32_t per_step = candidates_per_step(k);
   std::vector<float> centroids(static_cast<size_t>(k) * dim);
-  std::vector<double> d2(blocks.rows, std::numeric_limits<double>::infinity());
-  std::vector<double> block_sums(blocks.count);
+  SeedState st{std::vector<double>(blocks.rows, std::numeric_limits<double>::infinity()),
+               std::vector<double>(blocks.count, 0.0)};
+  std::vector<size_t> candidates(per_step);
   size_t pick = uniform_row(kmeans_uniform(seed, 0), blocks.rows);
   for (uint32_t c = 0;; ++c) {
-    float* centre = &centroids[static_cast<size_t>(c) * dim];
-    std::copy(&data[pick * dim], &data[pick * dim] + dim, centre);
+    std::copy(&data[pick * dim], &data[pick * dim] + dim, &centroids[static_cast<size_t>(c) * dim]);
     if (c + 1 == k) break;
-    par.for_each(blocks.count, [&](uint32_t b) {
-      double s = 0;
-      for (size_t i = blocks.begin(b); i < blocks.end(b); ++i) {
-        d2[i] = std::min(d2[i], squared_distance(&data[i * dim], centre, dim));
-        s += d2[i];
-      }
-      block_sums[b] = s;
-    });
-    const double u = kmeans_uniform(seed, c + 1);
-    // All rows on a seed already: any row duplicates one; the cluster ends up empty.
-    pick = ordered_sum(block_sums) > 0 ? sample_weighted(d2, block_sums, u) : uniform_row(u, blocks.rows);
+    add_seed(data, dim, pick, blocks, par, st);
+    const uint64_t draw = 1 + static_cast<uint64_t>(c) * per_step;
+    if (!(ordered_sum(st.block_sums) > 0)) {
+      // Every row sits on a seed: any row duplicates one; its cluster ends up empty.
+      pick = uniform_row(kmeans_uniform(seed, draw), blocks.rows);
+      continue;
+    }
+    for (uint32_t j = 0; j < per_step; ++j)
+      candidates[j] = sample_weighted(st.d2, st.block_sums, kmeans_uniform(seed, draw + j));
+    pick = best_candidate(data, dim, candidates, blocks, st, par);
   }
   return centroids;
 }
@@ -222,14 +272,14 @@ void update_centroids(const std::vector<double>& sums, const std::vector<uint64_
   }
 }
 
-Status validate(const std::vector<float>& data, uint32_t dim, const KMeansOptions& options) {
+Status validate(const std::vector<float>& data, uint32_t dim, uint32_t clusters) {
   if (dim == 0) return invalid("dim must be at least 1");
   if (data.size() % dim != 0)
     return invalid("data has " + std::to_string(data.size()) + " values, not a multiple of dim " + std::to_string(dim));
   const size_t rows = data.size() / dim;
-  if (options.clusters == 0) return invalid("clusters must be at least 1");
-  if (options.clusters > rows)
-    return invalid(std::to_string(options.clusters) + " clusters for " + std::to_string(rows) + " rows");
+  if (clusters == 0) return invalid("clusters must be at least 1");
+  if (clusters > rows)
+    return invalid(std::to_string(clusters) + " clusters for " + std::to_string(rows) + " rows");
   if (rows > std::numeric_limits<uint32_t>::max()) return invalid("more than 2^32-1 rows");
   for (size_t j = 0; j < data.size(); ++j)
     if (!std::isfinite(data[j]))
@@ -245,16 +295,16 @@ double kmeans_uniform(uint64_t seed, uint64_t index) {
   return static_cast<double>(bits >> 11) * 0x1.0p-53;
 }
 
-Status kmeans(const std::vector<float>& data, uint32_t dim, const KMeansOptions& options, const Parallel& par,
-              KMeansResult& out) {
-  EXG_RETURN_IF_ERROR(validate(data, dim, options));
-  const uint32_t k = options.clusters;
-  std::vector<float> centroids = seed_plus_plus(data, dim, k, options.seed, par);
+namespace {
+
+// Lloyd iterations from `centroids` (k x dim), then the final assignment.
+KMeansResult lloyd(const std::vector<float>& data, uint32_t dim, std::vector<float> centroids, uint32_t k,
+                   uint32_t iterations, const Parallel& par) {
   std::vector<uint32_t> assign, previous;
   std::vector<double> dist, sums;
   std::vector<uint64_t> counts;
   uint32_t run = 0;
-  for (; run < options.iterations; ++run) {
+  for (; run < iterations; ++run) {
     assign_rows(data, dim, centroids, k, par, assign, dist);
     accumulate(data, dim, assign, k, par, sums, counts);
     // Same assignment as the one that made these centroids and nothing to
@@ -284,7 +334,31 @@ Status kmeans(const std::vector<float>& data, uint32_t dim, const KMeansOptions&
   r.inertia = ordered_sum(block_inertia);
   r.assignment = std::move(assign);
   r.iterations_run = run;
-  out = std::move(r);
+  return r;
+}
+
+}  // namespace
+
+Status kmeans(const std::vector<float>& data, uint32_t dim, const KMeansOptions& options, const Parallel& par,
+              KMeansResult& out) {
+  EXG_RETURN_IF_ERROR(validate(data, dim, options.clusters));
+  std::vector<float> seeds = seed_plus_plus(data, dim, options.clusters, options.seed, par);
+  out = lloyd(data, dim, std::move(seeds), options.clusters, options.iterations, par);
+  return Status::ok_status();
+}
+
+Status kmeans_refine(const std::vector<float>& data, uint32_t dim, const std::vector<float>& initial_centroids,
+                     uint32_t iterations, const Parallel& par, KMeansResult& out) {
+  if (dim == 0) return invalid("dim must be at least 1");
+  if (initial_centroids.size() % dim != 0)
+    return invalid("initial centroids have " + std::to_string(initial_centroids.size()) +
+                   " values, not a multiple of dim " + std::to_string(dim));
+  if (initial_centroids.size() / dim > std::numeric_limits<uint32_t>::max()) return invalid("too many centroids");
+  const uint32_t k = static_cast<uint32_t>(initial_centroids.size() / dim);
+  EXG_RETURN_IF_ERROR(validate(data, dim, k));
+  for (float v : initial_centroids)
+    if (!std::isfinite(v)) return invalid("an initial centroid is not finite");
+  out = lloyd(data, dim, initial_centroids, k, iterations, par);
   return Status::ok_status();
 }
 

@@ -1,6 +1,9 @@
 // Deterministic k-means (k-means++ seeding, then Lloyd iterations) over rows of
 // per-Gaussian features, for the baker's cluster selection (issue 3, item 3).
 //
+// Seeding is greedy k-means++ (the best of 2 + ln k distance-weighted draws per
+// seed, as scikit-learn does), which rarely puts two seeds into one blob.
+//
 // Determinism: the result is a function of (data, dim, options) only, bit-identical
 // for any thread count and any scheduling of the Parallel hook:
 //  - randomness comes from a counter-based hash (splitmix64 of seed and draw index),
@@ -48,6 +51,12 @@ struct KMeansResult {
 // not finite. `out` is only written on success.
 Status kmeans(const std::vector<float>& data, uint32_t dim, const KMeansOptions& options, const Parallel& par,
               KMeansResult& out);
+
+// Lloyd iterations from given centroids (clusters = initial_centroids.size() / dim),
+// e.g. to refine an earlier clustering; the same errors as kmeans(), plus
+// non-finite or mis-sized initial centroids.
+Status kmeans_refine(const std::vector<float>& data, uint32_t dim, const std::vector<float>& initial_centroids,
+                     uint32_t iterations, const Parallel& par, KMeansResult& out);
 
 // Nearest centroid of `model` for every row of `data` (data.size() / model.dim rows;
 // a trailing partial row is ignored), lowest index on ties; empty when the model's

@@ -3,9 +3,11 @@
 //   position  3 x u8  offset inside the fine voxel, decoded at bin centres (q + 0.5) / 256
 //   log-scale 3 x u8  linear in the bank's [min, max]
 //   opacity   u8      sigmoid(opacity) * 255 (the precision of .splat)
-//   rotation  u32     smallest-three: 2-bit index of the largest |component| (made
-//                     positive), then the other three in index order, 10 bits each,
-//                     in [-1/sqrt2, 1/sqrt2]
+//   rotation  3 x u8  smallest-three in 24 bits (little endian): 2-bit index of the
+//                     largest |component| (made positive) in bits 22-23, then the other
+//                     three in index order, 7 bits each from bit 14 down, in
+//                     [-1/sqrt2, 1/sqrt2]; bit 0 is zero. 7 bits match the precision of
+//                     the 8-bit quaternions of .splat captures.
 //   SH        u8      DC and higher bands each linear in their own [min, max]
 #pragma once
 
@@ -36,6 +38,7 @@ inline float decode_opacity_logit(uint8_t q) {
   return std::log(a / (1.0f - a));
 }
 
+// Returns the 24-bit code.
 inline uint32_t encode_rotation(const float q_in[4]) {
   float q[4];
   const float n = std::sqrt(q_in[0] * q_in[0] + q_in[1] * q_in[1] + q_in[2] * q_in[2] + q_in[3] * q_in[3]);
@@ -44,28 +47,28 @@ inline uint32_t encode_rotation(const float q_in[4]) {
   for (int i = 1; i < 4; ++i)
     if (std::fabs(q[i]) > std::fabs(q[largest])) largest = i;
   const float sign = q[largest] < 0 ? -1.0f : 1.0f;
-  uint32_t bits = static_cast<uint32_t>(largest) << 30;
-  int shift = 20;
+  uint32_t bits = static_cast<uint32_t>(largest) << 22;
+  int shift = 15;
   for (int i = 0; i < 4; ++i) {
     if (i == largest) continue;
-    const float t = (sign * q[i] * kInvSqrt2 + 0.5f) * 1023.0f + 0.5f;  // [-1/sqrt2, 1/sqrt2] -> [0, 1023]
-    const uint32_t v = static_cast<uint32_t>(std::min(std::max(t, 0.0f), 1023.0f));
+    const float t = (sign * q[i] * kInvSqrt2 + 0.5f) * 127.0f + 0.5f;  // [-1/sqrt2, 1/sqrt2] -> [0, 127]
+    const uint32_t v = static_cast<uint32_t>(std::min(std::max(t, 0.0f), 127.0f));
     bits |= v << shift;
-    shift -= 10;
+    shift -= 7;
   }
   return bits;
 }
 
-inline void decode_rotation(uint32_t bits, float q[4]) {
-  const int largest = static_cast<int>(bits >> 30);
-  int shift = 20;
+inline void decode_rotation(uint32_t bits, float q[4]) {  // bits: the 24-bit code
+  const int largest = static_cast<int>((bits >> 22) & 3u);
+  int shift = 15;
   float sum = 0;
   for (int i = 0; i < 4; ++i) {
     if (i == largest) continue;
-    const float v = static_cast<float>((bits >> shift) & 1023u) / 1023.0f;
+    const float v = static_cast<float>((bits >> shift) & 127u) / 127.0f;
     q[i] = (v - 0.5f) / kInvSqrt2;
     sum += q[i] * q[i];
-    shift -= 10;
+    shift -= 7;
   }
   q[largest] = std::sqrt(std::max(0.0f, 1.0f - sum));
 }

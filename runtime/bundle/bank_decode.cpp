@@ -17,7 +17,9 @@ void decode_bank_gaussian(const Bundle& bundle, uint32_t i, uint32_t x, uint32_t
     out.log_scales[3 * slot + a] = decode_range(b.log_scales()->Get(3 * i + a), b.log_scale_min(), b.log_scale_max());
   }
   out.opacity_logits[slot] = decode_opacity_logit(b.opacities()->Get(i));
-  decode_rotation(b.rotations()->Get(i), &out.rotations[4 * slot]);
+  const auto* rot = b.rotations()->data() + 3 * static_cast<size_t>(i);
+  decode_rotation(static_cast<uint32_t>(rot[0]) | static_cast<uint32_t>(rot[1]) << 8 | static_cast<uint32_t>(rot[2]) << 16,
+                  &out.rotations[4 * slot]);
   const int K = out.sh_coeffs();
   float* sh = &out.sh[slot * static_cast<size_t>(K) * 3];
   for (int c = 0; c < 3; ++c) sh[c] = decode_range(b.sh_dc()->Get(3 * i + c), b.dc_min(), b.dc_max());

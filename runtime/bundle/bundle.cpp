@@ -53,9 +53,9 @@ std::string check_pca(const schema::PcaBasis* p, uint32_t expected_input, const 
 
 std::string check_metadata(const schema::Metadata& m) {
   const uint32_t finest = m.finest_resolution(), fine = m.fine_resolution(), coarse = m.coarse_resolution();
-  if (!is_pow2(finest) || !is_pow2(fine) || !is_pow2(coarse) || finest > 1024 || fine > finest || coarse > fine)
+  if (!is_pow2(finest) || !is_pow2(fine) || !is_pow2(coarse) || finest > 1024 || fine > finest || coarse >= fine)
     return "resolutions " + std::to_string(finest) + "/" + std::to_string(fine) + "/" + std::to_string(coarse) +
-           " are not powers of two with finest >= fine >= coarse <= 1024";
+           " are not powers of two with 1024 >= finest >= fine > coarse";
   if (!m.to_canonical() || m.to_canonical()->size() != 16 || !all_finite(m.to_canonical()))
     return "to_canonical is not 16 finite floats";
   if (!m.from_canonical() || m.from_canonical()->size() != 16 || !all_finite(m.from_canonical()))
@@ -93,25 +93,20 @@ std::string check_keys(const flatbuffers::Vector<uint32_t>* keys, uint32_t resol
 }
 
 std::string check_voxels(const schema::ExemplarVoxels& v, const schema::Metadata& m) {
-  if (!v.levels() || v.levels()->size() == 0) return "no voxel levels";
-  uint32_t expected = m.finest_resolution();
-  bool saw_fine = false, saw_coarse = false;
-  for (size_t l = 0; l < v.levels()->size(); ++l) {
-    const schema::VoxelLevel* level = v.levels()->Get(static_cast<flatbuffers::uoffset_t>(l));
-    const std::string what = "voxel level " + std::to_string(l);
-    if (!level || level->resolution() != expected)
-      return what + " has resolution " + (level ? std::to_string(level->resolution()) : "?") + ", expected " +
-             std::to_string(expected);
-    std::string bad = check_keys(level->keys(), expected, what);
+  // Exactly two levels: the fine (generation) grid, then the coarse (conditioning) grid.
+  if (!v.levels() || v.levels()->size() != 2) return "voxels section must hold the fine and the coarse level";
+  const uint32_t expected[2] = {m.fine_resolution(), m.coarse_resolution()};
+  for (flatbuffers::uoffset_t l = 0; l < 2; ++l) {
+    const schema::VoxelLevel* level = v.levels()->Get(l);
+    const std::string what = l == 0 ? "fine voxel level" : "coarse voxel level";
+    if (level->resolution() != expected[l])
+      return what + " has resolution " + std::to_string(level->resolution()) + ", expected " + std::to_string(expected[l]);
+    std::string bad = check_keys(level->keys(), expected[l], what);
     if (!bad.empty()) return bad;
     if (level->keys()->size() == 0) return what + " is empty";
     if (!level->features() || level->features()->size() != 8 * static_cast<size_t>(level->keys()->size()))
       return what + " features do not hold 8 values per voxel";
-    saw_fine |= expected == m.fine_resolution();
-    saw_coarse |= expected == m.coarse_resolution();
-    expected /= 2;
   }
-  if (!saw_fine || !saw_coarse) return "voxel levels do not reach the fine and coarse resolutions";
   return "";
 }
 
@@ -141,7 +136,7 @@ std::string check_bank(const schema::GaussianBank& b, const schema::Metadata& m,
   const size_t n = b.count();
   const size_t rest = 3 * ((b.sh_degree() + 1) * (b.sh_degree() + 1) - 1);
   if (!has_len(b.positions(), 3 * n) || !has_len(b.log_scales(), 3 * n) || !has_len(b.opacities(), n) ||
-      !has_len(b.rotations(), n) || !has_len(b.sh_dc(), 3 * n) || !has_len(b.sh_rest(), rest * n))
+      !has_len(b.rotations(), 3 * n) || !has_len(b.sh_dc(), 3 * n) || !has_len(b.sh_rest(), rest * n))
     return "bank attribute arrays do not match the Gaussian count " + std::to_string(n);
   const float ranges[6] = {b.log_scale_min(), b.log_scale_max(), b.dc_min(), b.dc_max(), b.rest_min(), b.rest_max()};
   for (int r = 0; r < 6; r += 2)
@@ -260,6 +255,25 @@ Status Bundle::verify(const std::string& name, const BundleLoadOptions& options)
   }
   for (uint32_t k = 1; k <= 4; ++k)
     if (!by_kind[k]) return malformed(std::string("missing the ") + section_name(k) + " section");
+  // Bytes outside every section (alignment padding) must be zero: no checksum
+  // covers them, and a damaged file must never load as if it were intact.
+  {
+    std::vector<const SectionEntry*> sorted;
+    for (const SectionEntry& e : entries) sorted.push_back(&e);
+    std::sort(sorted.begin(), sorted.end(), [](auto* x, auto* y) { return x->offset < y->offset; });
+    size_t gap = table_end;
+    auto zero_until = [&](size_t end) {
+      for (; gap < end; ++gap)
+        if (data_[gap] != 0) return false;
+      return true;
+    };
+    for (const SectionEntry* e : sorted) {
+      if (!zero_until(static_cast<size_t>(e->offset)))
+        return malformed("non-zero padding byte at offset " + std::to_string(gap));
+      gap = static_cast<size_t>(e->offset + e->size);
+    }
+    if (!zero_until(size_)) return malformed("non-zero padding byte at offset " + std::to_string(gap));
+  }
 
   // Tier 2: FlatBuffers verifier.
   auto verify_section = [&](uint32_t kind, auto* type_tag, auto*& root) -> Status {

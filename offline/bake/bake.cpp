@@ -1,0 +1,258 @@
+#include "bake/bake.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <unordered_map>
+
+#include "assemble/transform_scene.h"
+#include "bake/bank_builder.h"
+#include "voxelize/features.h"
+#include "voxelize/hierarchy.h"
+
+namespace exg {
+namespace {
+
+double since_ms(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool is_pow2(uint32_t v) { return v != 0 && (v & (v - 1)) == 0; }
+
+Status check_options(const BakeOptions& o) {
+  if (!is_pow2(o.finest_resolution) || !is_pow2(o.fine_resolution) || !is_pow2(o.coarse_resolution) ||
+      o.finest_resolution > 1024 || o.fine_resolution > o.finest_resolution || o.coarse_resolution >= o.fine_resolution)
+    return Status(StatusCode::invalid_argument,
+                  "resolutions must be powers of two with finest >= fine > coarse and finest <= 1024 (got " +
+                      std::to_string(o.finest_resolution) + "/" + std::to_string(o.fine_resolution) + "/" +
+                      std::to_string(o.coarse_resolution) + ")");
+  if (!(o.opacity_threshold >= 0 && o.opacity_threshold < 1))
+    return Status(StatusCode::invalid_argument, "opacity threshold must be in [0, 1)");
+  if (o.iterations > 0)
+    return Status(StatusCode::unsupported,
+                  "GCA training is not part of this build yet; bake with --iterations 0 for an untrained bundle");
+  for (const auto* list : {&o.keep_clusters, &o.drop_clusters})
+    for (uint32_t c : *list)
+      if (c >= o.kmeans.clusters)
+        return Status(StatusCode::invalid_argument, "cluster " + std::to_string(c) + " does not exist (clusters are 0.." +
+                                                        std::to_string(o.kmeans.clusters - 1) + ")");
+  return Status();
+}
+
+schema::PcaBasisT to_schema(const LinearBasis& b) {
+  schema::PcaBasisT p;
+  p.input_dim = b.input_dim;
+  p.output_dim = b.output_dim;
+  p.mean = b.mean;
+  p.basis = b.basis;
+  p.explained_variance = b.explained_variance;
+  return p;
+}
+
+std::vector<float> matrix16(const Similarity& s) {
+  std::vector<float> m(16);
+  s.to_matrix(m.data());
+  return m;
+}
+
+int8_t to_snorm8(float v) { return static_cast<int8_t>(std::lround(std::min(std::max(v, -1.0f), 1.0f) * 127.0f)); }
+
+// Selection: clusters of per-Gaussian features; returns the kept flag per Gaussian.
+Status select_clusters(const GaussianScene& scene, const BakeOptions& o, const Parallel& par, BakeResult& out,
+                       std::vector<uint8_t>& selected) {
+  auto t0 = std::chrono::steady_clock::now();
+  std::vector<float> feats;
+  EXG_RETURN_IF_ERROR(compute_gaussian_features(scene, o.opacity_threshold, par, feats));
+  out.report.features_ms = since_ms(t0);
+  t0 = std::chrono::steady_clock::now();
+  // Fit on the opaque Gaussians (they define what the exemplar looks like), assign all.
+  std::vector<float> fit;
+  for (size_t i = 0; i < scene.size(); ++i)
+    if (sigmoid(scene.opacity_logits[i]) > o.opacity_threshold) fit.insert(fit.end(), &feats[8 * i], &feats[8 * i + 8]);
+  KMeansOptions km = o.kmeans;
+  km.clusters = static_cast<uint32_t>(std::min<size_t>(km.clusters, fit.size() / 8));
+  KMeansResult model;
+  EXG_RETURN_IF_ERROR(kmeans(fit, 8, km, par, model));
+  out.cluster_of = kmeans_assign(model, feats, par);
+  out.report.cluster_sizes.assign(model.clusters, 0);
+  for (uint32_t c : out.cluster_of) out.report.cluster_sizes[c]++;
+  out.report.kmeans_ms = since_ms(t0);
+
+  std::vector<uint8_t> keep(model.clusters, o.keep_clusters.empty() ? 1 : 0);
+  for (uint32_t c : o.keep_clusters)
+    if (c < keep.size()) keep[c] = 1;
+  for (uint32_t c : o.drop_clusters)
+    if (c < keep.size()) keep[c] = 0;
+  selected.assign(scene.size(), 0);
+  for (size_t i = 0; i < scene.size(); ++i) selected[i] = keep[out.cluster_of[i]];
+  auto& kept = out.contents.metadata.kept_clusters;
+  for (uint32_t c = 0; c < model.clusters; ++c)
+    if (keep[c]) kept.push_back(c);
+  if (kept.empty()) return Status(StatusCode::invalid_argument, "the selection drops every cluster: nothing to bake");
+  out.contents.metadata.kmeans_clusters = model.clusters;
+  return Status();
+}
+
+// The selected Gaussians inside the region, moved to canonical space.
+GaussianScene canonical_selection(const GaussianScene& scene, const std::vector<uint8_t>& selected, const Region& region) {
+  GaussianScene sub;
+  sub.sh_degree = scene.sh_degree;
+  sub.feature_names = scene.feature_names;
+  const size_t K3 = 3 * static_cast<size_t>(scene.sh_coeffs()), F = scene.feature_count();
+  size_t n = 0;
+  for (uint8_t s : selected) n += s;
+  sub.resize(n);
+  size_t j = 0;
+  for (size_t i = 0; i < scene.size(); ++i) {
+    if (!selected[i]) continue;
+    std::copy_n(&scene.positions[3 * i], 3, &sub.positions[3 * j]);
+    std::copy_n(&scene.log_scales[3 * i], 3, &sub.log_scales[3 * j]);
+    std::copy_n(&scene.rotations[4 * i], 4, &sub.rotations[4 * j]);
+    sub.opacity_logits[j] = scene.opacity_logits[i];
+    std::copy_n(&scene.sh[i * K3], K3, &sub.sh[j * K3]);
+    std::copy_n(&scene.features[i * F], F, &sub.features[j * F]);
+    ++j;
+  }
+  transform_scene(region.to_canonical, sub);
+  // Keep only centres inside [-1, 1)^3.
+  GaussianScene in;
+  in.sh_degree = sub.sh_degree;
+  in.feature_names = sub.feature_names;
+  in.axes = in.source_axes = AxisConvention::rub;  // canonical: +y up, right-handed
+  std::vector<size_t> inside;
+  for (size_t i = 0; i < sub.size(); ++i) {
+    bool ok = true;
+    for (int a = 0; a < 3; ++a) ok = ok && voxel_index(sub.positions[3 * i + a], 2) >= 0;
+    if (ok) inside.push_back(i);
+  }
+  in.resize(inside.size());
+  for (size_t k = 0; k < inside.size(); ++k) {
+    const size_t i = inside[k];
+    std::copy_n(&sub.positions[3 * i], 3, &in.positions[3 * k]);
+    std::copy_n(&sub.log_scales[3 * i], 3, &in.log_scales[3 * k]);
+    std::copy_n(&sub.rotations[4 * i], 4, &in.rotations[4 * k]);
+    in.opacity_logits[k] = sub.opacity_logits[i];
+    std::copy_n(&sub.sh[i * K3], K3, &in.sh[k * K3]);
+    std::copy_n(&sub.features[i * F], F, &in.features[k * F]);
+  }
+  return in;
+}
+
+// 8-d features of every level's voxels: each voxel takes the features of its
+// representative Gaussian, computed at the finest level.
+void voxel_features(const GaussianScene& c, const std::vector<VoxelGrid>& levels, const Parallel& par,
+                    BundleContents& out) {
+  const VoxelGrid& finest = levels[0];
+  const uint32_t K3 = 3 * static_cast<uint32_t>(c.sh_coeffs());
+  const size_t F = c.feature_count();
+  std::vector<float> rows(finest.keys.size() * K3);
+  for (size_t v = 0; v < finest.keys.size(); ++v) std::copy_n(&c.sh[finest.representative[v] * K3], K3, &rows[v * K3]);
+  const LinearBasis color = fit_pca(rows, K3, 4);
+
+  std::vector<float> semantic(finest.keys.size() * 4, 0.0f);
+  LinearBasis sem_model;
+  if (F > 0) {
+    std::vector<float> frows(finest.keys.size() * F);
+    for (size_t v = 0; v < finest.keys.size(); ++v)
+      std::copy_n(&c.features[finest.representative[v] * F], F, &frows[v * F]);
+    sem_model = fit_pca(frows, static_cast<uint32_t>(F), 4);
+    for (size_t v = 0; v < finest.keys.size(); ++v) sem_model.project(&frows[v * F], &semantic[4 * v]);
+    out.metadata.semantic_source = "imported:" + c.feature_names.front() + ".." + c.feature_names.back();
+  } else {
+    const float up[3] = {0, 1, 0};
+    semantic = local_geometry_descriptors(finest.keys, finest.resolution, up, par);
+    standardize_descriptors(semantic, sem_model, true);
+    out.metadata.semantic_source = "substitute:local-geometry-v1";
+  }
+  out.metadata.color_pca = std::make_unique<schema::PcaBasisT>(to_schema(color));
+  out.metadata.semantic_pca = std::make_unique<schema::PcaBasisT>(to_schema(sem_model));
+
+  std::unordered_map<uint32_t, uint32_t> finest_of;  // representative Gaussian -> finest voxel
+  for (size_t v = 0; v < finest.keys.size(); ++v) finest_of[finest.representative[v]] = static_cast<uint32_t>(v);
+  for (const VoxelGrid& level : levels) {
+    if (level.resolution != out.metadata.fine_resolution && level.resolution != out.metadata.coarse_resolution) continue;
+    auto l = std::make_unique<schema::VoxelLevelT>();
+    l->resolution = level.resolution;
+    l->keys = level.keys;
+    l->features.resize(level.keys.size() * 8);
+    for (size_t v = 0; v < level.keys.size(); ++v) {
+      const uint32_t g = level.representative[v];
+      float f[8];
+      color.project(&c.sh[g * K3], f);
+      std::copy_n(&semantic[4 * finest_of.at(g)], 4, f + 4);
+      normalize_halves(f);
+      for (int k = 0; k < 8; ++k) l->features[8 * v + k] = to_snorm8(f[k]);
+    }
+    out.voxels.levels.push_back(std::move(l));
+  }
+}
+
+}  // namespace
+
+Status bake_exemplar(const GaussianScene& scene, const BakeOptions& o, const Parallel& par, BakeResult& out) {
+  out = BakeResult();
+  const auto t_start = std::chrono::steady_clock::now();
+  EXG_RETURN_IF_ERROR(check_options(o));
+  const std::string bad = scene.check_consistent();
+  if (!bad.empty()) return Status(StatusCode::invalid_argument, "inconsistent scene: " + bad);
+  if (scene.size() == 0) return Status(StatusCode::invalid_argument, "the exemplar has no Gaussians");
+  out.report.source_gaussians = scene.size();
+
+  std::vector<uint8_t> selected;
+  EXG_RETURN_IF_ERROR(select_clusters(scene, o, par, out, selected));
+  std::vector<uint8_t> kept(scene.size());
+  for (size_t i = 0; i < scene.size(); ++i) kept[i] = selected[i] && sigmoid(scene.opacity_logits[i]) > o.opacity_threshold;
+  Region region;
+  EXG_RETURN_IF_ERROR(resolve_region(o.region, scene, kept, region));
+
+  auto t0 = std::chrono::steady_clock::now();
+  const GaussianScene canonical = canonical_selection(scene, selected, region);
+  out.report.selected_gaussians = canonical.size();
+  std::vector<uint32_t> resolutions;
+  for (uint32_t r = o.finest_resolution; r >= o.coarse_resolution; r /= 2) resolutions.push_back(r);
+  std::vector<VoxelGrid> levels;
+  Status st = build_hierarchy(canonical, o.opacity_threshold, resolutions, levels);
+  if (!st.ok()) return Status(st.code(), "region and selection keep nothing to voxelise: " + st.message());
+  for (const VoxelGrid& l : levels) out.report.voxels.push_back({l.resolution, l.keys.size()});
+  out.contents.metadata.fine_resolution = o.fine_resolution;
+  out.contents.metadata.coarse_resolution = o.coarse_resolution;
+  voxel_features(canonical, levels, par, out.contents);
+  out.report.voxelize_ms = since_ms(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  const VoxelGrid& fine = levels[static_cast<size_t>(std::log2(o.finest_resolution / o.fine_resolution))];
+  std::vector<uint32_t> order;
+  build_bank(canonical, fine, out.contents.bank, &order);
+  out.bank_reference = bank_reference_scene(canonical, order, o.fine_resolution);
+  out.report.bank_gaussians = order.size();
+  out.report.bank_ms = since_ms(t0);
+
+  schema::MetadataT& m = out.contents.metadata;
+  m.source_name = o.source_name;
+  m.credit = o.credit;
+  m.licence = o.licence;
+  m.tool = "excellgen 0.1.0";
+  m.to_canonical = matrix16(region.to_canonical);
+  m.from_canonical = matrix16(region.from_canonical);
+  m.source_up.assign(region.up, region.up + 3);
+  m.region_center.assign(region.center, region.center + 3);
+  m.region_size = region.size;
+  m.region_yaw_degrees = region.yaw_degrees;
+  m.finest_resolution = o.finest_resolution;
+  m.fine_resolution = o.fine_resolution;
+  m.coarse_resolution = o.coarse_resolution;
+  m.opacity_threshold = o.opacity_threshold;
+  m.sh_degree = static_cast<uint32_t>(scene.sh_degree);
+  m.kmeans_iterations = o.kmeans.iterations;
+  m.kmeans_seed = o.kmeans.seed;
+  m.source_gaussians = scene.size();
+  m.selected_gaussians = canonical.size();
+
+  out.contents.weights.trained = false;
+  out.contents.weights.architecture = "untrained";
+  out.contents.weights.iterations = 0;
+  out.report.total_ms = since_ms(t_start);
+  return Status();
+}
+
+}  // namespace exg
