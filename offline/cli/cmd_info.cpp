@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "cli/args.h"
+#include "cli/bundle_info.h"
 #include "cli/commands.h"
 #include "io/scene_io.h"
 #include "scene/scene_bounds.h"
@@ -42,6 +43,13 @@ int cmd_info(int argc, char** argv) {
   if (!st.ok()) return fail("info", st.message());
   if (args.positional().size() != 1) return fail("info", "expected one FILE argument");
   const std::string& path = args.positional()[0];
+  if (looks_like_bundle(path)) {
+    Bundle bundle;
+    st = Bundle::load_file(path, BundleLoadOptions(), bundle);
+    if (!st.ok()) return fail("info", st.message());
+    print_bundle_info(path, bundle);
+    return 0;
+  }
   GaussianScene scene;
   io::SceneFormat format = io::SceneFormat::unknown;
   st = io::read_scene_file(path, scene, &format);

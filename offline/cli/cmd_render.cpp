@@ -2,7 +2,9 @@
 #include <cstdio>
 #include <vector>
 
+#include "bundle/bank_decode.h"
 #include "cli/args.h"
+#include "cli/bundle_info.h"
 #include "cli/commands.h"
 #include "image/png.h"
 #include "io/scene_io.h"
@@ -34,9 +36,18 @@ int cmd_render(int argc, char** argv) {
   settings.max_sh_degree = static_cast<int>(sh_degree);
 
   const auto t0 = std::chrono::steady_clock::now();
+  // A bundle renders its de-quantised Gaussian bank (canonical space, +y up).
   GaussianScene scene;
-  st = io::read_scene_file(args.positional()[0], scene);
-  if (!st.ok()) return fail("render", st.message());
+  const std::string& path = args.positional()[0];
+  if (looks_like_bundle(path)) {
+    Bundle bundle;
+    st = Bundle::load_file(path, BundleLoadOptions(), bundle);
+    if (!st.ok()) return fail("render", st.message());
+    decode_bank(bundle, scene);
+  } else {
+    st = io::read_scene_file(path, scene);
+    if (!st.ok()) return fail("render", st.message());
+  }
   const auto t1 = std::chrono::steady_clock::now();
 
   const Camera cam = orbit_view(robust_bounds(scene), scene.axes, static_cast<int>(view), static_cast<int>(width),

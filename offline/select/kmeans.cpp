@@ -44,18 +44,35 @@ std::vector<double> transpose(const std::vector<float>& centroids, uint32_t k, u
   return t;
 }
 
-// Nearest of k centroids (transposed) to row x, lowest index on ties; its squared
-// distance in `best_dist`. `acc` is k doubles of scratch.
-uint32_t nearest(const float* x, const double* ct, uint32_t k, uint32_t dim, double* acc, double& best_dist) {
+// Squared distances of row x to k points given transposed (dim x k) in acc[k].
+// D > 0 fixes dim at compile time (unrolled); the arithmetic, and so every bit of
+// the result, is the same for both instantiations.
+template <uint32_t D>
+void distances_dim(const float* x, const double* pts_t, uint32_t k, uint32_t dim, double* acc) {
+  if (D > 0) dim = D;
   std::fill(acc, acc + k, 0.0);
   for (uint32_t d = 0; d < dim; ++d) {
     const double xd = x[d];
-    const double* row = ct + static_cast<size_t>(d) * k;
+    const double* row = pts_t + static_cast<size_t>(d) * k;
     for (uint32_t c = 0; c < k; ++c) {
       const double diff = xd - row[c];
       acc[c] += diff * diff;
     }
   }
+}
+
+void distances(const float* x, const double* pts_t, uint32_t k, uint32_t dim, double* acc) {
+  if (dim == 8) {
+    distances_dim<8>(x, pts_t, k, dim, acc);  // the feature width the baker uses
+  } else {
+    distances_dim<0>(x, pts_t, k, dim, acc);
+  }
+}
+
+// Nearest of k centroids (transposed) to row x, lowest index on ties; its squared
+// distance in `best_dist`. `acc` is k doubles of scratch.
+uint32_t nearest(const float* x, const double* ct, uint32_t k, uint32_t dim, double* acc, double& best_dist) {
+  distances(x, ct, k, dim, acc);
   uint32_t best = 0;
   for (uint32_t c = 1; c < k; ++c)
     if (acc[c] < acc[best]) best = c;
@@ -205,18 +222,24 @@ void add_seed(const std::vector<float>& data, uint32_t dim, size_t pick, const B
 // (sum over rows of min(d2, distance to it)); lowest candidate on ties.
 size_t best_candidate(const std::vector<float>& data, uint32_t dim, const std::vector<size_t>& candidates,
                       const Blocks& blocks, const SeedState& st, const Parallel& par) {
-  const size_t m = candidates.size();
-  std::vector<double> part(blocks.count * m, 0.0);
+  const uint32_t m = static_cast<uint32_t>(candidates.size());
+  std::vector<float> rows;
+  for (size_t c : candidates) rows.insert(rows.end(), &data[c * dim], &data[c * dim] + dim);
+  const std::vector<double> rows_t = transpose(rows, m, dim);
+  std::vector<double> part(static_cast<size_t>(blocks.count) * m, 0.0);
   par.for_each(blocks.count, [&](uint32_t b) {
-    for (size_t i = blocks.begin(b); i < blocks.end(b); ++i)
-      for (size_t j = 0; j < m; ++j)
-        part[b * m + j] += std::min(st.d2[i], squared_distance(&data[i * dim], &data[candidates[j] * dim], dim));
+    std::vector<double> acc(m);
+    double* p = &part[static_cast<size_t>(b) * m];
+    for (size_t i = blocks.begin(b); i < blocks.end(b); ++i) {
+      distances(&data[i * dim], rows_t.data(), m, dim, acc.data());
+      for (uint32_t j = 0; j < m; ++j) p[j] += std::min(st.d2[i], acc[j]);
+    }
   });
   std::vector<double> potential(m, 0.0);
   for (uint32_t b = 0; b < blocks.count; ++b)
-    for (size_t j = 0; j < m; ++j) potential[j] += part[b * m + j];
-  size_t best = 0;
-  for (size_t j = 1; j < m; ++j)
+    for (uint32_t j = 0; j < m; ++j) potential[j] += part[static_cast<size_t>(b) * m + j];
+  uint32_t best = 0;
+  for (uint32_t j = 1; j < m; ++j)
     if (potential[j] < potential[best]) best = j;
   return candidates[best];
 }

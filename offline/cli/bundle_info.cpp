@@ -1,0 +1,47 @@
+#include "cli/bundle_info.h"
+
+#include <cstdio>
+#include <cstring>
+
+#include "bundle_generated.h"
+
+namespace exg::cli {
+
+bool looks_like_bundle(const std::string& path) {
+  FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return false;
+  char magic[4] = {0, 0, 0, 0};
+  const size_t got = std::fread(magic, 1, 4, f);
+  std::fclose(f);
+  return got == 4 && std::memcmp(magic, bundle::kMagic, 4) == 0;
+}
+
+void print_bundle_info(const std::string& path, const Bundle& b) {
+  const schema::Metadata& m = b.metadata();
+  auto str = [](const flatbuffers::String* s) { return s ? s->str() : std::string(); };
+  std::printf("file: %s\n", path.c_str());
+  std::printf("format: excellgen bundle v%u\n", b.format_version());
+  std::printf("bytes: %zu\n", b.size());
+  std::printf("source: %s\n", str(m.source_name()).c_str());
+  std::printf("trained: %s\n", b.trained() ? "yes" : "no");
+  std::printf("resolutions: finest %u, fine %u, coarse %u\n", m.finest_resolution(), m.fine_resolution(),
+              m.coarse_resolution());
+  for (const schema::VoxelLevel* l : *b.voxels().levels())
+    std::printf("voxels_%u: %u\n", l->resolution(), l->keys()->size());
+  std::printf("splats: %u\n", b.bank().count());
+  std::printf("sh_degree: %u\n", b.bank().sh_degree());
+  std::printf("bytes_per_splat: %.2f\n", static_cast<double>(b.size()) / static_cast<double>(std::max(1u, b.bank().count())));
+  std::printf("region: centre [%.6g, %.6g, %.6g], size %.6g, yaw %.6g deg, up [%.3g, %.3g, %.3g]\n",
+              m.region_center()->Get(0), m.region_center()->Get(1), m.region_center()->Get(2), m.region_size(),
+              m.region_yaw_degrees(), m.source_up()->Get(0), m.source_up()->Get(1), m.source_up()->Get(2));
+  std::printf("semantic_features: %s\n", str(m.semantic_source()).c_str());
+  std::printf("selection: %u clusters, kept", m.kmeans_clusters());
+  if (m.kept_clusters())
+    for (uint32_t c : *m.kept_clusters()) std::printf(" %u", c);
+  std::printf("; %llu of %llu Gaussians selected\n", static_cast<unsigned long long>(m.selected_gaussians()),
+              static_cast<unsigned long long>(m.source_gaussians()));
+  const std::string credit = str(m.credit());
+  if (!credit.empty()) std::printf("credit: %s\n", credit.substr(0, credit.find('\n')).c_str());
+}
+
+}  // namespace exg::cli
