@@ -2,10 +2,12 @@
 # stages, flatbuffers and Vulkan headers): no Eigen, tinygltf, GLFW or glslang.
 file(GLOB EXG_RUNTIME_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/gca/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/scene/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/bundle/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/assemble/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/assemble/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/grid/*.cpp)
 
 # The bundle schema (sdk/schema) compiled by flatc into a header both the baker
 # (writer) and the runtime loader (reader, verifier) include.

@@ -28,9 +28,6 @@ Status check_options(const BakeOptions& o) {
                       std::to_string(o.coarse_resolution) + ")");
   if (!(o.opacity_threshold >= 0 && o.opacity_threshold < 1))
     return Status(StatusCode::invalid_argument, "opacity threshold must be in [0, 1)");
-  if (o.iterations > 0)
-    return Status(StatusCode::unsupported,
-                  "GCA training is not part of this build yet; bake with --iterations 0 for an untrained bundle");
   for (const auto* list : {&o.keep_clusters, &o.drop_clusters})
     for (uint32_t c : *list)
       if (c >= o.kmeans.clusters)

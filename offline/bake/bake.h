@@ -23,7 +23,6 @@ struct BakeOptions {
   KMeansOptions kmeans;
   std::vector<uint32_t> keep_clusters;  // empty: all not dropped
   std::vector<uint32_t> drop_clusters;
-  uint32_t iterations = 0;              // GCA training iterations (0: untrained bundle)
   std::string source_name;
   std::string credit;
   std::string licence;

@@ -2,7 +2,12 @@
 #include <cstdio>
 #include <vector>
 
+#include <atomic>
+#include <csignal>
+
 #include "bake/bake.h"
+#include "bake/bake_train.h"
+#include "image/plot.h"
 #include "bake/bank_quality.h"
 #include "bundle/bank_decode.h"
 #include "cli/args.h"
@@ -23,6 +28,48 @@ Status read_text_option(const Args& args, const std::string& text_opt, const std
   return Status();
 }
 
+std::atomic<bool> g_stop{false};
+extern "C" void on_interrupt(int) { g_stop.store(true); }
+
+struct TrainChoice {
+  gca::TrainOptions options;
+  gca::UNetConfig network;
+  bool train = true;
+};
+
+Status parse_train_options(const Args& args, const std::string& out, TrainChoice& t) {
+  EXG_RETURN_IF_ERROR(training_preset(args.get("preset", "default"), t.options));
+  long iterations, batch, seed, width, levels, blocks;
+  EXG_RETURN_IF_ERROR(args.get_int("iterations", 0, 10000000, static_cast<long>(t.options.iterations), iterations));
+  EXG_RETURN_IF_ERROR(args.get_int("batch", 1, 256, static_cast<long>(t.options.batch), batch));
+  EXG_RETURN_IF_ERROR(args.get_int("train-seed", 0, 2147483647L, 1, seed));
+  EXG_RETURN_IF_ERROR(args.get_int("width", 1, 256, 16, width));
+  EXG_RETURN_IF_ERROR(args.get_int("levels", 1, 4, 2, levels));
+  EXG_RETURN_IF_ERROR(args.get_int("blocks", 0, 8, 1, blocks));
+  std::vector<float> lr;
+  EXG_RETURN_IF_ERROR(args.get_floats("lr", 1, lr));
+  if (!lr.empty()) t.options.learning_rate = lr[0];
+  t.options.iterations = static_cast<uint32_t>(iterations);
+  t.options.batch = static_cast<uint32_t>(batch);
+  t.options.buffer = std::max(t.options.buffer, t.options.batch);
+  t.options.seed = static_cast<uint64_t>(seed);
+  t.options.checkpoint_path = args.get("checkpoint", out + ".ckpt");
+  t.options.resume = args.has("resume");
+  t.options.loss_log_path = args.get("loss-log", out + ".loss.csv");
+  t.network.width = static_cast<uint32_t>(width);
+  t.network.levels = static_cast<uint32_t>(levels);
+  t.network.blocks = static_cast<uint32_t>(blocks);
+  t.train = iterations > 0;
+  return t.network.validate();
+}
+
+std::string clock_text(double seconds) {
+  const long s = static_cast<long>(seconds + 0.5);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%ldm%02lds", s / 60, s % 60);
+  return buf;
+}
+
 Status parse_bake_options(const Args& args, BakeOptions& o, long& threads) {
   std::vector<float> v;
   EXG_RETURN_IF_ERROR(args.get_floats("center", 3, v));
@@ -35,14 +82,13 @@ Status parse_bake_options(const Args& args, BakeOptions& o, long& threads) {
   if (!v.empty()) o.region.yaw_degrees = v[0];
   EXG_RETURN_IF_ERROR(args.get_floats("opacity-threshold", 1, v));
   if (!v.empty()) o.opacity_threshold = v[0];
-  long finest, fine, coarse, clusters, kiters, seed, iterations;
+  long finest, fine, coarse, clusters, kiters, seed;
   EXG_RETURN_IF_ERROR(args.get_int("finest", 1, 1024, 128, finest));
   EXG_RETURN_IF_ERROR(args.get_int("fine", 1, 1024, 64, fine));
   EXG_RETURN_IF_ERROR(args.get_int("coarse", 1, 1024, 16, coarse));
   EXG_RETURN_IF_ERROR(args.get_int("clusters", 1, 64, 10, clusters));
   EXG_RETURN_IF_ERROR(args.get_int("kmeans-iterations", 0, 1000, 10, kiters));
   EXG_RETURN_IF_ERROR(args.get_int("seed", 0, 2147483647L, 1, seed));
-  EXG_RETURN_IF_ERROR(args.get_int("iterations", 0, 10000000, 0, iterations));
   EXG_RETURN_IF_ERROR(args.get_int("threads", 0, 256, 0, threads));
   o.finest_resolution = static_cast<uint32_t>(finest);
   o.fine_resolution = static_cast<uint32_t>(fine);
@@ -50,7 +96,6 @@ Status parse_bake_options(const Args& args, BakeOptions& o, long& threads) {
   o.kmeans.clusters = static_cast<uint32_t>(clusters);
   o.kmeans.iterations = static_cast<uint32_t>(kiters);
   o.kmeans.seed = static_cast<uint64_t>(seed);
-  o.iterations = static_cast<uint32_t>(iterations);
   EXG_RETURN_IF_ERROR(args.get_uint_list("keep-clusters", o.kmeans.clusters, o.keep_clusters));
   EXG_RETURN_IF_ERROR(args.get_uint_list("drop-clusters", o.kmeans.clusters, o.drop_clusters));
   EXG_RETURN_IF_ERROR(read_text_option(args, "credit", "credit-file", o.credit));
@@ -65,14 +110,18 @@ int cmd_bake(int argc, char** argv) {
   Status st = args.parse(argc, argv,
                          {"out", "center", "size", "yaw", "up", "finest", "fine", "coarse", "opacity-threshold",
                           "clusters", "kmeans-iterations", "seed", "keep-clusters", "drop-clusters", "iterations",
-                          "threads", "credit", "credit-file", "licence", "licence-file"},
-                         {"quality"});
+                          "threads", "credit", "credit-file", "licence", "licence-file", "preset", "batch", "lr",
+                          "train-seed", "width", "levels", "blocks", "checkpoint", "loss-log", "loss-plot"},
+                         {"quality", "resume"});
   if (!st.ok()) return fail("bake", st.message());
   if (args.positional().size() != 1) return fail("bake", "expected one EXEMPLAR argument");
   if (!args.has("out")) return fail("bake", "missing --out NAME.exgb");
   BakeOptions options;
   long threads = 0;
   st = parse_bake_options(args, options, threads);
+  if (!st.ok()) return fail("bake", st.message());
+  TrainChoice training;
+  st = parse_train_options(args, args.get("out"), training);
   if (!st.ok()) return fail("bake", st.message());
   const std::string& path = args.positional()[0];
   const size_t slash = path.find_last_of('/');
@@ -96,8 +145,45 @@ int cmd_bake(int argc, char** argv) {
   for (size_t c = 0; c < r.cluster_sizes.size(); ++c)
     std::printf("  cluster %zu: %llu Gaussians\n", c, static_cast<unsigned long long>(r.cluster_sizes[c]));
 
-  const std::vector<uint8_t> bytes = serialize_bundle(result.contents);
   const std::string out = args.get("out");
+  if (training.train) {
+    const gca::TrainOptions& to = training.options;
+    st = gca::check_trainable(fine_voxels_of(result.contents), to);
+    if (!st.ok()) return fail("bake", path + ": " + st.message());
+    gca::Weights weights = gca::declare_weights(training.network);
+    gca::initialize_weights(weights, to.seed);
+    std::printf("training: %s, %zu parameters, %u iterations, batch %u, lr %g (Ctrl-C writes %s; --resume continues)\n",
+                training.network.describe().c_str(), weights.parameter_count(), to.iterations, to.batch,
+                static_cast<double>(to.learning_rate), to.checkpoint_path.c_str());
+    std::fflush(stdout);
+    gca::TrainOptions run = to;
+    run.stop = &g_stop;
+    std::signal(SIGINT, on_interrupt);
+    auto last = std::chrono::steady_clock::now();
+    gca::TrainReport report;
+    st = train_into_bundle(result.contents, weights, run, pool.parallel(), report, [&](const gca::TrainProgress& p) {
+      const auto now = std::chrono::steady_clock::now();
+      if (p.iteration != p.iterations && p.iteration > 1 && now - last < std::chrono::seconds(2)) return;
+      last = now;
+      std::printf("iteration %u/%u  kl %.4f  feature %.4f  grad %.3f  %.2f it/s  %s left\n", p.iteration, p.iterations,
+                  p.kl, p.feature, p.grad_norm, p.iterations_per_second, clock_text(p.seconds_left).c_str());
+      std::fflush(stdout);
+    });
+    std::signal(SIGINT, SIG_DFL);
+    const std::string plot = args.get("loss-plot", out + ".loss.png");
+    if (!report.kl.empty()) {
+      std::vector<float> total(report.kl.size());
+      for (size_t i = 0; i < total.size(); ++i) total[i] = report.kl[i] + report.feature[i];
+      const uint32_t window = static_cast<uint32_t>(std::max<size_t>(1, total.size() / 50));
+      (void)write_line_plot(plot, {{total, {20, 20, 20}, window}, {report.kl, {200, 60, 40}, window},
+                                   {report.feature, {40, 90, 200}, window}}, 800, 400);
+    }
+    if (!st.ok()) return fail("bake", st.message());
+    std::printf("trained: %u iterations in %s (loss %.4f -> %.4f); loss log %s, curve %s\n", report.iterations_done,
+                clock_text(report.seconds).c_str(), report.first_loss, report.last_loss, to.loss_log_path.c_str(),
+                plot.c_str());
+  }
+  const std::vector<uint8_t> bytes = serialize_bundle(result.contents);
   st = write_file_atomic(out, bytes.data(), bytes.size());
   if (!st.ok()) return fail("bake", st.message());
   const double total = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -122,7 +208,7 @@ int cmd_bake(int argc, char** argv) {
   std::printf("bundle_bytes: %zu\n", bytes.size());
   std::printf("bank_gaussians: %zu\n", r.bank_gaussians);
   std::printf("bytes_per_splat: %.2f\n", static_cast<double>(bytes.size()) / static_cast<double>(std::max<size_t>(1, r.bank_gaussians)));
-  std::printf("trained: no (iterations 0)\n");
+  if (!training.train) std::printf("trained: no (iterations 0: generation from this bundle is refused)\n");
   std::printf("bake_ms: %.1f (features %.1f, kmeans %.1f, voxelize %.1f, bank %.1f; total with load and write %.1f)\n",
               r.total_ms, r.features_ms, r.kmeans_ms, r.voxelize_ms, r.bank_ms, total);
   std::printf("wrote: %s\n", out.c_str());

@@ -68,8 +68,8 @@ int cmd_convert(int argc, char** argv) {
   st = write_scene(scene, out, format, static_cast<int>(spz_version));
   if (!st.ok()) return fail("convert", st.message());
 
-  std::printf("read: %s (%s, %zu splats, sh_degree %d)\n", args.positional()[0].c_str(), io::scene_format_name(in_format),
-              scene.size(), scene.sh_degree);
+  std::printf("read: %s (%s, %zu splats, sh_degree %d)\n", args.positional()[0].c_str(),
+              io::scene_format_name(in_format), scene.size(), scene.sh_degree);
   if (format != OutFormat::ply && scene.feature_count() > 0)
     std::printf("dropped: %zu feature channels (%s has no place for them)\n", scene.feature_count(),
                 out_format_name(format));

@@ -1,6 +1,8 @@
 // `excellgen select`: k-means over the per-Gaussian 8-d features, a preview PNG
 // coloured by cluster (and optionally a contact sheet of every cluster alone), and
-// one summary line per cluster, so a user can decide which clusters to keep.
+// one summary line per cluster, so a user can decide which clusters to keep. The
+// clustering is cluster_gaussians(), the baker's, so with the same --clusters,
+// --iterations, --seed and --opacity-threshold the numbers match `bake`'s.
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -27,11 +29,12 @@ struct SelectOptions {
   std::string preview, sheet;
 };
 
+// Ranges as `bake` accepts them (its --kmeans-iterations is --iterations here).
 Status parse_options(const Args& args, SelectOptions& o) {
   long clusters, iterations, seed;
   for (const Status& s :
-       {args.get_int("clusters", 1, 1024, 10, clusters), args.get_int("iterations", 0, 10000, 10, iterations),
-        args.get_int("seed", 0, 0x7fffffffffffffffL, 1, seed), args.get_int("threads", 0, 256, 0, o.threads),
+       {args.get_int("clusters", 1, 64, 10, clusters), args.get_int("iterations", 0, 1000, 10, iterations),
+        args.get_int("seed", 0, 2147483647L, 1, seed), args.get_int("threads", 0, 256, 0, o.threads),
         args.get_int("width", 1, 16384, 1280, o.width), args.get_int("height", 1, 16384, 720, o.height),
         args.get_int("view", 0, kOrbitViewCount - 1, 0, o.view)})
     EXG_RETURN_IF_ERROR(s);
@@ -48,36 +51,38 @@ Status parse_options(const Args& args, SelectOptions& o) {
   return Status();
 }
 
-// One line per cluster: size, share, palette colour and the mean displayed DC
-// colour (0.5 + C0 * f_dc, clamped to [0, 1] as a PNG shows it) of its Gaussians.
-void print_clusters(const GaussianScene& scene, const KMeansResult& km) {
-  const uint32_t k = km.clusters;
+// One line per cluster: size (over all Gaussians), share, palette colour and the
+// mean displayed DC colour (0.5 + C0 * f_dc, clamped to [0, 1] as a PNG shows it).
+void print_clusters(const GaussianScene& scene, const std::vector<uint32_t>& cluster_of, uint32_t k) {
   const size_t stride = 3 * static_cast<size_t>(scene.sh_coeffs());
   std::vector<double> rgb(3 * static_cast<size_t>(k), 0.0);
-  for (size_t i = 0; i < scene.size(); ++i)
+  std::vector<uint64_t> sizes(k, 0);
+  for (size_t i = 0; i < scene.size(); ++i) {
+    ++sizes[cluster_of[i]];
     for (size_t c = 0; c < 3; ++c) {
       const double v = 0.5 + static_cast<double>(kShC0) * static_cast<double>(scene.sh[i * stride + c]);
-      rgb[3 * km.assignment[i] + c] += v < 0 ? 0 : (v > 1 ? 1 : v);
+      rgb[3 * cluster_of[i] + c] += v < 0 ? 0 : (v > 1 ? 1 : v);
     }
+  }
   std::printf("clusters: %u\n", k);
   for (uint32_t c = 0; c < k; ++c) {
-    const double n = static_cast<double>(km.sizes[c]);
+    const double n = static_cast<double>(sizes[c]);
     const double share = scene.size() ? 100.0 * n / static_cast<double>(scene.size()) : 0.0;
     const double div = n > 0 ? n : 1.0;
     const uint8_t* col = cluster_colour(c);
     std::printf("cluster %u: gaussians %llu (%.1f%%), colour #%02X%02X%02X, mean_rgb %.3f,%.3f,%.3f\n", c,
-                static_cast<unsigned long long>(km.sizes[c]), share, col[0], col[1], col[2], rgb[3 * c] / div,
+                static_cast<unsigned long long>(sizes[c]), share, col[0], col[1], col[2], rgb[3 * c] / div,
                 rgb[3 * c + 1] / div, rgb[3 * c + 2] / div);
   }
 }
 
 // The contact sheet, with tiles half the preview's size.
-Status write_sheet(const GaussianScene& scene, const KMeansResult& km, const SelectOptions& o, const Parallel& par) {
+Status write_sheet(const GaussianScene& scene, const std::vector<uint32_t>& cluster_of, uint32_t k,
+                   const SelectOptions& o, const Parallel& par) {
   ClusterSheet sheet;
   const int tw = static_cast<int>(o.width > 1 ? o.width / 2 : 1);
   const int th = static_cast<int>(o.height > 1 ? o.height / 2 : 1);
-  EXG_RETURN_IF_ERROR(
-      render_cluster_sheet(scene, km.assignment, km.clusters, static_cast<int>(o.view), tw, th, par, sheet));
+  EXG_RETURN_IF_ERROR(render_cluster_sheet(scene, cluster_of, k, static_cast<int>(o.view), tw, th, par, sheet));
   return write_png(o.sheet, sheet.width, sheet.height, 3, sheet.rgb.data());
 }
 
@@ -85,10 +90,10 @@ Status write_sheet(const GaussianScene& scene, const KMeansResult& km, const Sel
 
 int cmd_select(int argc, char** argv) {
   Args args;
-  Status st = args.parse(argc, argv,
-                         {"preview", "clusters", "iterations", "seed", "threads", "width", "height", "view", "sheet",
-                          "opacity-threshold"},
-                         {});
+  Status st = args.parse(
+      argc, argv,
+      {"preview", "clusters", "iterations", "seed", "threads", "width", "height", "view", "sheet", "opacity-threshold"},
+      {});
   if (!st.ok()) return fail("select", st.message());
   if (args.positional().size() != 1) return fail("select", "expected one EXEMPLAR argument");
   if (!args.has("preview")) return fail("select", "missing --preview OUT.png");
@@ -107,23 +112,24 @@ int cmd_select(int argc, char** argv) {
   if (!st.ok()) return fail("select", st.message());
   const auto t1 = std::chrono::steady_clock::now();
   KMeansResult km;
-  st = kmeans(features, static_cast<uint32_t>(kFeatureDim), o.kmeans, par, km);
+  std::vector<uint32_t> cluster_of;
+  st = cluster_gaussians(scene, features, o.opacity_threshold, o.kmeans, par, km, cluster_of);
   if (!st.ok()) return fail("select", args.positional()[0] + ": " + st.message());
   const auto t2 = std::chrono::steady_clock::now();
 
   std::vector<uint8_t> rgb;
-  st = render_cluster_preview(scene, km.assignment, km.clusters, static_cast<int>(o.view), static_cast<int>(o.width),
+  st = render_cluster_preview(scene, cluster_of, km.clusters, static_cast<int>(o.view), static_cast<int>(o.width),
                               static_cast<int>(o.height), par, rgb);
   if (st.ok()) st = write_png(o.preview, static_cast<int>(o.width), static_cast<int>(o.height), 3, rgb.data());
-  if (st.ok() && !o.sheet.empty()) st = write_sheet(scene, km, o, par);
+  if (st.ok() && !o.sheet.empty()) st = write_sheet(scene, cluster_of, km.clusters, o, par);
   if (!st.ok()) return fail("select", st.message());
 
   auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
   std::printf("splats: %zu\n", scene.size());
   std::printf("features_ms: %.1f (load + features, %d threads)\n", ms(t0, t1), pool.threads());
-  std::printf("kmeans_ms: %.1f (%u iterations run, seed %llu, inertia %.6g)\n", ms(t1, t2), km.iterations_run,
-              static_cast<unsigned long long>(o.kmeans.seed), km.inertia);
-  print_clusters(scene, km);
+  std::printf("kmeans_ms: %.1f (fit on %zu opaque Gaussians, %u iterations run, seed %llu, inertia %.6g)\n", ms(t1, t2),
+              km.assignment.size(), km.iterations_run, static_cast<unsigned long long>(o.kmeans.seed), km.inertia);
+  print_clusters(scene, cluster_of, km.clusters);
   std::printf("wrote: %s\n", o.preview.c_str());
   if (!o.sheet.empty()) std::printf("wrote: %s\n", o.sheet.c_str());
   return 0;

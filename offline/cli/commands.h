@@ -10,6 +10,7 @@ int cmd_info(int argc, char** argv);
 int cmd_render(int argc, char** argv);
 int cmd_convert(int argc, char** argv);
 int cmd_bake(int argc, char** argv);
+int cmd_eval(int argc, char** argv);
 int cmd_select(int argc, char** argv);
 
 // Prints "excellgen <command>: <message>" to stderr and returns 1.

@@ -22,8 +22,12 @@ static void usage(FILE* to) {
                "  bake EXEMPLAR --out NAME.exgb [--center x,y,z --size S --yaw DEG --up x,y,z]\n"
                "       [--finest 128 --fine 64 --coarse 16] [--opacity-threshold 0.1]\n"
                "       [--clusters 10 --kmeans-iterations 10 --seed 1] [--keep-clusters a,b | --drop-clusters a,b]\n"
-               "       [--iterations 0] [--threads T] [--credit TEXT | --credit-file F] [--licence TEXT | --licence-file F]\n"
+               "       [--preset default|paper|tiny] [--iterations N (0: untrained)] [--batch B] [--lr X] [--train-seed S]\n"
+               "       [--width 16 --levels 2 --blocks 1] [--checkpoint F] [--resume] [--loss-log F] [--loss-plot F]\n"
+               "       [--threads T] [--credit TEXT | --credit-file F] [--licence TEXT | --licence-file F] [--quality]\n"
                "                                 bake an exemplar into a versioned bundle\n"
+               "  eval BUNDLE --volume exemplar|box:x0,y0,z0,x1,y1,z1|mesh:FILE.glb [--seeds 1,2] [--threads T]\n"
+               "       [--steps 7 --mode-steps 1]   generate and print coverage, spill, IoU, feature distances\n"
                "  convert IN --out OUT [--spz-version 3|4]\n"
                "                                 rewrite a scene as .ply, .spz or .compressed.ply (by OUT's extension)\n"
                "  info FILE                      summary of a Gaussian scene (.ply, .splat, .spz)\n"
@@ -45,6 +49,7 @@ int main(int argc, char** argv) {
   if (cmd == "render") return exg::cli::cmd_render(argc - 2, argv + 2);
   if (cmd == "convert") return exg::cli::cmd_convert(argc - 2, argv + 2);
   if (cmd == "bake") return exg::cli::cmd_bake(argc - 2, argv + 2);
+  if (cmd == "eval") return exg::cli::cmd_eval(argc - 2, argv + 2);
   if (cmd == "select") return exg::cli::cmd_select(argc - 2, argv + 2);
   std::fprintf(stderr, "excellgen: error: unknown command '%s'\n", cmd.c_str());
   usage(stderr);

@@ -151,7 +151,8 @@ std::string header_text(size_t n, size_t chunks, int sh_degree) {
     h += std::string("property uint ") + p + "\n";
   if (sh_degree > 0) {
     h += "element sh " + std::to_string(n) + "\n";
-    for (int k = 0; k < 3 * (sh_coeff_count(sh_degree) - 1); ++k) h += "property uchar f_rest_" + std::to_string(k) + "\n";
+    for (int k = 0; k < 3 * (sh_coeff_count(sh_degree) - 1); ++k)
+      h += "property uchar f_rest_" + std::to_string(k) + "\n";
   }
   return h + "end_header\n";
 }

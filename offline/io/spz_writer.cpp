@@ -32,7 +32,7 @@ constexpr uint32_t kSpzMagic = 0x5053474eu;  // "NGSP" little endian
 constexpr int kMaxFractionalBits = 23;       // keeps the 24-bit value's sign bit
 constexpr double kMaxFixed = 8388607.0;      // 2^23 - 1
 constexpr float kColorScale = 0.15f;
-constexpr int kZstdLevel = 12;  // ~2x slower than the default 3, a few % smaller; decode speed is the same
+constexpr int kZstdLevel = 12;  // plant: 2% smaller than level 3 for 3x the encode time; decode speed unchanged
 
 // Sign of each SH coefficient (k = 1..15, DC excluded) under F; spz_reader.cpp derives it.
 constexpr float kFlipShSign[15] = {-1, -1, 1, -1, 1, 1, -1, 1, -1, 1, -1, -1, 1, -1, 1};
@@ -63,7 +63,8 @@ Status check_inputs(const GaussianScene& scene, const SpzWriteOptions& o) {
     return bad_argument("fractional_bits " + std::to_string(o.fractional_bits) + " outside 0..23");
   const std::string bad = scene.check_consistent();
   if (!bad.empty()) return bad_argument("inconsistent scene: " + bad);
-  if (scene.size() > UINT32_MAX) return bad_argument(std::to_string(scene.size()) + " Gaussians do not fit a u32 count");
+  if (scene.size() > UINT32_MAX)
+    return bad_argument(std::to_string(scene.size()) + " Gaussians do not fit a u32 count");
   return Status();
 }
 
@@ -175,12 +176,14 @@ Bytes header_start(const GaussianScene& s, const SpzWriteOptions& o, uint8_t las
   return h;
 }
 
-// One gzip member; zlib counts input in 32-bit units, so big buffers go in slices.
+// One gzip member at zlib's default level, as the spz library writes (level 9 saves
+// 0.01% on the plant for 25% more time). zlib counts input in 32-bit units, so big
+// buffers go in slices.
 Status gzip(const Bytes& raw, Bytes& out) {
   z_stream zs{};
-  if (deflateInit2(&zs, Z_BEST_COMPRESSION, Z_DEFLATED, 16 + MAX_WBITS, 9, Z_DEFAULT_STRATEGY) != Z_OK)
+  if (deflateInit2(&zs, Z_DEFAULT_COMPRESSION, Z_DEFLATED, 16 + MAX_WBITS, 9, Z_DEFAULT_STRATEGY) != Z_OK)
     return Status(StatusCode::out_of_memory, "SPZ writer: could not initialise zlib");
-  out.resize(deflateBound(&zs, static_cast<uLong>(std::min<size_t>(raw.size(), ULONG_MAX))) + 64);
+  out.resize(deflateBound(&zs, static_cast<uLong>(raw.size())) + 64);
   size_t in_pos = 0, out_pos = 0;
   int rc = Z_OK;
   while (rc == Z_OK) {
@@ -196,7 +199,8 @@ Status gzip(const Bytes& raw, Bytes& out) {
     out_pos += out_n - zs.avail_out;
   }
   deflateEnd(&zs);
-  if (rc != Z_STREAM_END) return Status(StatusCode::internal, "SPZ writer: zlib deflate failed (" + std::to_string(rc) + ")");
+  if (rc != Z_STREAM_END)
+    return Status(StatusCode::internal, "SPZ writer: zlib deflate failed (" + std::to_string(rc) + ")");
   out.resize(out_pos);
   return Status();
 }
@@ -210,7 +214,8 @@ Status write_v3(const GaussianScene& s, const SpzWriteOptions& o, const Bytes a[
 Status zstd(const Bytes& raw, Bytes& out) {
   out.resize(ZSTD_compressBound(raw.size()));
   const size_t n = ZSTD_compress(out.data(), out.size(), raw.data(), raw.size(), kZstdLevel);
-  if (ZSTD_isError(n)) return Status(StatusCode::internal, std::string("SPZ writer: zstd failed: ") + ZSTD_getErrorName(n));
+  if (ZSTD_isError(n))
+    return Status(StatusCode::internal, std::string("SPZ writer: zstd failed: ") + ZSTD_getErrorName(n));
   out.resize(n);
   return Status();
 }

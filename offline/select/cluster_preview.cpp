@@ -14,7 +14,7 @@ namespace exg {
 
 namespace {
 
-constexpr int kMaxSide = 32768;          // the rasterizer's limit, also applied to the sheet
+constexpr int kMaxSide = 32768;         // the rasterizer's limit, also applied to the sheet
 constexpr uint32_t kAllClusters = ~0u;  // coloured_scene: keep every Gaussian
 
 Status invalid(const std::string& message) {
@@ -31,8 +31,8 @@ Status validate(const GaussianScene& scene, const std::vector<uint32_t>& assignm
                    " Gaussians");
   for (size_t i = 0; i < assignment.size(); ++i)
     if (assignment[i] >= clusters)
-      return invalid("Gaussian " + std::to_string(i) + ": cluster " + std::to_string(assignment[i]) +
-                     " not below " + std::to_string(clusters));
+      return invalid("Gaussian " + std::to_string(i) + ": cluster " + std::to_string(assignment[i]) + " not below " +
+                     std::to_string(clusters));
   if (view < 0 || view >= kOrbitViewCount)
     return invalid("view " + std::to_string(view) + " outside 0.." + std::to_string(kOrbitViewCount - 1));
   if (width < 1 || height < 1 || width > kMaxSide || height > kMaxSide)
@@ -92,9 +92,9 @@ void draw_bar(ClusterSheet& sheet, int t, uint32_t clusters) {
   const int y0 = sheet.tile_y(t) - kSheetBar;
   for (int y = y0; y < y0 + kSheetBar; ++y)
     for (int x = 0; x < sheet.tile_width; ++x) {
-      const uint32_t c = t > 0 ? static_cast<uint32_t>(t - 1)
-                               : static_cast<uint32_t>(static_cast<uint64_t>(x) * clusters /
-                                                       static_cast<uint64_t>(sheet.tile_width));
+      const uint32_t c =
+          t > 0 ? static_cast<uint32_t>(t - 1)
+                : static_cast<uint32_t>(static_cast<uint64_t>(x) * clusters / static_cast<uint64_t>(sheet.tile_width));
       uint8_t* dst = &sheet.rgb[(static_cast<size_t>(y) * static_cast<size_t>(sheet.width) + (x0 + x)) * 3];
       for (int a = 0; a < 3; ++a) dst[a] = cluster_colour(c)[a];
     }
@@ -121,6 +121,29 @@ Status layout_sheet(uint32_t clusters, int tile_width, int tile_height, ClusterS
 }
 
 }  // namespace
+
+Status cluster_gaussians(const GaussianScene& scene, const std::vector<float>& features8, float opacity_threshold,
+                         const KMeansOptions& options, const Parallel& par, KMeansResult& model,
+                         std::vector<uint32_t>& cluster_of) {
+  if (features8.size() != 8 * scene.size())
+    return make_error(StatusCode::invalid_argument, "selection",
+                      std::to_string(features8.size()) + " feature values for " + std::to_string(scene.size()) +
+                          " Gaussians (8 each)");
+  std::vector<float> fit;
+  for (size_t i = 0; i < scene.size(); ++i)
+    if (sigmoid(scene.opacity_logits[i]) > opacity_threshold)
+      fit.insert(fit.end(), &features8[8 * i], &features8[8 * i + 8]);
+  if (fit.empty())
+    return make_error(StatusCode::invalid_argument, "selection",
+                      "no Gaussian has opacity above " + std::to_string(opacity_threshold));
+  KMeansOptions o = options;
+  o.clusters = static_cast<uint32_t>(std::min<size_t>(o.clusters, fit.size() / 8));
+  KMeansResult m;
+  EXG_RETURN_IF_ERROR(kmeans(fit, 8, o, par, m));
+  cluster_of = kmeans_assign(m, features8, par);
+  model = std::move(m);
+  return Status::ok_status();
+}
 
 Status render_cluster_preview(const GaussianScene& scene, const std::vector<uint32_t>& assignment, uint32_t clusters,
                               int view, int width, int height, const Parallel& par, std::vector<uint8_t>& rgb_out) {

@@ -10,6 +10,7 @@
 #include "core/parallel.h"
 #include "core/status.h"
 #include "scene/gaussian_scene.h"
+#include "select/kmeans.h"
 
 namespace exg {
 
@@ -43,6 +44,17 @@ inline constexpr uint8_t kClusterPalette[kClusterPaletteSize][3] = {
 };
 
 inline const uint8_t* cluster_colour(uint32_t cluster) { return kClusterPalette[cluster % kClusterPaletteSize]; }
+
+// The selection's clustering, the same as the baker's (offline/bake/bake.cpp), so
+// the cluster numbers a preview shows are the ones `bake --keep/--drop` means:
+// k-means over the 8-d features (8 per Gaussian) of the Gaussians with
+// sigmoid(opacity) > opacity_threshold (they define what the exemplar looks like),
+// clusters capped at their count, then every Gaussian assigned to its nearest
+// centroid (`cluster_of`). invalid_argument when no Gaussian is opaque enough or
+// the features do not match the scene.
+Status cluster_gaussians(const GaussianScene& scene, const std::vector<float>& features8, float opacity_threshold,
+                         const KMeansOptions& options, const Parallel& par, KMeansResult& model,
+                         std::vector<uint32_t>& cluster_of);
 
 // Renders `scene` with every Gaussian's colour replaced by its cluster's palette
 // colour (DC only: f_dc = (colour - 0.5) / C0, sh_degree 0; geometry and opacity

@@ -35,52 +35,72 @@ double ordered_sum(const std::vector<double>& per_block) {
   return s;
 }
 
-// Centroids as dim x k doubles, so the distance loop below runs over clusters
-// contiguously: it vectorises without reassociating any sum.
-std::vector<double> transpose(const std::vector<float>& centroids, uint32_t k, uint32_t dim) {
-  std::vector<double> t(static_cast<size_t>(k) * dim);
+// Points (centroids or candidates) as dim x padded doubles, padded = k rounded up
+// to kLanes: the distance kernel then handles kLanes points at a time with the
+// running sums in registers. Every distance is still the sum over d in order of
+// (x_d - p_d)^2, so the bits do not depend on the layout or the unrolling.
+constexpr uint32_t kLanes = 4;
+
+struct PointsT {
+  uint32_t k = 0;
+  uint32_t padded = 0;
+  std::vector<double> t;  // t[d * padded + c]; padding columns are 0
+};
+
+PointsT transpose(const std::vector<float>& points, uint32_t k, uint32_t dim) {
+  PointsT p;
+  p.k = k;
+  p.padded = (k + kLanes - 1) / kLanes * kLanes;
+  p.t.assign(static_cast<size_t>(p.padded) * dim, 0.0);
   for (uint32_t c = 0; c < k; ++c)
-    for (uint32_t d = 0; d < dim; ++d) t[static_cast<size_t>(d) * k + c] = centroids[static_cast<size_t>(c) * dim + d];
-  return t;
+    for (uint32_t d = 0; d < dim; ++d)
+      p.t[static_cast<size_t>(d) * p.padded + c] = points[static_cast<size_t>(c) * dim + d];
+  return p;
 }
 
-// Squared distances of row x to k points given transposed (dim x k) in acc[k].
-// D > 0 fixes dim at compile time (unrolled); the arithmetic, and so every bit of
-// the result, is the same for both instantiations.
+// Squared distances of row x to all points into acc[padded]. D > 0 fixes dim at
+// compile time (fully unrolled); both instantiations do the same arithmetic.
 template <uint32_t D>
-void distances_dim(const float* x, const double* pts_t, uint32_t k, uint32_t dim, double* acc) {
+[[gnu::always_inline]] inline void distances_dim(const float* x, const PointsT& p, uint32_t dim, double* acc) {
   if (D > 0) dim = D;
-  std::fill(acc, acc + k, 0.0);
-  for (uint32_t d = 0; d < dim; ++d) {
-    const double xd = x[d];
-    const double* row = pts_t + static_cast<size_t>(d) * k;
-    for (uint32_t c = 0; c < k; ++c) {
-      const double diff = xd - row[c];
-      acc[c] += diff * diff;
+  const double* t = p.t.data();  // locals: acc may alias what p holds
+  const size_t padded = p.padded;
+  for (size_t c0 = 0; c0 < padded; c0 += kLanes) {
+    double a[kLanes] = {0, 0, 0, 0};
+    for (uint32_t d = 0; d < dim; ++d) {
+      const double xd = x[d];
+      const double* row = t + d * padded + c0;
+      for (uint32_t j = 0; j < kLanes; ++j) {
+        const double diff = xd - row[j];
+        a[j] += diff * diff;
+      }
     }
+    for (uint32_t j = 0; j < kLanes; ++j) acc[c0 + j] = a[j];
   }
 }
 
-void distances(const float* x, const double* pts_t, uint32_t k, uint32_t dim, double* acc) {
+void distances(const float* x, const PointsT& p, uint32_t dim, double* acc) {
   if (dim == 8) {
-    distances_dim<8>(x, pts_t, k, dim, acc);  // the feature width the baker uses
+    distances_dim<8>(x, p, dim, acc);  // the feature width the baker uses
   } else {
-    distances_dim<0>(x, pts_t, k, dim, acc);
+    distances_dim<0>(x, p, dim, acc);
   }
 }
 
-// Nearest of k centroids (transposed) to row x, lowest index on ties; its squared
-// distance in `best_dist`. `acc` is k doubles of scratch.
-uint32_t nearest(const float* x, const double* ct, uint32_t k, uint32_t dim, double* acc, double& best_dist) {
-  distances(x, ct, k, dim, acc);
+// Nearest point to row x, lowest index on ties; its squared distance in
+// `best_dist`. `acc` is p.padded doubles of scratch.
+uint32_t nearest(const float* x, const PointsT& p, uint32_t dim, double* acc, double& best_dist) {
+  distances(x, p, dim, acc);
   uint32_t best = 0;
-  for (uint32_t c = 1; c < k; ++c)
+  for (uint32_t c = 1; c < p.k; ++c)
     if (acc[c] < acc[best]) best = c;
   best_dist = acc[best];
   return best;
 }
 
-double squared_distance(const float* a, const float* b, uint32_t dim) {
+template <uint32_t D>
+[[gnu::always_inline]] inline double squared_distance_dim(const float* a, const float* b, uint32_t dim) {
+  if (D > 0) dim = D;
   double s = 0;
   for (uint32_t d = 0; d < dim; ++d) {
     const double diff = static_cast<double>(a[d]) - static_cast<double>(b[d]);
@@ -89,17 +109,21 @@ double squared_distance(const float* a, const float* b, uint32_t dim) {
   return s;
 }
 
+double squared_distance(const float* a, const float* b, uint32_t dim) {
+  return dim == 8 ? squared_distance_dim<8>(a, b, dim) : squared_distance_dim<0>(a, b, dim);
+}
+
 // Assignment step: nearest centroid and its squared distance for every row.
 void assign_rows(const std::vector<float>& data, uint32_t dim, const std::vector<float>& centroids, uint32_t k,
                  const Parallel& par, std::vector<uint32_t>& assign, std::vector<double>& dist) {
   const Blocks blocks(data.size() / dim);
-  const std::vector<double> ct = transpose(centroids, k, dim);
+  const PointsT ct = transpose(centroids, k, dim);
   assign.resize(blocks.rows);
   dist.resize(blocks.rows);
   par.for_each(blocks.count, [&](uint32_t b) {
-    std::vector<double> acc(k);
+    std::vector<double> acc(ct.padded);
     for (size_t i = blocks.begin(b); i < blocks.end(b); ++i)
-      assign[i] = nearest(&data[i * dim], ct.data(), k, dim, acc.data(), dist[i]);
+      assign[i] = nearest(&data[i * dim], ct, dim, acc.data(), dist[i]);
   });
 }
 
@@ -170,9 +194,7 @@ bool reseed_empty(const std::vector<float>& data, uint32_t dim, uint32_t k, cons
 }
 
 // Row index for a uniform u in [0, 1) over n rows.
-size_t uniform_row(double u, size_t n) {
-  return std::min(n - 1, static_cast<size_t>(u * static_cast<double>(n)));
-}
+size_t uniform_row(double u, size_t n) { return std::min(n - 1, static_cast<size_t>(u * static_cast<double>(n))); }
 
 // Row sampled with probability proportional to d2 (k-means++): the first row whose
 // running sum exceeds u * total, the sum taken in block order.
@@ -225,13 +247,13 @@ size_t best_candidate(const std::vector<float>& data, uint32_t dim, const std::v
   const uint32_t m = static_cast<uint32_t>(candidates.size());
   std::vector<float> rows;
   for (size_t c : candidates) rows.insert(rows.end(), &data[c * dim], &data[c * dim] + dim);
-  const std::vector<double> rows_t = transpose(rows, m, dim);
+  const PointsT rows_t = transpose(rows, m, dim);
   std::vector<double> part(static_cast<size_t>(blocks.count) * m, 0.0);
   par.for_each(blocks.count, [&](uint32_t b) {
-    std::vector<double> acc(m);
+    std::vector<double> acc(rows_t.padded);
     double* p = &part[static_cast<size_t>(b) * m];
     for (size_t i = blocks.begin(b); i < blocks.end(b); ++i) {
-      distances(&data[i * dim], rows_t.data(), m, dim, acc.data());
+      distances(&data[i * dim], rows_t, dim, acc.data());
       for (uint32_t j = 0; j < m; ++j) p[j] += std::min(st.d2[i], acc[j]);
     }
   });
@@ -301,8 +323,7 @@ Status validate(const std::vector<float>& data, uint32_t dim, uint32_t clusters)
     return invalid("data has " + std::to_string(data.size()) + " values, not a multiple of dim " + std::to_string(dim));
   const size_t rows = data.size() / dim;
   if (clusters == 0) return invalid("clusters must be at least 1");
-  if (clusters > rows)
-    return invalid(std::to_string(clusters) + " clusters for " + std::to_string(rows) + " rows");
+  if (clusters > rows) return invalid(std::to_string(clusters) + " clusters for " + std::to_string(rows) + " rows");
   if (rows > std::numeric_limits<uint32_t>::max()) return invalid("more than 2^32-1 rows");
   for (size_t j = 0; j < data.size(); ++j)
     if (!std::isfinite(data[j]))
@@ -311,14 +332,24 @@ Status validate(const std::vector<float>& data, uint32_t dim, uint32_t clusters)
   return Status::ok_status();
 }
 
-}  // namespace
-
-double kmeans_uniform(uint64_t seed, uint64_t index) {
-  const uint64_t bits = mix64(mix64(seed) + (index + 1) * 0x9E3779B97F4A7C15ull);
-  return static_cast<double>(bits >> 11) * 0x1.0p-53;
+// The result for a final assignment: sizes and inertia (block-ordered sum).
+KMeansResult summarise(std::vector<float> centroids, std::vector<uint32_t> assign, const std::vector<double>& dist,
+                       uint32_t k, uint32_t dim, const Parallel& par) {
+  KMeansResult r;
+  r.clusters = k;
+  r.dim = dim;
+  r.sizes.assign(k, 0);
+  for (uint32_t c : assign) ++r.sizes[c];
+  const Blocks blocks(assign.size());
+  std::vector<double> block_inertia(blocks.count, 0.0);
+  par.for_each(blocks.count, [&](uint32_t b) {
+    for (size_t i = blocks.begin(b); i < blocks.end(b); ++i) block_inertia[b] += dist[i];
+  });
+  r.inertia = ordered_sum(block_inertia);
+  r.centroids = std::move(centroids);
+  r.assignment = std::move(assign);
+  return r;
 }
-
-namespace {
 
 // Lloyd iterations from `centroids` (k x dim), then the final assignment.
 KMeansResult lloyd(const std::vector<float>& data, uint32_t dim, std::vector<float> centroids, uint32_t k,
@@ -342,25 +373,17 @@ KMeansResult lloyd(const std::vector<float>& data, uint32_t dim, std::vector<flo
     previous.swap(assign);
   }
   assign_rows(data, dim, centroids, k, par, assign, dist);
-
-  KMeansResult r;
-  r.clusters = k;
-  r.dim = dim;
-  r.centroids = std::move(centroids);
-  r.sizes.assign(k, 0);
-  for (uint32_t c : assign) ++r.sizes[c];
-  const Blocks blocks(assign.size());
-  std::vector<double> block_inertia(blocks.count, 0.0);
-  par.for_each(blocks.count, [&](uint32_t b) {
-    for (size_t i = blocks.begin(b); i < blocks.end(b); ++i) block_inertia[b] += dist[i];
-  });
-  r.inertia = ordered_sum(block_inertia);
-  r.assignment = std::move(assign);
+  KMeansResult r = summarise(std::move(centroids), std::move(assign), dist, k, dim, par);
   r.iterations_run = run;
   return r;
 }
 
 }  // namespace
+
+double kmeans_uniform(uint64_t seed, uint64_t index) {
+  const uint64_t bits = mix64(mix64(seed) + (index + 1) * 0x9E3779B97F4A7C15ull);
+  return static_cast<double>(bits >> 11) * 0x1.0p-53;
+}
 
 Status kmeans(const std::vector<float>& data, uint32_t dim, const KMeansOptions& options, const Parallel& par,
               KMeansResult& out) {
@@ -387,8 +410,8 @@ Status kmeans_refine(const std::vector<float>& data, uint32_t dim, const std::ve
 
 std::vector<uint32_t> kmeans_assign(const KMeansResult& model, const std::vector<float>& data, const Parallel& par) {
   std::vector<uint32_t> assign;
-  if (model.dim == 0 || model.clusters == 0 || model.centroids.size() != static_cast<size_t>(model.clusters) * model.dim)
-    return assign;
+  const size_t expected = static_cast<size_t>(model.clusters) * model.dim;
+  if (model.dim == 0 || model.clusters == 0 || model.centroids.size() != expected) return assign;
   std::vector<double> dist;
   assign_rows(data, model.dim, model.centroids, model.clusters, par, assign, dist);
   return assign;

@@ -14,7 +14,9 @@
 // Empty clusters after an assignment step are re-seeded with the row farthest from
 // its centroid (taken from a cluster with more than one member). When no row has a
 // positive distance (fewer distinct rows than clusters) the cluster stays empty:
-// its centroid then duplicates another one and its size is 0.
+// its centroid then duplicates another one and its size is 0. `assignment` is to
+// the final centroids, so (rarely) a cluster can also end empty there.
+// Distances are accumulated in double, so no finite float input overflows.
 #pragma once
 
 #include <cstdint>
@@ -36,7 +38,7 @@ struct KMeansOptions {
 struct KMeansResult {
   uint32_t clusters = 0;
   uint32_t dim = 0;
-  std::vector<float> centroids;     // clusters x dim, row-major
+  std::vector<float> centroids;      // clusters x dim, row-major
   std::vector<uint32_t> assignment;  // per row: the nearest centroid (lowest index on ties)
   std::vector<uint64_t> sizes;       // rows per cluster under `assignment`
   // Diagnostics: Lloyd updates actually run (stops early once assignments are

@@ -24,7 +24,6 @@
 
 namespace exg {
 
-constexpr int kFeatureDim = 8;
 
 // A linear map x -> basis * (x - mean) to `output_dim` values (PCA, or a
 // standardisation when basis is diagonal).

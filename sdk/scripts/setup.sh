@@ -13,6 +13,7 @@ packages=(
   libstb-dev               # PNG output
   libeigen3-dev            # baker: PCA
   libflatbuffers-dev flatbuffers-compiler  # bundle schema
+  libtinygltf-dev nlohmann-json3-dev       # glTF meshes (eval volumes, sample levels)
   doctest-dev              # tests
 )
 

@@ -1,6 +1,8 @@
 // Foundation benchmark: load time of the shared plant in each format, and the
 // CPU reference render at 1280x720 with 1 and 2 threads. Prints `name: value`
-// lines (median of repeated runs). Not part of the test suite.
+// lines (median of repeated runs). Not part of the test suite. Only .splat and
+// .ply exist as shared files (their times include reading the file); the SPZ and
+// compressed PLY versions are encoded here and decoded from memory.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -33,6 +35,19 @@ double median_ms(int runs, F&& f) {
   return t[t.size() / 2];
 }
 
+// Median decode time of an in-memory file; false if it does not decode.
+bool time_decode(const char* label, const std::vector<uint8_t>& bytes,
+                 Status (*read)(const uint8_t*, size_t, const std::string&, GaussianScene&)) {
+  if (bytes.empty()) return false;
+  GaussianScene s;
+  bool ok = true;
+  const double ms = median_ms(7, [&] { ok = ok && read(bytes.data(), bytes.size(), label, s).ok(); });
+  if (!ok) return false;
+  std::printf("load_ms %s: %.2f (%zu splats, %zu bytes, decoded from memory, no file read)\n", label, ms, s.size(),
+              bytes.size());
+  return true;
+}
+
 }  // namespace
 
 int main() {
@@ -54,6 +69,18 @@ int main() {
   }
   const std::vector<uint8_t> ply = io::encode_ply(scene);
   std::printf("encode_ply_bytes: %zu\n", ply.size());
+  // The plant from plant.ply (the last one loaded) in the two compressed formats.
+  std::vector<uint8_t> spz3, spz4, cply;
+  const double enc3 = median_ms(3, [&] { spz3 = io::encode_spz(scene, io::SpzWriteOptions{3, 12}); });
+  const double enc4 = median_ms(3, [&] { spz4 = io::encode_spz(scene, io::SpzWriteOptions{4, 12}); });
+  const double encc = median_ms(3, [&] { cply = io::encode_compressed_ply(scene); });
+  std::printf("encode_ms spz v3: %.1f, spz v4: %.1f, compressed ply: %.1f\n", enc3, enc4, encc);
+  if (!time_decode("plant.spz (v3, gzip)", spz3, io::read_spz) ||
+      !time_decode("plant.spz (v4, zstd)", spz4, io::read_spz) ||
+      !time_decode("plant.compressed.ply", cply, io::read_ply)) {
+    std::fprintf(stderr, "encode/decode of the plant failed\n");
+    return 1;
+  }
 
   const Camera cam = orbit_view(robust_bounds(scene), scene.axes, 0, 1280, 720);
   for (int threads : {1, 2}) {

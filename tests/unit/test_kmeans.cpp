@@ -250,6 +250,37 @@ TEST_CASE("kmeans: bad arguments are invalid_argument errors") {
   CHECK(code(data, 4, 10) == exg::StatusCode::ok);  // k == rows is fine
 }
 
+TEST_CASE("kmeans: cluster_gaussians fits on the opaque Gaussians and assigns all") {
+  // 40 opaque Gaussians in two feature groups (+-1 on feature 0) and 10
+  // transparent ones far out on feature 1: the fit ignores the latter, so two
+  // clusters split the groups and the outliers join the nearer group.
+  exg::GaussianScene s;
+  s.resize(50);
+  std::vector<float> f(8 * 50, 0.0f);
+  for (size_t i = 0; i < 50; ++i) {
+    s.opacity_logits[i] = i < 40 ? 3.0f : -5.0f;
+    f[8 * i] = i < 40 ? (i % 2 ? 1.0f : -1.0f) + 0.01f * noise(5, i) : 0.9f;
+    f[8 * i + 1] = i < 40 ? 0.0f : 50.0f;
+  }
+  exg::KMeansResult model;
+  std::vector<uint32_t> of;
+  REQUIRE(exg::cluster_gaussians(s, f, 0.1f, exg::KMeansOptions{2, 10, 1}, exg::Parallel{}, model, of).ok());
+  CHECK(model.assignment.size() == 40);
+  REQUIRE(of.size() == 50);
+  CHECK(of == exg::kmeans_assign(model, f, exg::Parallel{}));
+  CHECK(of[0] != of[1]);
+  for (size_t i = 0; i < 40; ++i) CHECK(of[i] == of[i % 2]);
+  for (size_t i = 40; i < 50; ++i) CHECK(of[i] == of[1]);  // feature 0 = 0.9: the +1 group
+  // More clusters than opaque Gaussians: capped; none opaque or wrong sizes: errors.
+  REQUIRE(exg::cluster_gaussians(s, f, 0.1f, exg::KMeansOptions{45, 10, 1}, exg::Parallel{}, model, of).ok());
+  CHECK(model.clusters == 40);
+  CHECK(exg::cluster_gaussians(s, f, 0.999f, exg::KMeansOptions{}, exg::Parallel{}, model, of).code() ==
+        exg::StatusCode::invalid_argument);
+  f.pop_back();
+  CHECK(exg::cluster_gaussians(s, f, 0.1f, exg::KMeansOptions{}, exg::Parallel{}, model, of).code() ==
+        exg::StatusCode::invalid_argument);
+}
+
 TEST_CASE("kmeans: the palette has at least 16 distinct colours") {
   CHECK(exg::kClusterPaletteSize >= 16);
   for (uint32_t a = 0; a < exg::kClusterPaletteSize; ++a) {
@@ -295,10 +326,10 @@ TEST_CASE("kmeans: contact sheet shows each cluster alone") {
   for (size_t i = 0; i < 2; ++i) centre_pixel(s, i, 0, w, h, x[i], y[i]);
   for (size_t i = 0; i < 2; ++i) {
     const uint8_t* want = exg::cluster_colour(static_cast<uint32_t>(i));
-    CHECK(near_colour(at(0, x[i], y[i]), want, 4));          // full preview: both
-    CHECK(near_colour(at(1 + static_cast<int>(i), x[i], y[i]), want, 4));  // its own tile
+    CHECK(near_colour(at(0, x[i], y[i]), want, 4));                          // full preview: both
+    CHECK(near_colour(at(1 + static_cast<int>(i), x[i], y[i]), want, 4));    // its own tile
     CHECK(near_colour(at(2 - static_cast<int>(i), x[i], y[i]), kBlack, 0));  // removed from the other's
-    CHECK(near_colour(at(3, x[i], y[i]), kBlack, 0));        // cluster 2 is empty
+    CHECK(near_colour(at(3, x[i], y[i]), kBlack, 0));                        // cluster 2 is empty
   }
   // Colour bars above the tiles; the gap is grey.
   CHECK(near_colour(at(1, 0, -1), exg::cluster_colour(0), 0));
@@ -353,8 +384,12 @@ TEST_CASE("kmeans: select command on the plant prints every cluster and writes t
   CHECK(r.out.find("colour #E6194B, mean_rgb ") != std::string::npos);
   CHECK(r.out.find("wrote: " + preview + "\n") != std::string::npos);
   CHECK(r.out.find("wrote: " + sheet + "\n") != std::string::npos);
-  const CliResult again = cli("select " + plant + " --preview " + preview + " --clusters 4 --width 64 --height 48 --threads 1");
-  auto cluster_lines = [](const std::string& out) { return out.substr(out.find("clusters: "), out.find("wrote: ") - out.find("clusters: ")); };
+  const CliResult again =
+      cli("select " + plant + " --preview " + preview + " --clusters 4 --width 64 --height 48 --threads 1");
+  auto cluster_lines = [](const std::string& out) {
+    const size_t from = out.find("clusters: ");
+    return from == std::string::npos ? std::string() : out.substr(from, out.find("wrote: ") - from);
+  };
   CHECK(cluster_lines(again.out) == cluster_lines(r.out));  // deterministic across thread counts
   std::remove(preview.c_str());
   std::remove(sheet.c_str());

@@ -74,7 +74,8 @@ GaussianScene make_scene(size_t n, int degree, uint32_t seed, const Ranges& r = 
   for (float& v : s.rotations) v = g.next(-1.0f, 1.0f);
   for (float& v : s.opacity_logits) v = g.next(-5.0f, 5.0f);
   const size_t k = static_cast<size_t>(s.sh_coeffs());
-  for (size_t i = 0; i < s.sh.size(); ++i) s.sh[i] = (i / 3) % k == 0 ? g.next(-r.dc, r.dc) : g.next(-r.sh_rest, r.sh_rest);
+  for (size_t i = 0; i < s.sh.size(); ++i)
+    s.sh[i] = (i / 3) % k == 0 ? g.next(-r.dc, r.dc) : g.next(-r.sh_rest, r.sh_rest);
   return s;
 }
 
@@ -458,7 +459,8 @@ TEST_CASE("writers: compressed PLY round trips at SH degrees 0-3 within each chu
     REQUIRE(out.size() == in.size());
     CHECK(out.sh_degree == degree);
     CHECK(out.axes == AxisConvention::rdf);
-    for (size_t first = 0; first < 600; first += 256) check_cply_chunk(in, out, first, std::min<size_t>(256, 600 - first));
+    for (size_t first = 0; first < 600; first += 256)
+      check_cply_chunk(in, out, first, std::min<size_t>(256, 600 - first));
   }
 }
 
@@ -503,7 +505,9 @@ TEST_CASE("writers: the plant survives SPZ and compressed PLY with a high render
   const Status st = io::read_scene_file(kPlant, plant);
   REQUIRE_MESSAGE(st.ok(), st.message());
   const exg::Image ref = render_view0(plant, plant);
-  // Framed by the original's bounds so both renders use one camera.
+  // Framed by the original's bounds so both renders use one camera. Measured here:
+  // SPZ v3/v4 63.8 dB (foreground 55.1), compressed PLY 70.4 dB (61.7); the bounds
+  // below leave ~5 dB for renderer changes. SPZ loses more: log scales in 1/16 steps.
   for (int version : {3, 4}) {
     CAPTURE(version);
     const GaussianScene spz = decode_spz(encode_spz_ok(plant, version));
@@ -550,10 +554,13 @@ TEST_CASE("writers: excellgen convert writes SPZ, compressed PLY and PLY by exte
   CHECK(r.out.find("splats: 113648\n") != std::string::npos);
   CHECK(r.out.find("format: compressed-ply") != std::string::npos);
 
-  for (const std::string& bad : {"convert " + kPlant + " --out " + tmp_path(".xyz"),
-                                 "convert " + kPlant + " --out " + spz + " --spz-version 5",
-                                 "convert " + kPlant + " --out " + ply + " --spz-version 4",
-                                 "convert " + kPlant, "convert --out " + spz, "convert /nonexistent.splat --out " + spz}) {
+  const std::string bad_runs[] = {"convert " + kPlant + " --out " + tmp_path(".xyz"),
+                                  "convert " + kPlant + " --out " + spz + " --spz-version 5",
+                                  "convert " + kPlant + " --out " + ply + " --spz-version 4",
+                                  "convert " + kPlant,
+                                  "convert --out " + spz,
+                                  "convert /nonexistent.splat --out " + spz};
+  for (const std::string& bad : bad_runs) {
     CAPTURE(bad);
     r = run_cli(bad);
     CHECK(r.exit_code == 1);

@@ -1,0 +1,289 @@
+#include "train/layers_backward.h"
+
+#include <algorithm>
+#include <cstring>
+#include <vector>
+
+namespace exg::gca {
+namespace {
+
+// ------------------------------------------------------------ weight gradient
+
+// dW[k] = sum over valid (o, i = idx[o][k]) of x[i] (outer) dy[o], as a tile
+// T[b][a] = sum_p bc[p][b] * vec[p][a]: the vector operand (contiguous columns a)
+// is whichever of dy / x has a width that is a multiple of 16, the other is
+// broadcast. Each tile element sums its pairs in ascending o: the SIMD width,
+// blocking and thread count do not change results.
+struct DwArgs {
+  const float* vec = nullptr;  // vector operand rows
+  uint32_t vld = 0;            // its row stride (>= apad)
+  const float* bc = nullptr;   // broadcast operand rows
+  uint32_t bld = 0;
+  bool vec_is_out = true;  // vector rows indexed by output o (dy), else by input i (x)
+  uint32_t apad = 0;       // tile row width, a multiple of 16
+  uint32_t b = 0;          // tile rows
+};
+
+using v4f = float __attribute__((vector_size(16)));
+using v8f = float __attribute__((vector_size(32)));
+using v16f = float __attribute__((vector_size(64)));
+
+#define EXG_ALWAYS_INLINE inline __attribute__((always_inline))
+
+template <class V, int NV, int CB>
+EXG_ALWAYS_INLINE void dw_tile(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, uint32_t a0,
+                               uint32_t b0, float* tile) {
+  constexpr uint32_t VW = sizeof(V) / sizeof(float);
+  V acc[CB][NV];
+#pragma GCC unroll 16
+  for (int c = 0; c < CB; ++c)
+#pragma GCC unroll 16
+    for (int v = 0; v < NV; ++v) acc[c][v] = V{};
+  for (uint32_t p = 0; p < np; ++p) {
+    const uint32_t vr = a.vec_is_out ? po[p] : pi[p];
+    const uint32_t br = a.vec_is_out ? pi[p] : po[p];
+    const float* vrow = a.vec + size_t{vr} * a.vld + a0;
+    const float* brow = a.bc + size_t{br} * a.bld + b0;
+    V vv[NV];
+#pragma GCC unroll 16
+    for (int v = 0; v < NV; ++v) std::memcpy(&vv[v], vrow + v * VW, sizeof(V));
+#pragma GCC unroll 16
+    for (int c = 0; c < CB; ++c) {
+      const float s = brow[c];
+#pragma GCC unroll 16
+      for (int v = 0; v < NV; ++v) acc[c][v] += s * vv[v];
+    }
+  }
+#pragma GCC unroll 16
+  for (int c = 0; c < CB; ++c) std::memcpy(tile + size_t{b0 + c} * a.apad + a0, acc[c], sizeof(acc[c]));
+}
+
+// Rows of the tile in chunks of CB, CB/2, ..., 1.
+template <class V, int NV, int CB>
+EXG_ALWAYS_INLINE void dw_rows(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, uint32_t a0,
+                               uint32_t& b0, float* tile) {
+  for (; b0 + CB <= a.b; b0 += CB) dw_tile<V, NV, CB>(a, po, pi, np, a0, b0, tile);
+  if constexpr (CB > 1) dw_rows<V, NV, CB / 2>(a, po, pi, np, a0, b0, tile);
+}
+
+// Column slabs of 32 (or a last one of 16); accumulators <= `budget` registers.
+template <class V, int budget>
+EXG_ALWAYS_INLINE void dw_k(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, float* tile) {
+  constexpr uint32_t VW = sizeof(V) / sizeof(float);
+  constexpr int nv32 = 32 / VW, nv16 = 16 / VW;
+  for (uint32_t a0 = 0; a0 < a.apad; a0 += 32) {
+    uint32_t b0 = 0;
+    if (a.apad - a0 >= 32) {
+      dw_rows<V, nv32, std::max(1, budget / nv32)>(a, po, pi, np, a0, b0, tile);
+    } else {
+      dw_rows<V, nv16, std::max(1, budget / nv16)>(a, po, pi, np, a0, b0, tile);
+    }
+  }
+}
+
+void dw_k_sse(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, float* tile) {
+  dw_k<v4f, 8>(a, po, pi, np, tile);
+}
+__attribute__((target("avx2"))) void dw_k_avx2(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np,
+                                               float* tile) {
+  dw_k<v8f, 8>(a, po, pi, np, tile);
+}
+__attribute__((target("avx512f"))) void dw_k_avx512(const DwArgs& a, const uint32_t* po, const uint32_t* pi,
+                                                    uint32_t np, float* tile) {
+  dw_k<v16f, 16>(a, po, pi, np, tile);
+}
+
+constexpr uint32_t kDwRows = 2048;  // output rows per partial (fixed: thread-independent)
+
+uint32_t round16(uint32_t v) { return (v + 15u) & ~15u; }
+
+void conv_weight_grad(const KernelMap& map, const float* x, uint32_t cin, uint32_t cout, const float* dy, float* dW,
+                      float* db, const Parallel& par) {
+  const uint32_t kk = map.kernel, n = map.out_count;
+  if (n == 0) return;
+  DwArgs a;
+  thread_local std::vector<float> dy_pad;
+  a.vec_is_out = cout % 16 == 0 || cin % 16 != 0;
+  if (a.vec_is_out) {
+    a.apad = round16(cout);
+    a.b = cin;
+    a.vec = dy;
+    a.vld = cout;
+    a.bc = x;
+    a.bld = cin;
+    if (a.apad != cout) {
+      dy_pad.assign(size_t{n} * a.apad, 0.0f);
+      for (size_t o = 0; o < n; ++o) std::memcpy(&dy_pad[o * a.apad], dy + o * cout, cout * sizeof(float));
+      a.vec = dy_pad.data();
+      a.vld = a.apad;
+    }
+  } else {
+    a.apad = cin;
+    a.b = cout;
+    a.vec = x;
+    a.vld = cin;
+    a.bc = dy;
+    a.bld = cout;
+  }
+  using DwFn = void (*)(const DwArgs&, const uint32_t*, const uint32_t*, uint32_t, float*);
+  const int level = conv_simd_level();
+  const DwFn fn = level == 2 ? dw_k_avx512 : level == 1 ? dw_k_avx2 : dw_k_sse;
+  const uint32_t blocks = (n + kDwRows - 1) / kDwRows;
+  const size_t tile = size_t{a.b} * a.apad, per_block = kk * tile;
+  // Per-thread buffers of the calling thread (tasks must not name thread_locals).
+  thread_local std::vector<float> tl_partial, tl_dbp;
+  std::vector<float>& partial = tl_partial;
+  std::vector<float>& dbp = tl_dbp;
+  if (dW != nullptr) partial.resize(blocks * per_block);
+  if (db != nullptr) dbp.assign(size_t{blocks} * cout, 0.0f);
+  par.for_each(blocks, [&](uint32_t blk) {
+    const uint32_t o0 = blk * kDwRows, o1 = std::min(n, o0 + kDwRows);
+    if (db != nullptr) {
+      float* d = dbp.data() + size_t{blk} * cout;
+      for (uint32_t o = o0; o < o1; ++o)
+        for (uint32_t c = 0; c < cout; ++c) d[c] += dy[size_t{o} * cout + c];
+    }
+    if (dW == nullptr) return;
+    uint32_t po[kDwRows], pi[kDwRows];
+    for (uint32_t k = 0; k < kk; ++k) {
+      uint32_t np = 0;
+      for (uint32_t o = o0; o < o1; ++o) {
+        const int32_t i = map.idx[size_t{o} * kk + k];
+        if (i < 0) continue;
+        po[np] = o;
+        pi[np] = static_cast<uint32_t>(i);
+        ++np;
+      }
+      fn(a, po, pi, np, partial.data() + blk * per_block + k * tile);
+    }
+  });
+  // Merge the blocks in order, in double; one task per kernel offset.
+  if (dW != nullptr) {
+    par.for_each(kk, [&](uint32_t k) {
+      std::vector<double> sum(tile, 0.0);
+      for (uint32_t blk = 0; blk < blocks; ++blk) {
+        const float* p = partial.data() + blk * per_block + k * tile;
+        for (size_t e = 0; e < tile; ++e) sum[e] += p[e];
+      }
+      float* d = dW + size_t{k} * cin * cout;
+      for (uint32_t ci = 0; ci < cin; ++ci)
+        for (uint32_t co = 0; co < cout; ++co) {
+          const size_t e = a.vec_is_out ? size_t{ci} * a.apad + co : size_t{co} * a.apad + ci;
+          d[size_t{ci} * cout + co] += static_cast<float>(sum[e]);
+        }
+    });
+  }
+  if (db != nullptr) {
+    for (uint32_t c = 0; c < cout; ++c) {
+      double s = 0.0;
+      for (uint32_t blk = 0; blk < blocks; ++blk) s += dbp[size_t{blk} * cout + c];
+      db[c] += static_cast<float>(s);
+    }
+  }
+}
+
+constexpr uint32_t kNormBlock = 2048;
+
+}  // namespace
+
+void conv_backward(const KernelMap& map, const float* x, uint32_t cin, const float* W, uint32_t cout, const float* dy,
+                   float* dx, float* dW, float* db, const Parallel& par) {
+  if (dx != nullptr) conv_transpose_accumulate(map, dy, cout, W, cin, dx, par);
+  if (dW != nullptr || db != nullptr) conv_weight_grad(map, x, cin, cout, dy, dW, db, par);
+}
+
+void group_norm_backward(const float* x, uint32_t n, uint32_t channels, uint32_t groups, const int32_t* sample_of,
+                         uint32_t samples, const float* gamma, const float* saved_mean, const float* saved_rstd,
+                         const float* dy, float* dx, float* dgamma, float* dbeta, const Parallel& par) {
+  if (channels == 0 || groups == 0 || samples == 0 || n == 0) return;
+  const uint32_t cpg = channels / groups;
+  const size_t sg = size_t{samples} * groups;
+  auto gam = [&](uint32_t c) { return gamma != nullptr ? gamma[c] : 1.0f; };
+  // Per block, in double: per (sample, group) sum(g dy) and sum(g dy xhat); per
+  // channel sum(dy xhat) and sum(dy). Merged in block order.
+  const size_t stride = sg * 2 + size_t{channels} * 2;
+  const uint32_t blocks = (n + kNormBlock - 1) / kNormBlock;
+  // The calling thread's buffer (tasks must not name the thread_local itself).
+  thread_local std::vector<double> tl_partial;
+  std::vector<double>& partial = tl_partial;
+  partial.assign(size_t{blocks} * stride, 0.0);
+  par.for_each(blocks, [&](uint32_t blk) {
+    double* p = partial.data() + size_t{blk} * stride;
+    double* pc = p + sg * 2;
+    const uint32_t i1 = std::min(n, (blk + 1) * kNormBlock);
+    for (uint32_t i = blk * kNormBlock; i < i1; ++i) {
+      const size_t s = size_t(sample_of[i]);
+      const float* xr = x + size_t{i} * channels;
+      const float* dr = dy + size_t{i} * channels;
+      for (uint32_t g = 0; g < groups; ++g) {
+        const double mean = saved_mean[s * groups + g], rstd = saved_rstd[s * groups + g];
+        double s1 = 0.0, s2 = 0.0;
+        for (uint32_t c = g * cpg; c < (g + 1) * cpg; ++c) {
+          const double xhat = (xr[c] - mean) * rstd;
+          const double gd = double{gam(c)} * dr[c];
+          s1 += gd;
+          s2 += gd * xhat;
+          pc[2 * c] += dr[c] * xhat;
+          pc[2 * c + 1] += dr[c];
+        }
+        p[2 * (s * groups + g)] += s1;
+        p[2 * (s * groups + g) + 1] += s2;
+      }
+    }
+  });
+  std::vector<double> total(stride, 0.0);
+  for (uint32_t blk = 0; blk < blocks; ++blk)
+    for (size_t e = 0; e < stride; ++e) total[e] += partial[size_t{blk} * stride + e];
+  const double* tc = total.data() + sg * 2;
+  for (uint32_t c = 0; c < channels; ++c) {
+    if (dgamma != nullptr) dgamma[c] += static_cast<float>(tc[2 * c]);
+    if (dbeta != nullptr) dbeta[c] += static_cast<float>(tc[2 * c + 1]);
+  }
+  if (dx == nullptr) return;
+  // dx = rstd * (g dy - mean(g dy) - xhat * mean(g dy xhat)) over each group.
+  std::vector<uint32_t> count(samples, 0);
+  for (uint32_t i = 0; i < n; ++i) ++count[size_t(sample_of[i])];
+  std::vector<double> m1(sg), m2(sg);
+  for (size_t s = 0; s < samples; ++s) {
+    const double m = static_cast<double>(count[s]) * cpg;
+    for (uint32_t g = 0; g < groups; ++g) {
+      const size_t e = s * groups + g;
+      m1[e] = m > 0 ? total[2 * e] / m : 0.0;
+      m2[e] = m > 0 ? total[2 * e + 1] / m : 0.0;
+    }
+  }
+  par.for_each(blocks, [&](uint32_t blk) {
+    const uint32_t i1 = std::min(n, (blk + 1) * kNormBlock);
+    for (uint32_t i = blk * kNormBlock; i < i1; ++i) {
+      const size_t s = size_t(sample_of[i]);
+      const float* xr = x + size_t{i} * channels;
+      const float* dr = dy + size_t{i} * channels;
+      float* out = dx + size_t{i} * channels;
+      for (uint32_t g = 0; g < groups; ++g) {
+        const size_t e = s * groups + g;
+        const double mean = saved_mean[e], rstd = saved_rstd[e];
+        for (uint32_t c = g * cpg; c < (g + 1) * cpg; ++c) {
+          const double xhat = (xr[c] - mean) * rstd;
+          out[c] += static_cast<float>(rstd * (double{gam(c)} * dr[c] - m1[e] - xhat * m2[e]));
+        }
+      }
+    }
+  });
+}
+
+void relu_backward(const float* x_forward_input, const float* dy, size_t count, float* dx) {
+  if (dx == nullptr) return;
+  for (size_t i = 0; i < count; ++i) dx[i] += x_forward_input[i] > 0.0f ? dy[i] : 0.0f;
+}
+
+void dropout_backward(const float* dy, size_t count, float p, uint64_t seed, float* dx) {
+  if (dx == nullptr) return;
+  if (p <= 0.0f) {
+    for (size_t i = 0; i < count; ++i) dx[i] += dy[i];
+    return;
+  }
+  const float scale = p < 1.0f ? 1.0f / (1.0f - p) : 0.0f;
+  for (size_t i = 0; i < count; ++i) dx[i] += dropout_keep(seed, i, p) ? dy[i] * scale : 0.0f;
+}
+
+}  // namespace exg::gca

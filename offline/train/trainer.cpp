@@ -1,0 +1,361 @@
+#include "train/trainer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "gca/state.h"
+#include "train/checkpoint.h"
+#include "train/unet_backward.h"
+
+namespace exg::gca {
+namespace {
+
+// The exemplar's fine voxels with a dense index for membership and features.
+struct Exemplar {
+  uint32_t R = 0, ratio = 4;
+  std::vector<int32_t> index;  // R^3, voxel or -1
+  const VoxelSet* set = nullptr;
+  int32_t at(const Cell& c) const {
+    for (int a = 0; a < 3; ++a)
+      if (c[a] < 0 || c[a] >= static_cast<int32_t>(R)) return -1;
+    return index[static_cast<size_t>(c[0]) + R * (static_cast<size_t>(c[1]) + R * static_cast<size_t>(c[2]))];
+  }
+};
+
+struct TrainState {
+  SampleState s;
+  uint32_t t = 0;
+  Cell crop_lo{}, crop_hi{};  // the supervised box [lo, hi)
+  std::vector<Cell> truth;    // exemplar voxels in the supervised box
+};
+
+uint64_t mix(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+// Deterministic stream of random numbers for the trainer's own choices.
+struct Rng {
+  uint64_t state;
+  uint64_t next() { return mix(state++); }
+  uint32_t below(uint32_t n) { return static_cast<uint32_t>(next() % n); }
+  float unit() { return static_cast<float>(next() >> 40) / 16777216.0f; }
+};
+
+bool inside(const Cell& c, const Cell& lo, const Cell& hi) {
+  for (int a = 0; a < 3; ++a)
+    if (c[a] < lo[a] || c[a] >= hi[a]) return false;
+  return true;
+}
+
+// A fresh state: a random crop with enough voxels, its coarse conditioning as the
+// initial state (features ~ N(0,1)), conditioning dropped with probability p.
+Status new_state(const Exemplar& ex, const TrainOptions& o, Rng& rng, TrainState& out) {
+  const uint32_t R = ex.R;
+  for (int attempt = 0; attempt < 2000; ++attempt) {
+    TrainState st;
+    const uint32_t side = std::min(R, o.crop_min + rng.below(o.crop_max - o.crop_min + 1));
+    for (int a = 0; a < 3; ++a) {
+      st.crop_lo[a] = static_cast<int32_t>(rng.below(R - side + 1));
+      st.crop_hi[a] = st.crop_lo[a] + static_cast<int32_t>(side);
+    }
+    for (uint32_t k : ex.set->keys) {
+      uint32_t c[3];
+      VoxelSet::coords_of(k, R, c);
+      const Cell cell{static_cast<int32_t>(c[0]), static_cast<int32_t>(c[1]), static_cast<int32_t>(c[2])};
+      if (inside(cell, st.crop_lo, st.crop_hi)) st.truth.push_back(cell);
+    }
+    if (st.truth.size() < o.crop_min_voxels) continue;
+    const int32_t ratio = static_cast<int32_t>(ex.ratio), pad = static_cast<int32_t>(o.context);
+    for (int a = 0; a < 3; ++a) {
+      st.s.lo[a] = st.crop_lo[a] - pad;
+      st.s.hi[a] = st.crop_hi[a] + pad;
+    }
+    std::vector<Cell> cond;
+    for (const Cell& c : st.truth) cond.push_back({c[0] / ratio * ratio, c[1] / ratio * ratio, c[2] / ratio * ratio});
+    std::sort(cond.begin(), cond.end());
+    cond.erase(std::unique(cond.begin(), cond.end()), cond.end());
+    st.s.voxels = cond;
+    const uint64_t salt = rng.next();
+    for (const Cell& c : cond)
+      for (uint64_t ch = 0; ch < 8; ++ch) st.s.features.push_back(random_normal(salt, 0, cell_key(c), ch));
+    if (rng.unit() >= o.conditioning_dropout) st.s.conditioning = cond;
+    out = std::move(st);
+    return Status();
+  }
+  return Status(StatusCode::invalid_argument, "could not find a crop of side " + std::to_string(o.crop_min) + "-" +
+                                                  std::to_string(o.crop_max) + " holding at least " +
+                                                  std::to_string(o.crop_min_voxels) + " voxels in 2000 tries");
+}
+
+// Index of the candidate nearest (Euclidean) to `c` in sample b, or -1.
+int32_t nearest_candidate(const CoordSet& cand, int32_t b, const Cell& c, int32_t max_radius) {
+  int32_t best = -1;
+  int64_t best_d2 = INT64_MAX;
+  for (int32_t r = 0; r <= max_radius; ++r) {
+    if (best >= 0 && static_cast<int64_t>(r) * r > best_d2) break;  // farther shells cannot win
+    for (int32_t dz = -r; dz <= r; ++dz)
+      for (int32_t dy = -r; dy <= r; ++dy)
+        for (int32_t dx = -r; dx <= r; ++dx) {
+          if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;
+          const int32_t i = cand.find({b, c[0] + dx, c[1] + dy, c[2] + dz});
+          if (i < 0) continue;
+          const int64_t d2 = static_cast<int64_t>(dx) * dx + static_cast<int64_t>(dy) * dy + static_cast<int64_t>(dz) * dz;
+          if (d2 < best_d2 || (d2 == best_d2 && i < best)) best_d2 = d2, best = i;
+        }
+  }
+  return best;
+}
+
+struct BatchLoss {
+  double kl = 0, feature = 0;
+};
+
+// Loss and its gradient for the batch; also samples every state's successor.
+BatchLoss loss_and_next(const Exemplar& ex, const TrainOptions& o, const NetworkInput& in, Tape& tape,
+                        std::vector<TrainState*>& batch, uint64_t iteration, bool advance = true) {
+  Buffer& out = tape.buffers[static_cast<size_t>(tape.output)];
+  out.grad.assign(out.data.size(), 0.0f);
+  const size_t n = in.candidates.size();
+  std::vector<float> target(n, 0.0f);
+  for (size_t b = 0; b < batch.size(); ++b)
+    for (const Cell& g : batch[b]->truth) {
+      const int32_t i = nearest_candidate(in.candidates, static_cast<int32_t>(b), g, 64);
+      if (i >= 0) target[static_cast<size_t>(i)] = 1.0f;
+    }
+  std::vector<size_t> supervised(batch.size(), 0);
+  for (size_t i = 0; i < n; ++i) {
+    const Coord& c = in.candidates[i];
+    if (inside({c.x, c.y, c.z}, batch[static_cast<size_t>(c.b)]->crop_lo, batch[static_cast<size_t>(c.b)]->crop_hi))
+      supervised[static_cast<size_t>(c.b)]++;
+  }
+  BatchLoss loss;
+  std::vector<SampleState> next(batch.size());
+  for (size_t b = 0; b < batch.size(); ++b) {
+    next[b].conditioning = batch[b]->s.conditioning;
+    next[b].lo = batch[b]->s.lo;
+    next[b].hi = batch[b]->s.hi;
+  }
+  const float B = static_cast<float>(batch.size());
+  for (size_t i = 0; i < n; ++i) {
+    const Coord& c = in.candidates[i];
+    TrainState& st = *batch[static_cast<size_t>(c.b)];
+    const Cell cell{c.x, c.y, c.z};
+    const float alpha = infusion_alpha(st.t), sigma = feature_sigma(st.t);
+    const float* row = &out.data[i * kOutputChannels];
+    float* grad = &out.grad[i * kOutputChannels];
+    const float p = 1.0f / (1.0f + std::exp(-row[0]));
+    const float q = alpha * target[i] + (1.0f - alpha) * p;
+    const int32_t gt = ex.at(cell);
+    float mu_q[8];
+    for (int k = 0; k < 8; ++k) {
+      const float z = gt >= 0 ? ex.set->features[8 * static_cast<size_t>(gt) + static_cast<size_t>(k)] : 0.0f;
+      mu_q[k] = (1.0f - alpha) * row[1 + k] + alpha * z;
+    }
+    if (inside(cell, st.crop_lo, st.crop_hi)) {
+      const float norm = 1.0f / (static_cast<float>(supervised[static_cast<size_t>(c.b)]) * B);
+      const float pc = std::min(std::max(p, 1e-7f), 1.0f - 1e-7f), qc = std::min(std::max(q, 1e-7f), 1.0f - 1e-7f);
+      loss.kl += norm * (q * std::log(qc / pc) + (1 - q) * std::log((1 - qc) / (1 - pc)));
+      grad[0] = norm * (p - q);  // d KL(q || p) / d logit with q held fixed
+      float sq = 0;
+      for (int k = 0; k < 8; ++k) {
+        const float d = mu_q[k] - row[1 + k];
+        sq += d * d;
+        grad[1 + k] = -norm * o.feature_weight * q * d / (sigma * sigma);
+      }
+      loss.feature += norm * o.feature_weight * q * sq / (2 * sigma * sigma);
+    }
+    if (!advance) continue;
+    // Successor: occupancy ~ Bernoulli(q), features = mu_q + sigma noise.
+    const uint64_t key = cell_key(cell);
+    const uint64_t seed = o.seed ^ mix(iteration * 131 + static_cast<uint64_t>(c.b));
+    if (random_uniform(seed, st.t + 1, key, 0) < q) {
+      SampleState& ns = next[static_cast<size_t>(c.b)];
+      ns.voxels.push_back(cell);
+      for (int k = 0; k < 8; ++k) ns.features.push_back(mu_q[k] + sigma * random_normal(seed, st.t + 1, key, 1 + static_cast<uint64_t>(k)));
+    }
+  }
+  if (advance)
+    for (size_t b = 0; b < batch.size(); ++b) {
+      batch[b]->s = std::move(next[b]);
+      batch[b]->t++;
+    }
+  return loss;
+}
+
+double clip_gradient(std::vector<float>& g, float max_norm) {
+  double sq = 0;
+  for (float v : g) sq += static_cast<double>(v) * v;
+  const double norm = std::sqrt(sq);
+  if (norm > max_norm && std::isfinite(norm)) {
+    const float s = static_cast<float>(max_norm / norm);
+    for (float& v : g) v *= s;
+  }
+  return norm;
+}
+
+void adamw_step(Weights& w, const std::vector<float>& g, AdamState& adam, const TrainOptions& o) {
+  constexpr float b1 = 0.9f, b2 = 0.999f, eps = 1e-8f;
+  adam.step++;
+  const float c1 = 1.0f - std::pow(b1, static_cast<float>(adam.step));
+  const float c2 = 1.0f - std::pow(b2, static_cast<float>(adam.step));
+  for (size_t i = 0; i < w.data.size(); ++i) {
+    adam.m[i] = b1 * adam.m[i] + (1 - b1) * g[i];
+    adam.v[i] = b2 * adam.v[i] + (1 - b2) * g[i] * g[i];
+    const float mh = adam.m[i] / c1, vh = adam.v[i] / c2;
+    w.data[i] -= o.learning_rate * (mh / (std::sqrt(vh) + eps) + o.weight_decay * w.data[i]);
+  }
+}
+
+// Loss on fixed validation states (no dropout, no rollout): comparable across
+// iterations, unlike the training loss, whose state mix shifts as the buffer fills.
+double validation_loss(const Exemplar& ex, const TrainOptions& o, const Weights& w, std::vector<TrainState>& states,
+                       const Parallel& par) {
+  std::vector<TrainState*> batch;
+  std::vector<const SampleState*> inputs;
+  for (TrainState& st : states) batch.push_back(&st), inputs.push_back(&st.s);
+  NetworkInput in;
+  build_network_input(inputs, in);
+  Tape tape;
+  if (!forward(w, in, ForwardOptions(), par, tape).ok()) return NAN;
+  const BatchLoss l = loss_and_next(ex, o, in, tape, batch, 0, false);
+  return l.kl + l.feature;
+}
+
+}  // namespace
+
+Status check_trainable(const VoxelSet& fine, const TrainOptions& o) {
+  if (fine.keys.size() < o.crop_min_voxels)
+    return Status(StatusCode::invalid_argument,
+                  "the exemplar has " + std::to_string(fine.keys.size()) + " fine voxels; training crops need at least " +
+                      std::to_string(o.crop_min_voxels) + " (choose a larger region or a finer grid)");
+  if (fine.features.size() != 8 * fine.keys.size())
+    return Status(StatusCode::invalid_argument, "the exemplar's fine voxels have no features");
+  if (o.crop_min == 0 || o.crop_max < o.crop_min || o.batch == 0 || o.steps == 0 || o.buffer < o.batch)
+    return Status(StatusCode::invalid_argument, "bad training options (crop sizes, batch, steps or buffer)");
+  return Status();
+}
+
+Status train(const VoxelSet& fine, uint32_t coarse_resolution, const TrainOptions& o, const Parallel& par,
+             Weights& w, TrainReport& report, const std::function<void(const TrainProgress&)>& progress) {
+  report = TrainReport();
+  EXG_RETURN_IF_ERROR(check_trainable(fine, o));
+  EXG_RETURN_IF_ERROR(w.config.validate());
+  if (coarse_resolution == 0 || fine.resolution % coarse_resolution != 0)
+    return Status(StatusCode::invalid_argument, "coarse resolution must divide the fine resolution");
+  Exemplar ex;
+  ex.R = fine.resolution;
+  ex.ratio = fine.resolution / coarse_resolution;
+  ex.set = &fine;
+  ex.index.assign(static_cast<size_t>(ex.R) * ex.R * ex.R, -1);
+  for (size_t v = 0; v < fine.keys.size(); ++v) ex.index[fine.keys[v]] = static_cast<int32_t>(v);
+
+  AdamState adam;
+  adam.m.assign(w.data.size(), 0.0f);
+  adam.v.assign(w.data.size(), 0.0f);
+  uint32_t start = 0;
+  if (o.resume && !o.checkpoint_path.empty() && checkpoint_exists(o.checkpoint_path)) {
+    EXG_RETURN_IF_ERROR(load_checkpoint(o.checkpoint_path, w, adam, start));
+  }
+  FILE* log = nullptr;
+  if (!o.loss_log_path.empty()) {
+    log = std::fopen(o.loss_log_path.c_str(), start > 0 ? "a" : "w");
+    if (!log) return Status(StatusCode::io_error, o.loss_log_path + ": cannot open the loss log");
+    if (start == 0) std::fprintf(log, "iteration,kl,feature,total,grad_norm,iter_per_s\n");
+  }
+  Rng rng{mix(o.seed) ^ start};
+  std::vector<TrainState> buffer(o.buffer);
+  for (TrainState& st : buffer) {
+    const Status s = new_state(ex, o, rng, st);
+    if (!s.ok()) {
+      if (log) std::fclose(log);
+      return s;
+    }
+  }
+  // Validation: fresh crops at every rollout step t, from their own random stream.
+  std::vector<TrainState> validation;
+  {
+    Rng vrng{mix(o.seed ^ 0x7A11DA7Eull)};
+    for (uint32_t k = 0; k < std::min<uint32_t>(8, o.buffer); ++k) {
+      TrainState st;
+      EXG_RETURN_IF_ERROR(new_state(ex, o, vrng, st));
+      st.t = k % o.steps;
+      validation.push_back(std::move(st));
+    }
+  }
+  report.validation_before = validation_loss(ex, o, w, validation, par);
+  std::vector<float> grad(w.data.size());
+  const auto t0 = std::chrono::steady_clock::now();
+  Status result;
+  for (uint32_t it = start; it < o.iterations; ++it) {
+    if (o.stop && o.stop->load()) {
+      report.interrupted = true;
+      if (!o.checkpoint_path.empty()) result = save_checkpoint(o.checkpoint_path, w, adam, it);
+      break;
+    }
+    // Pop up to `batch` states (distinct, at most max_batch_voxels voxels).
+    std::vector<TrainState*> batch;
+    std::vector<const SampleState*> inputs;
+    size_t voxels = 0;
+    for (uint32_t tries = 0; batch.size() < o.batch && tries < 4 * o.batch; ++tries) {
+      TrainState* st = &buffer[rng.below(o.buffer)];
+      if (std::find(batch.begin(), batch.end(), st) != batch.end()) continue;
+      if (!batch.empty() && voxels + st->s.voxels.size() > o.max_batch_voxels) break;
+      voxels += st->s.voxels.size();
+      batch.push_back(st);
+      inputs.push_back(&st->s);
+    }
+    NetworkInput in;
+    build_network_input(inputs, in);
+    Tape tape;
+    ForwardOptions fo;
+    fo.training = true;
+    fo.dropout_seed = mix(o.seed ^ (0xD0D0ull + it));
+    EXG_RETURN_IF_ERROR(forward(w, in, fo, par, tape));
+    const BatchLoss loss = loss_and_next(ex, o, in, tape, batch, it);
+    std::fill(grad.begin(), grad.end(), 0.0f);
+    backward(w, tape, grad, par);
+    const double gnorm = clip_gradient(grad, o.clip_norm);
+    if (!std::isfinite(loss.kl) || !std::isfinite(loss.feature) || !std::isfinite(gnorm)) {
+      result = Status(StatusCode::internal, "training diverged at iteration " + std::to_string(it) +
+                                                " (loss or gradient is not finite); the last good checkpoint is kept");
+      break;
+    }
+    adamw_step(w, grad, adam, o);
+    // Finished or emptied states are replaced by fresh crops.
+    for (TrainState* st : batch)
+      if (st->t >= o.steps || st->s.voxels.empty()) {
+        const Status s = new_state(ex, o, rng, *st);
+        if (!s.ok()) return s;
+      }
+    report.kl.push_back(static_cast<float>(loss.kl));
+    report.feature.push_back(static_cast<float>(loss.feature));
+    report.iterations_done = it + 1 - start;
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double rate = report.iterations_done / std::max(secs, 1e-9);
+    if (log) std::fprintf(log, "%u,%.6g,%.6g,%.6g,%.6g,%.3f\n", it + 1, loss.kl, loss.feature, loss.kl + loss.feature, gnorm, rate);
+    if (progress) progress({it + 1, o.iterations, loss.kl, loss.feature, gnorm, rate, (o.iterations - it - 1) / rate});
+    if (!o.checkpoint_path.empty() && (it + 1) % o.checkpoint_every == 0) {
+      result = save_checkpoint(o.checkpoint_path, w, adam, it + 1);
+      if (!result.ok()) break;
+    }
+  }
+  if (log) std::fclose(log);
+  report.validation_after = validation_loss(ex, o, w, validation, par);
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const size_t n = report.kl.size();
+  if (n > 0) {
+    const size_t k = std::max<size_t>(1, n / 20);
+    for (size_t i = 0; i < k; ++i) {
+      report.first_loss += (report.kl[i] + report.feature[i]) / static_cast<double>(k);
+      report.last_loss += (report.kl[n - 1 - i] + report.feature[n - 1 - i]) / static_cast<double>(k);
+    }
+  }
+  return result;
+}
+
+}  // namespace exg::gca

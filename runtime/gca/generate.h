@@ -1,0 +1,32 @@
+// GCA inference (METHOD.md section 4): from coarse conditioning cells, the state
+// starts as one fine voxel per coarse cell (its block's min corner, features
+// drawn from N(0, 1)), then runs `stochastic_steps` sampling steps (occupancy ~
+// Bernoulli(p), features = mu + sigma_t noise) and `mode_steps` mode-seeking
+// steps (occupancy = p > 0.5, features = mu). All randomness is keyed by
+// (seed, step, voxel), so the result is the same with any thread count.
+#pragma once
+
+#include "core/status.h"
+#include "gca/unet.h"
+#include "grid/voxel_set.h"
+
+namespace exg::gca {
+
+struct GenerateParams {
+  uint32_t stochastic_steps = 7;
+  uint32_t mode_steps = 1;
+  uint64_t seed = 1;
+  uint32_t max_voxels = 2000000;  // refuse to grow a state beyond this (memory bound)
+};
+
+struct GenerateStats {
+  double ms = 0;
+  std::vector<uint32_t> voxels_per_step;
+};
+
+// `conditioning`: coarse cells (resolution = fine_resolution / ratio). Output:
+// fine voxels inside [0, fine_resolution)^3 with their 8-d features.
+Status generate(const Weights& w, const VoxelSet& conditioning, uint32_t fine_resolution, const GenerateParams& p,
+                const Parallel& par, VoxelSet& out, GenerateStats* stats = nullptr);
+
+}  // namespace exg::gca

@@ -1,0 +1,76 @@
+#include "gca/state.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace exg::gca {
+namespace {
+
+uint64_t mix(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+uint64_t hash4(uint64_t a, uint64_t b, uint64_t c, uint64_t d) { return mix(mix(mix(mix(a) ^ b) ^ c) ^ d); }
+
+float to_unit(uint64_t r) { return static_cast<float>(r >> 40) * (1.0f / 16777216.0f); }
+
+}  // namespace
+
+float infusion_alpha(uint32_t t) { return std::min(0.1f + 0.15f * static_cast<float>(t), 1.0f); }
+float feature_sigma(uint32_t t) { return std::pow(10.0f, -1.0f - 0.01f * static_cast<float>(t)); }
+
+uint64_t cell_key(const Cell& c) {
+  return (static_cast<uint64_t>(static_cast<uint32_t>(c[0])) << 42) ^
+         (static_cast<uint64_t>(static_cast<uint32_t>(c[1])) << 21) ^ static_cast<uint64_t>(static_cast<uint32_t>(c[2]));
+}
+
+float random_uniform(uint64_t seed, uint64_t step, uint64_t key, uint64_t channel) {
+  return to_unit(hash4(seed, step, key, channel));
+}
+
+float random_normal(uint64_t seed, uint64_t step, uint64_t key, uint64_t channel) {
+  const uint64_t r = hash4(seed ^ 0x5bd1e995ull, step, key, channel);
+  const float u1 = (static_cast<float>(r >> 40) + 0.5f) * (1.0f / 16777216.0f);          // (0, 1)
+  const float u2 = static_cast<float>((r >> 16) & 0xFFFFFF) * (1.0f / 16777216.0f);       // [0, 1)
+  return std::sqrt(-2.0f * std::log(u1)) * std::cos(6.28318530717958647f * u2);
+}
+
+void build_network_input(const std::vector<const SampleState*>& states, NetworkInput& out) {
+  std::vector<Coord> all, cand;
+  for (size_t b = 0; b < states.size(); ++b) {
+    const SampleState& s = *states[b];
+    const int32_t bi = static_cast<int32_t>(b);
+    for (const Cell& c : s.voxels) all.push_back({bi, c[0], c[1], c[2]});
+    for (const Cell& c : s.conditioning) all.push_back({bi, c[0], c[1], c[2]});
+    for (const Cell& v : s.voxels)
+      for (const Coord& u : offsets_l1_ball2()) {
+        const Cell c{v[0] + u.x, v[1] + u.y, v[2] + u.z};
+        bool inside = true;
+        for (int a = 0; a < 3; ++a) inside = inside && c[a] >= s.lo[a] && c[a] < s.hi[a];
+        if (inside) cand.push_back({bi, c[0], c[1], c[2]});
+      }
+  }
+  out.samples = static_cast<uint32_t>(std::max<size_t>(1, states.size()));
+  out.coords.assign(std::move(all));
+  out.candidates.assign(std::move(cand));
+  out.features.assign(out.coords.size() * kInputChannels, 0.0f);
+  for (size_t b = 0; b < states.size(); ++b) {
+    const SampleState& s = *states[b];
+    const int32_t bi = static_cast<int32_t>(b);
+    for (size_t v = 0; v < s.voxels.size(); ++v) {
+      const int32_t i = out.coords.find({bi, s.voxels[v][0], s.voxels[v][1], s.voxels[v][2]});
+      float* f = &out.features[static_cast<size_t>(i) * kInputChannels];
+      f[0] = 1.0f;
+      for (int k = 0; k < 8; ++k) f[1 + k] = s.features[8 * v + static_cast<size_t>(k)];
+    }
+    for (const Cell& c : s.conditioning) {
+      const int32_t i = out.coords.find({bi, c[0], c[1], c[2]});
+      out.features[static_cast<size_t>(i) * kInputChannels + 9] = 1.0f;
+    }
+  }
+}
+
+}  // namespace exg::gca
