@@ -7,6 +7,7 @@
 
 #include "assemble/transform_scene.h"
 #include "bake/bank_builder.h"
+#include "select/cluster_preview.h"
 #include "voxelize/features.h"
 #include "voxelize/hierarchy.h"
 
@@ -62,15 +63,9 @@ Status select_clusters(const GaussianScene& scene, const BakeOptions& o, const P
   EXG_RETURN_IF_ERROR(compute_gaussian_features(scene, o.opacity_threshold, par, feats));
   out.report.features_ms = since_ms(t0);
   t0 = std::chrono::steady_clock::now();
-  // Fit on the opaque Gaussians (they define what the exemplar looks like), assign all.
-  std::vector<float> fit;
-  for (size_t i = 0; i < scene.size(); ++i)
-    if (sigmoid(scene.opacity_logits[i]) > o.opacity_threshold) fit.insert(fit.end(), &feats[8 * i], &feats[8 * i + 8]);
-  KMeansOptions km = o.kmeans;
-  km.clusters = static_cast<uint32_t>(std::min<size_t>(km.clusters, fit.size() / 8));
+  // The same clustering `excellgen select` previews, so cluster numbers agree.
   KMeansResult model;
-  EXG_RETURN_IF_ERROR(kmeans(fit, 8, km, par, model));
-  out.cluster_of = kmeans_assign(model, feats, par);
+  EXG_RETURN_IF_ERROR(cluster_gaussians(scene, feats, o.opacity_threshold, o.kmeans, par, model, out.cluster_of));
   out.report.cluster_sizes.assign(model.clusters, 0);
   for (uint32_t c : out.cluster_of) out.report.cluster_sizes[c]++;
   out.report.kmeans_ms = since_ms(t0);

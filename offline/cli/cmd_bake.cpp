@@ -8,6 +8,8 @@
 #include "bake/bake.h"
 #include "bake/bake_train.h"
 #include "image/plot.h"
+#include "image/png.h"
+#include "select/cluster_preview.h"
 #include "bake/bank_quality.h"
 #include "bundle/bank_decode.h"
 #include "cli/args.h"
@@ -111,7 +113,7 @@ int cmd_bake(int argc, char** argv) {
                          {"out", "center", "size", "yaw", "up", "finest", "fine", "coarse", "opacity-threshold",
                           "clusters", "kmeans-iterations", "seed", "keep-clusters", "drop-clusters", "iterations",
                           "threads", "credit", "credit-file", "licence", "licence-file", "preset", "batch", "lr",
-                          "train-seed", "width", "levels", "blocks", "checkpoint", "loss-log", "loss-plot"},
+                          "train-seed", "width", "levels", "blocks", "checkpoint", "loss-log", "loss-plot", "preview"},
                          {"quality", "resume"});
   if (!st.ok()) return fail("bake", st.message());
   if (args.positional().size() != 1) return fail("bake", "expected one EXEMPLAR argument");
@@ -146,6 +148,14 @@ int cmd_bake(int argc, char** argv) {
     std::printf("  cluster %zu: %llu Gaussians\n", c, static_cast<unsigned long long>(r.cluster_sizes[c]));
 
   const std::string out = args.get("out");
+  if (args.has("preview")) {
+    std::vector<uint8_t> rgb;
+    st = render_cluster_preview(scene, result.cluster_of, static_cast<uint32_t>(r.cluster_sizes.size()), 0, 1280, 720,
+                                pool.parallel(), rgb);
+    if (st.ok()) st = write_png(args.get("preview"), 1280, 720, 3, rgb.data());
+    if (!st.ok()) return fail("bake", st.message());
+    std::printf("cluster preview: %s\n", args.get("preview").c_str());
+  }
   if (training.train) {
     const gca::TrainOptions& to = training.options;
     st = gca::check_trainable(fine_voxels_of(result.contents), to);
@@ -179,9 +189,9 @@ int cmd_bake(int argc, char** argv) {
                                    {report.feature, {40, 90, 200}, window}}, 800, 400);
     }
     if (!st.ok()) return fail("bake", st.message());
-    std::printf("trained: %u iterations in %s (loss %.4f -> %.4f); loss log %s, curve %s\n", report.iterations_done,
-                clock_text(report.seconds).c_str(), report.first_loss, report.last_loss, to.loss_log_path.c_str(),
-                plot.c_str());
+    std::printf("trained: %u iterations in %s; validation loss %.4f -> %.4f; loss log %s, curve %s\n",
+                report.iterations_done, clock_text(report.seconds).c_str(), report.validation_before,
+                report.validation_after, to.loss_log_path.c_str(), plot.c_str());
   }
   const std::vector<uint8_t> bytes = serialize_bundle(result.contents);
   st = write_file_atomic(out, bytes.data(), bytes.size());

@@ -25,6 +25,7 @@ static void usage(FILE* to) {
                "       [--preset default|paper|tiny] [--iterations N (0: untrained)] [--batch B] [--lr X] [--train-seed S]\n"
                "       [--width 16 --levels 2 --blocks 1] [--checkpoint F] [--resume] [--loss-log F] [--loss-plot F]\n"
                "       [--threads T] [--credit TEXT | --credit-file F] [--licence TEXT | --licence-file F] [--quality]\n"
+               "       [--preview CLUSTERS.png]\n"
                "                                 bake an exemplar into a versioned bundle\n"
                "  eval BUNDLE --volume exemplar|box:x0,y0,z0,x1,y1,z1|mesh:FILE.glb [--seeds 1,2] [--threads T]\n"
                "       [--steps 7 --mode-steps 1]   generate and print coverage, spill, IoU, feature distances\n"

@@ -182,7 +182,7 @@ void conv_weight_grad(const KernelMap& map, const float* x, uint32_t cin, uint32
   }
 }
 
-constexpr uint32_t kNormBlock = 2048;
+constexpr uint32_t kNormBlock = 1024;  // rows per float partial (fixed: thread-independent)
 
 }  // namespace
 
@@ -197,75 +197,85 @@ void group_norm_backward(const float* x, uint32_t n, uint32_t channels, uint32_t
                          const float* dy, float* dx, float* dgamma, float* dbeta, const Parallel& par) {
   if (channels == 0 || groups == 0 || samples == 0 || n == 0) return;
   const uint32_t cpg = channels / groups;
-  const size_t sg = size_t{samples} * groups;
-  auto gam = [&](uint32_t c) { return gamma != nullptr ? gamma[c] : 1.0f; };
-  // Per block, in double: per (sample, group) sum(g dy) and sum(g dy xhat); per
-  // channel sum(dy xhat) and sum(dy). Merged in block order.
-  const size_t stride = sg * 2 + size_t{channels} * 2;
+  const size_t sc = size_t{samples} * channels;
+  // Per (sample, channel) mean and rstd of its group, so rows vectorise over channels.
+  std::vector<float> mean_c(sc), rstd_c(sc), gam(channels, 1.0f);
+  if (gamma != nullptr) std::copy(gamma, gamma + channels, gam.begin());
+  for (size_t s = 0; s < samples; ++s)
+    for (uint32_t c = 0; c < channels; ++c) {
+      mean_c[s * channels + c] = saved_mean[s * groups + c / cpg];
+      rstd_c[s * channels + c] = saved_rstd[s * groups + c / cpg];
+    }
+  // Pass 1, per block of rows (float), merged in block order (double): per
+  // (sample, channel) sum(dy xhat) and sum(dy). Everything else follows from
+  // these: dgamma, dbeta, and the group sums of gamma dy and gamma dy xhat.
   const uint32_t blocks = (n + kNormBlock - 1) / kNormBlock;
-  // The calling thread's buffer (tasks must not name the thread_local itself).
-  thread_local std::vector<double> tl_partial;
-  std::vector<double>& partial = tl_partial;
-  partial.assign(size_t{blocks} * stride, 0.0);
+  thread_local std::vector<float> tl_partial;
+  std::vector<float>& partial = tl_partial;
+  partial.assign(size_t{blocks} * sc * 2, 0.0f);
   par.for_each(blocks, [&](uint32_t blk) {
-    double* p = partial.data() + size_t{blk} * stride;
-    double* pc = p + sg * 2;
+    float* p = partial.data() + size_t{blk} * sc * 2;
     const uint32_t i1 = std::min(n, (blk + 1) * kNormBlock);
     for (uint32_t i = blk * kNormBlock; i < i1; ++i) {
-      const size_t s = size_t(sample_of[i]);
+      const size_t so = size_t(sample_of[i]) * channels;
       const float* xr = x + size_t{i} * channels;
       const float* dr = dy + size_t{i} * channels;
-      for (uint32_t g = 0; g < groups; ++g) {
-        const double mean = saved_mean[s * groups + g], rstd = saved_rstd[s * groups + g];
-        double s1 = 0.0, s2 = 0.0;
-        for (uint32_t c = g * cpg; c < (g + 1) * cpg; ++c) {
-          const double xhat = (xr[c] - mean) * rstd;
-          const double gd = double{gam(c)} * dr[c];
-          s1 += gd;
-          s2 += gd * xhat;
-          pc[2 * c] += dr[c] * xhat;
-          pc[2 * c + 1] += dr[c];
-        }
-        p[2 * (s * groups + g)] += s1;
-        p[2 * (s * groups + g) + 1] += s2;
+      const float* m = mean_c.data() + so;
+      const float* r = rstd_c.data() + so;
+      float* p3 = p + 2 * so;
+      float* p4 = p3 + channels;
+      for (uint32_t c = 0; c < channels; ++c) {
+        p3[c] += dr[c] * ((xr[c] - m[c]) * r[c]);
+        p4[c] += dr[c];
       }
     }
   });
-  std::vector<double> total(stride, 0.0);
+  std::vector<double> total(sc * 2, 0.0);
   for (uint32_t blk = 0; blk < blocks; ++blk)
-    for (size_t e = 0; e < stride; ++e) total[e] += partial[size_t{blk} * stride + e];
-  const double* tc = total.data() + sg * 2;
+    for (size_t e = 0; e < sc * 2; ++e) total[e] += partial[size_t{blk} * sc * 2 + e];
   for (uint32_t c = 0; c < channels; ++c) {
-    if (dgamma != nullptr) dgamma[c] += static_cast<float>(tc[2 * c]);
-    if (dbeta != nullptr) dbeta[c] += static_cast<float>(tc[2 * c + 1]);
+    double sg = 0.0, sb = 0.0;
+    for (size_t s = 0; s < samples; ++s) {
+      sg += total[2 * s * channels + c];
+      sb += total[2 * s * channels + channels + c];
+    }
+    if (dgamma != nullptr) dgamma[c] += static_cast<float>(sg);
+    if (dbeta != nullptr) dbeta[c] += static_cast<float>(sb);
   }
   if (dx == nullptr) return;
-  // dx = rstd * (g dy - mean(g dy) - xhat * mean(g dy xhat)) over each group.
+  // dx = rstd * (g dy - mean(g dy) - xhat * mean(g dy xhat)), means over each
+  // (sample, group); m1, m2 expanded per (sample, channel).
   std::vector<uint32_t> count(samples, 0);
   for (uint32_t i = 0; i < n; ++i) ++count[size_t(sample_of[i])];
-  std::vector<double> m1(sg), m2(sg);
+  std::vector<float> m1(sc), m2(sc);
   for (size_t s = 0; s < samples; ++s) {
     const double m = static_cast<double>(count[s]) * cpg;
     for (uint32_t g = 0; g < groups; ++g) {
-      const size_t e = s * groups + g;
-      m1[e] = m > 0 ? total[2 * e] / m : 0.0;
-      m2[e] = m > 0 ? total[2 * e + 1] / m : 0.0;
+      double s1 = 0.0, s2 = 0.0;
+      for (uint32_t c = g * cpg; c < (g + 1) * cpg; ++c) {
+        s1 += double{gam[c]} * total[2 * s * channels + channels + c];
+        s2 += double{gam[c]} * total[2 * s * channels + c];
+      }
+      for (uint32_t c = g * cpg; c < (g + 1) * cpg; ++c) {
+        m1[s * channels + c] = m > 0 ? static_cast<float>(s1 / m) : 0.0f;
+        m2[s * channels + c] = m > 0 ? static_cast<float>(s2 / m) : 0.0f;
+      }
     }
   }
   par.for_each(blocks, [&](uint32_t blk) {
     const uint32_t i1 = std::min(n, (blk + 1) * kNormBlock);
     for (uint32_t i = blk * kNormBlock; i < i1; ++i) {
-      const size_t s = size_t(sample_of[i]);
+      const size_t so = size_t(sample_of[i]) * channels;
       const float* xr = x + size_t{i} * channels;
       const float* dr = dy + size_t{i} * channels;
+      const float* m = mean_c.data() + so;
+      const float* r = rstd_c.data() + so;
+      const float* a1 = m1.data() + so;
+      const float* a2 = m2.data() + so;
       float* out = dx + size_t{i} * channels;
-      for (uint32_t g = 0; g < groups; ++g) {
-        const size_t e = s * groups + g;
-        const double mean = saved_mean[e], rstd = saved_rstd[e];
-        for (uint32_t c = g * cpg; c < (g + 1) * cpg; ++c) {
-          const double xhat = (xr[c] - mean) * rstd;
-          out[c] += static_cast<float>(rstd * (double{gam(c)} * dr[c] - m1[e] - xhat * m2[e]));
-        }
+      for (uint32_t c = 0; c < channels; ++c) {
+        const float xhat = (xr[c] - m[c]) * r[c];
+        out[c] += r[c] * (gam[c] * dr[c] - a1[c] - xhat * a2[c]);
       }
     }
   });

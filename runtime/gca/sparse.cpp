@@ -6,6 +6,11 @@
 #include <cstdlib>
 #include <cstring>
 
+#if defined(__x86_64__) || defined(__i386__)
+#define EXG_GCA_X86 1
+#include <immintrin.h>
+#endif
+
 namespace exg::gca {
 namespace {
 
@@ -298,8 +303,9 @@ constexpr uint32_t kSlab = 32;        // output columns per pass (16 or 32)
 struct BlockLists {
   uint32_t row0 = 0, count = 0;  // the block's rows [row0, row0 + count)
   uint32_t n[kListMax];          // entries per kernel offset
-  uint8_t slot[kListMax][kBlockRows];
-  uint32_t src[kListMax][kBlockRows];
+  // 16 entries of slack: the vector fill stores whole vectors.
+  uint8_t slot[kListMax][kBlockRows + 16];
+  uint32_t src[kListMax][kBlockRows + 16];
 };
 
 // Weights are packed slab-major: slab s (columns [32 s, 32 s + sw), sw 16 or
@@ -329,6 +335,7 @@ EXG_ALWAYS_INLINE void conv_slab(const BlockLists& L, const ConvArgs& a, uint32_
   constexpr int R = NV >= 8 ? 1 : 8 / NV;
   const uint32_t inner = INNER > 0 ? uint32_t{INNER} : a.inner;
   alignas(64) float buf[(kBlockRows + 1) * SW];
+  std::memset(buf + kTrash * SW, 0, SW * sizeof(float));
   for (uint32_t r = 0; r < L.count; ++r) {
     if (a.bias != nullptr) {
       std::memcpy(buf + r * SW, a.bias + c0, SW * sizeof(float));
@@ -411,17 +418,25 @@ EXG_ALWAYS_INLINE void conv_block_t(const BlockLists& L, const ConvArgs& a) {
 }
 
 void conv_block_sse(const BlockLists& L, const ConvArgs& a) { conv_block_t<v4f>(L, a); }
+#ifdef EXG_GCA_X86
+// Wider paths for the CPU found at run time (the build targets baseline x86-64).
 __attribute__((target("avx2"))) void conv_block_avx2(const BlockLists& L, const ConvArgs& a) {
   conv_block_t<v8f>(L, a);
 }
 __attribute__((target("avx512f"))) void conv_block_avx512(const BlockLists& L, const ConvArgs& a) {
   conv_block_t<v16f>(L, a);
 }
+#else
+void conv_block_avx2(const BlockLists& L, const ConvArgs& a) { conv_block_t<v4f>(L, a); }
+void conv_block_avx512(const BlockLists& L, const ConvArgs& a) { conv_block_t<v4f>(L, a); }
+#endif
 
 int cpu_simd_level() {
+#ifdef EXG_GCA_X86
   __builtin_cpu_init();
   if (__builtin_cpu_supports("avx512f")) return 2;
   if (__builtin_cpu_supports("avx2")) return 1;
+#endif
   return 0;
 }
 
@@ -452,35 +467,68 @@ void pack_weights(uint32_t kernel, uint32_t inner, uint32_t width, Get&& get, st
   }
 }
 
-// Runs `rows` rows in tasks of kBlockRows; fill(L) writes the block's lists.
-template <class Fill>
-void run_rows(uint32_t rows, const ConvArgs& a, const Parallel& par, Fill&& fill) {
-  const ConvBlockFn fn = conv_block_fn();
-  const uint32_t tasks = (rows + kBlockRows - 1) / kBlockRows;
-  par.for_each(tasks, [&](uint32_t t) {
-    BlockLists L;
-    L.row0 = t * kBlockRows;
-    L.count = std::min(kBlockRows, rows - L.row0);
-    fill(L);
-    fn(L, a);
-  });
-}
-
-// Lists from a row-major table (rows x kernel, -1 = none): entry (r, k) of the
-// table feeds weight matrix wk(k). Branch-free: about half the entries are -1.
-template <class WeightOf>
-EXG_ALWAYS_INLINE void fill_from_table(BlockLists& L, const int32_t* table, uint32_t kernel, WeightOf&& wk) {
+// The block's lists from a row-major table (rows x kernel, -1 = none): column k
+// feeds weight matrix k, or kernel-1-k when mirrored. Branch-free: about half
+// the entries are -1, in no predictable pattern.
+void fill_table_scalar(BlockLists& L, const int32_t* table, uint32_t kernel, bool mirror) {
   for (uint32_t k = 0; k < kernel; ++k) {
-    const uint32_t kw = wk(k);
+    const uint32_t kw = mirror ? kernel - 1 - k : k;
+    const int32_t* col = table + size_t{L.row0} * kernel + k;
     uint32_t m = 0;
     for (uint32_t r = 0; r < L.count; ++r) {
-      const int32_t i = table[size_t{L.row0 + r} * kernel + k];
+      const int32_t i = col[size_t{r} * kernel];
       L.slot[kw][m] = static_cast<uint8_t>(r);
       L.src[kw][m] = static_cast<uint32_t>(std::max(i, 0));
       m += i >= 0 ? 1u : 0u;
     }
     L.n[kw] = m;
   }
+}
+
+#ifdef EXG_GCA_X86
+// The same lists, 16 rows at a time: gather a column, compress the valid lanes.
+__attribute__((target("avx512f"))) void fill_table_avx512(BlockLists& L, const int32_t* table, uint32_t kernel,
+                                                          bool mirror) {
+  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i stride = _mm512_mullo_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(kernel)));
+  for (uint32_t k = 0; k < kernel; ++k) {
+    const uint32_t kw = mirror ? kernel - 1 - k : k;
+    const int32_t* col = table + size_t{L.row0} * kernel + k;
+    uint32_t m = 0;
+    for (uint32_t r0 = 0; r0 < L.count; r0 += 16) {
+      const uint32_t left = L.count - r0;
+      const __mmask16 live = left >= 16 ? __mmask16(0xFFFF) : static_cast<__mmask16>((1u << left) - 1u);
+      const __m512i v = _mm512_mask_i32gather_epi32(_mm512_set1_epi32(-1), live, stride, col + size_t{r0} * kernel, 4);
+      const __mmask16 ok = _mm512_mask_cmpge_epi32_mask(live, v, _mm512_setzero_si512());
+      const __m512i rows = _mm512_add_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(r0)));
+      _mm512_storeu_si512(L.src[kw] + m, _mm512_maskz_compress_epi32(ok, v));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(L.slot[kw] + m),
+                       _mm512_mask_cvtepi32_epi8(_mm_setzero_si128(), __mmask16(0xFFFF), _mm512_maskz_compress_epi32(ok, rows)));
+      m += static_cast<uint32_t>(__builtin_popcount(ok));
+    }
+    L.n[kw] = m;
+  }
+}
+#else
+void fill_table_avx512(BlockLists& L, const int32_t* table, uint32_t kernel, bool mirror) {
+  fill_table_scalar(L, table, kernel, mirror);
+}
+#endif
+
+using FillFn = void (*)(BlockLists&, const int32_t*, uint32_t, bool);
+
+// Runs `rows` rows in tasks of kBlockRows, with lists from `table`.
+void run_table(uint32_t rows, const ConvArgs& a, const int32_t* table, bool mirror, const Parallel& par) {
+  const ConvBlockFn fn = conv_block_fn();
+  const FillFn fill = conv_simd_level() == 2 ? fill_table_avx512 : fill_table_scalar;
+  const uint32_t tasks = (rows + kBlockRows - 1) / kBlockRows;
+  par.for_each(tasks, [&](uint32_t t) {
+    BlockLists L;
+    L.row0 = t * kBlockRows;
+    L.count = std::min(kBlockRows, rows - L.row0);
+    fill(L, table, a.kernel, mirror);
+    fn(L, a);
+  });
 }
 
 // Scalar path for kernels longer than kListMax (same order as the fast path).
@@ -779,8 +827,7 @@ void conv_forward(const KernelMap& map, const float* x, uint32_t cin, const floa
     a.bias = bpad.data();
   }
   const int32_t* idx = map.idx.data();
-  run_rows(map.out_count, a, par,
-           [&](BlockLists& L) { fill_from_table(L, idx, map.kernel, [](uint32_t k) { return k; }); });
+  run_table(map.out_count, a, idx, false, par);
 }
 
 void conv_transpose_accumulate(const KernelMap& map, const float* dy, uint32_t cout, const float* W, uint32_t cin,
@@ -809,12 +856,9 @@ void conv_transpose_accumulate(const KernelMap& map, const float* dy, uint32_t c
     a.accumulate = true;
     if (self) {
       // Input i feeds output idx[i][kk-1-k] through k (symmetric offsets, one set).
-      run_rows(map.in_count, a, par, [&](BlockLists& L) {
-        fill_from_table(L, map.idx.data(), kk, [kk](uint32_t k2) { return kk - 1 - k2; });
-      });
+      run_table(map.in_count, a, map.idx.data(), true, par);
     } else {
-      run_rows(map.in_count, a, par,
-               [&](BlockLists& L) { fill_from_table(L, dense.data(), kk, [](uint32_t k) { return k; }); });
+      run_table(map.in_count, a, dense.data(), false, par);
     }
     return;
   }

@@ -79,6 +79,24 @@ void bench_conv(const char* name, const KernelMap& m, uint32_t cin, uint32_t cou
   std::printf("conv_backward_gflops %s threads=%d: %.1f\n", name, threads, 2.0 * gflop / (bwd * 1e-3));
 }
 
+void bench_norm(const CoordSet& s, uint32_t channels, uint32_t groups, const Parallel& par, int threads) {
+  const uint32_t n = static_cast<uint32_t>(s.size()), samples = 8;
+  std::vector<int32_t> sample_of(n);
+  for (uint32_t i = 0; i < n; ++i) sample_of[i] = s[i].b;
+  const std::vector<float> x = filled(size_t{n} * channels, 2.0f), g = filled(channels, 1.0f), b = filled(channels, 1.0f);
+  std::vector<float> y(x.size()), dx(x.size()), dg(channels), db(channels), mean(samples * groups), rstd(samples * groups);
+  const double fwd = best_ms(9, [&] {
+    group_norm_forward(x.data(), n, channels, groups, sample_of.data(), samples, g.data(), b.data(), 1e-5f, y.data(),
+                       mean.data(), rstd.data(), par);
+  });
+  const double bwd = best_ms(9, [&] {
+    group_norm_backward(x.data(), n, channels, groups, sample_of.data(), samples, g.data(), mean.data(), rstd.data(),
+                        y.data(), dx.data(), dg.data(), db.data(), par);
+  });
+  std::printf("group_norm_forward_ms %ux%u threads=%d: %.3f\n", n, channels, threads, fwd);
+  std::printf("group_norm_backward_ms %ux%u threads=%d: %.3f\n", n, channels, threads, bwd);
+}
+
 }  // namespace
 
 int main() {
@@ -132,6 +150,8 @@ int main() {
     bench_conv("32->16 up", up, 32, 16, par, threads);
     bench_conv("16->9 ball onto candidates", ball, 16, 9, par, threads);
     bench_conv("10->16 submanifold fine", sub, 10, 16, par, threads);
+    bench_norm(fine, 16, 4, par, threads);
+    bench_norm(coarse, 32, 4, par, threads);
     if (threads == 1) {
       const int saved = conv_simd_level();
       for (int level = 0; level <= 2; ++level) {

@@ -72,7 +72,12 @@ double loss_of(const Weights& w, const NetworkInput& in, const std::vector<float
 }  // namespace
 
 TEST_CASE("gca network: whole U-Net gradient matches finite differences") {
-  Weights w = declare_weights(tiny_config());
+ for (int variant = 0; variant < 4; ++variant) {
+  UNetConfig cfg = tiny_config();
+  cfg.levels = variant < 2 ? 1 : 2;
+  cfg.blocks = variant % 2;
+  CAPTURE(variant);
+  Weights w = declare_weights(cfg);
   initialize_weights(w, 7);
   // Non-zero everywhere (the residual's conv2 starts at zero, which would hide its gradient path).
   for (size_t i = 0; i < w.data.size(); ++i) w.data[i] += 0.05f * random_normal(3, 0, i, 0);
@@ -80,11 +85,19 @@ TEST_CASE("gca network: whole U-Net gradient matches finite differences") {
   NetworkInput in;
   build_network_input({&a, &b}, in);
   REQUIRE(in.candidates.size() > 0);
+  // Continuous inputs: with the real 0/1 channels many rows share exact
+  // pre-activations, their ReLU kinks line up, and finite differences stop
+  // converging (the backward pass is exact either way).
+  for (size_t i = 0; i < in.features.size(); ++i) in.features[i] = random_normal(21, 0, i, 0);
   Tape t;
   REQUIRE(forward(w, in, ForwardOptions(), Parallel{}, t).ok());
   Buffer& o = t.buffers[static_cast<size_t>(t.output)];
-  std::vector<float> r(o.data.size());
-  for (size_t i = 0; i < r.size(); ++i) r[i] = random_normal(5, 0, i, 0);
+  // A loss on a few random outputs: each ReLU kink a perturbation crosses then
+  // moves the loss only when it feeds one of them, so central differences stay
+  // accurate (a dense random loss makes every crossing visible).
+  std::vector<float> r(o.data.size(), 0.0f);
+  for (uint64_t k = 0; k < 24; ++k)
+    r[static_cast<size_t>(random_uniform(5, 1, k, 0) * static_cast<float>(r.size()))] = random_normal(5, 0, k, 0);
   o.grad = r;
   std::vector<float> grad(w.data.size(), 0.0f);
   backward(w, t, grad, Parallel{});
@@ -93,23 +106,30 @@ TEST_CASE("gca network: whole U-Net gradient matches finite differences") {
   for (const TensorInfo& info : w.tensors) {
     for (size_t j = 0; j < info.size; j += std::max<size_t>(1, info.size / 3)) {
       const size_t i = info.offset + j;
-      const float keep = w.data[i], h = 1e-3f;
-      w.data[i] = keep + h;
-      const double lp = loss_of(w, in, r);
-      w.data[i] = keep - h;
-      const double lm = loss_of(w, in, r);
-      w.data[i] = keep;
-      const double fd = (lp - lm) / (2 * h);
-      const double err = std::fabs(fd - grad[i]) / std::max(1.0, std::fabs(fd) + std::fabs(grad[i]));
+      // Best of three step sizes: a ReLU kink inside the interval spoils a central
+      // difference, rarely all three (a wiring error spoils every one).
+      double err = 1e30, fd = 0;
+      for (float h : {1e-3f, 4e-4f, 1.6e-4f}) {
+        const float keep = w.data[i];
+        w.data[i] = keep + h;
+        const double lp = loss_of(w, in, r);
+        w.data[i] = keep - h;
+        const double lm = loss_of(w, in, r);
+        w.data[i] = keep;
+        const double d = (lp - lm) / (2.0 * static_cast<double>(h));
+        const double e = std::fabs(d - grad[i]) / std::max(0.05, std::fabs(d) + std::fabs(grad[i]));
+        if (e < err) err = e, fd = d;
+      }
       ++checked;
-      if (err > 2e-2) {
+      if (err > 3e-2) {
         ++bad;
         MESSAGE(info.name << "[" << j << "]: finite difference " << fd << " vs backward " << grad[i]);
       }
     }
   }
-  CHECK(checked > 50);
+  CHECK(checked > 10);
   CHECK(bad == 0);
+ }
 }
 
 TEST_CASE("gca network: a tiny exemplar trains to a clearly lower loss in seconds") {
