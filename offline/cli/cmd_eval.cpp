@@ -4,7 +4,10 @@
 #include <cmath>
 #include <cstdio>
 
+#include "assemble/voxel_nn.h"
+#include "bake/bank_quality.h"
 #include "bundle_generated.h"
+#include "image/png.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "eval/metrics.h"
@@ -68,7 +71,7 @@ VoxelSet random_features(const VoxelSet& v, uint64_t seed) {
 
 int cmd_eval(int argc, char** argv) {
   Args args;
-  Status st = args.parse(argc, argv, {"volume", "seeds", "threads", "steps", "mode-steps"}, {});
+  Status st = args.parse(argc, argv, {"volume", "seeds", "threads", "steps", "mode-steps", "render"}, {});
   if (!st.ok()) return fail("eval", st.message());
   if (args.positional().size() != 1) return fail("eval", "expected one BUNDLE argument");
   long threads, steps, mode_steps;
@@ -132,6 +135,19 @@ int cmd_eval(int argc, char** argv) {
   std::printf("feature_cov_distance: %.4f\n", cov_d / n);
   std::printf("feature_mean_distance_random_baseline: %.4f\n", mean_r / n);
   std::printf("feature_cov_distance_random_baseline: %.4f\n", cov_r / n);
+  if (args.has("render")) {
+    // A picture of the first seed: voxel-wise nearest-neighbour assembly from the bank.
+    std::vector<uint32_t> match;
+    GaussianScene scene;
+    st = match_voxels_nn(exemplar, results[0], pool.parallel(), match);
+    if (st.ok()) st = assemble_matched(bundle, results[0], match, scene);
+    std::vector<uint8_t> rgb;
+    if (st.ok()) st = render_view_rgb8(scene, scene, 1, 1280, 720, pool.parallel(), rgb);
+    if (st.ok()) st = write_png(args.get("render"), 1280, 720, 3, rgb.data());
+    if (!st.ok()) return fail("eval", st.message());
+    std::printf("splats: %zu (voxel-nn assembly of seed %u)\n", scene.size(), seeds[0]);
+    std::printf("wrote: %s\n", args.get("render").c_str());
+  }
   return 0;
 }
 

@@ -119,9 +119,7 @@ void sort_unique(std::vector<Coord>& c) {
 // cells live in a per-thread buffer that is kept all -1 between uses.
 class NeighborIndex {
  public:
-  NeighborIndex(const CoordSet& in, int32_t margin) : in_(in) {
-    build_runs(margin);
-  }
+  NeighborIndex(const CoordSet& in, int32_t margin) : in_(in) { build_runs(margin); }
   ~NeighborIndex() {
     if (!dense_) return;
     for (size_t r = 0; r < runs_.size(); ++r) {
@@ -161,6 +159,7 @@ class NeighborIndex {
   void build_runs(int32_t margin) {
     const size_t n = in_.size();
     size_t total = 0;
+    double volume = 0.0;
     for (uint32_t i = 0; i < n;) {
       Run r;
       r.b = in_[i].b;
@@ -181,12 +180,14 @@ class NeighborIndex {
       r.ny = static_cast<int64_t>(hi[1]) - lo[1] + 1 + 2 * margin;
       r.nz = static_cast<int64_t>(hi[2]) - lo[2] + 1 + 2 * margin;
       r.base = total;
-      total += static_cast<size_t>(r.nx * r.ny * r.nz);
+      // In double: far-apart coordinates must not overflow the volume.
+      volume += static_cast<double>(r.nx) * static_cast<double>(r.ny) * static_cast<double>(r.nz);
+      if (volume < 1e12) total += static_cast<size_t>(r.nx * r.ny * r.nz);
       runs_.push_back(r);
     }
     // Dense pays while the boxes are not mostly empty; cap the buffer at 64 MiB.
     const size_t limit = std::min<size_t>(size_t{1} << 24, std::max<size_t>(size_t{1} << 20, 64 * n));
-    if (n == 0 || total > limit) return;
+    if (n == 0 || volume > static_cast<double>(limit)) return;
     thread_local std::vector<int32_t> buffer;
     if (buffer.size() < total) buffer.resize(total, -1);
     cells_ = buffer.data();
@@ -696,7 +697,7 @@ void dilate_coords(const CoordSet& s, const std::vector<Coord>& offsets, CoordSe
     int64_t nx, ny, nz;
   };
   std::vector<Box> boxes;
-  size_t total = 0;
+  double volume = 0.0;  // the largest box, in double: far-apart points must not overflow
   for (uint32_t i = 0; i < s.size();) {
     Box bx{i, i, s[i].x, s[i].y, s[i].z, 0, 0, 0};
     int32_t hi[3] = {s[i].x, s[i].y, s[i].z};
@@ -715,12 +716,13 @@ void dilate_coords(const CoordSet& s, const std::vector<Coord>& offsets, CoordSe
     bx.x0 -= reach;
     bx.y0 -= reach;
     bx.z0 -= reach;
-    total = std::max(total, static_cast<size_t>(bx.nx * bx.ny * bx.nz));
+    volume = std::max(volume, static_cast<double>(bx.nx) * static_cast<double>(bx.ny) * static_cast<double>(bx.nz));
     boxes.push_back(bx);
   }
   std::vector<Coord> c;
   const size_t n = s.size();
-  if (total > std::min<size_t>(size_t{1} << 26, std::max<size_t>(size_t{1} << 20, 256 * n))) {
+  const size_t limit = std::min<size_t>(size_t{1} << 26, std::max<size_t>(size_t{1} << 20, 256 * n));
+  if (volume > static_cast<double>(limit)) {
     c.reserve(n * offsets.size());
     for (const Coord& p : s.coords())
       for (const Coord& o : offsets) c.push_back(Coord{p.b, p.x + o.x, p.y + o.y, p.z + o.z});
@@ -729,7 +731,7 @@ void dilate_coords(const CoordSet& s, const std::vector<Coord>& offsets, CoordSe
   }
   // One sample at a time in a grid kept all zero between uses.
   thread_local std::vector<uint8_t> grid;
-  if (grid.size() < total) grid.resize(total, 0);
+  if (grid.size() < static_cast<size_t>(volume)) grid.resize(static_cast<size_t>(volume), 0);
   c.reserve(n * 4);
   for (const Box& bx : boxes) {
     for (uint32_t i = bx.begin; i < bx.end; ++i) {

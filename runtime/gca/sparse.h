@@ -112,6 +112,9 @@ void set_conv_simd_level(int level);
 // variance over all points of a sample and the channels of a group; then
 // y = gamma * x_hat + beta per channel. sample_of[i] in [0, samples). Saves
 // mean/rstd (samples x groups) for the backward pass when non-null.
+// channels must be a multiple of groups; x_hat = (x - mean) / sqrt(var + eps);
+// gamma / beta may be null (1 / 0). Statistics are summed in double per fixed
+// block of rows and merged in block order (thread-independent).
 void group_norm_forward(const float* x, uint32_t n, uint32_t channels, uint32_t groups, const int32_t* sample_of,
                         uint32_t samples, const float* gamma, const float* beta, float eps, float* y,
                         float* saved_mean, float* saved_rstd, const Parallel& par);

@@ -1,12 +1,24 @@
 #!/usr/bin/env bash
-# The main job: set up, then render the shared plant capture to a PNG and print
-# its path. (Later stages extend this to bake -> generate -> render.)
+# The main job: set up, render the shared plant capture, bake it into a bundle
+# (GCA training with the default preset: a few minutes on 2 cores), generate a
+# new plant from the bundle and render a picture of it. Prints the paths.
+#   EXG_PRESET=tiny sdk/scripts/quickstart.sh   for a fast smoke run (poor quality)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$root"
 bash sdk/scripts/setup.sh
 plant="$root/../shared/data/exemplars/plant/plant.splat"
+credit='"Houseplant" 3DGS capture by Marcel Padilla (github.com/marcelpadilla/splats), CC-BY-4.0'
 mkdir -p out
-./build/bin/excellgen info "$plant"
-./build/bin/excellgen render "$plant" --out out/plant_front.png --width 1280 --height 720 --view 0
-echo "picture: $root/out/plant_front.png"
+exg=./build/bin/excellgen
+$exg info "$plant"
+$exg render "$plant" --out out/plant_front.png --width 1280 --height 720 --view 0
+$exg bake "$plant" --out out/plant.exgb --preset "${EXG_PRESET:-default}" --credit "$credit" \
+  --licence "CC-BY-4.0" --preview out/plant_clusters.png --quality
+$exg info out/plant.exgb
+$exg eval out/plant.exgb --volume exemplar --seeds 1,2 --render out/plant_generated.png
+echo "capture render:   $root/out/plant_front.png"
+echo "cluster preview:  $root/out/plant_clusters.png"
+echo "training curve:   $root/out/plant.exgb.loss.png"
+echo "bundle:           $root/out/plant.exgb"
+echo "generated plant:  $root/out/plant_generated.png"
