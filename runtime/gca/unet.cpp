@@ -266,17 +266,22 @@ Status forward(const Weights& w, const NetworkInput& input, const ForwardOptions
   for (const CoordSet& s : t.levels) t.sample_of.push_back(samples_of(s));
   // Maps: submanifold per level, down / up between levels, head onto the candidates.
   std::vector<int32_t> sub(c.levels), down(c.levels, -1), up(c.levels, -1);
+  t.maps.reserve(3 * c.levels + 1);
   for (uint32_t l = 0; l < c.levels; ++l) {
-    t.maps.push_back(submanifold_map(t.levels[l]));
+    t.maps.emplace_back();
+    submanifold_map(t.levels[l], t.maps.back(), par);
     sub[l] = static_cast<int32_t>(t.maps.size() - 1);
     if (l > 0) {
-      t.maps.push_back(down_map(t.levels[l - 1], t.levels[l]));
+      t.maps.emplace_back();
+      down_map(t.levels[l - 1], t.levels[l], t.maps.back(), par);
       down[l] = static_cast<int32_t>(t.maps.size() - 1);
-      t.maps.push_back(up_map(t.levels[l], t.levels[l - 1]));
+      t.maps.emplace_back();
+      up_map(t.levels[l], t.levels[l - 1], t.maps.back(), par);
       up[l] = static_cast<int32_t>(t.maps.size() - 1);
     }
   }
-  t.maps.push_back(gather_map(t.levels[0], input.candidates, offsets_l1_ball2()));
+  t.maps.emplace_back();
+  gather_map(t.levels[0], input.candidates, offsets_l1_ball2(), t.maps.back(), par);
   const int32_t head_map = static_cast<int32_t>(t.maps.size() - 1);
 
   Builder b(w, t, options, par);
