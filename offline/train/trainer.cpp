@@ -289,6 +289,8 @@ Status train(const VoxelSet& fine, uint32_t coarse_resolution, const TrainOption
   }
   report.validation_before = validation_loss(ex, o, w, validation, par);
   std::vector<float> grad(w.data.size());
+  NetworkInput in;
+  Tape tape;  // reused across iterations: its buffers stay allocated
   const auto t0 = std::chrono::steady_clock::now();
   Status result;
   for (uint32_t it = start; it < o.iterations; ++it) {
@@ -309,9 +311,7 @@ Status train(const VoxelSet& fine, uint32_t coarse_resolution, const TrainOption
       batch.push_back(st);
       inputs.push_back(&st->s);
     }
-    NetworkInput in;
     build_network_input(inputs, in);
-    Tape tape;
     ForwardOptions fo;
     fo.training = true;
     fo.dropout_seed = mix(o.seed ^ (0xD0D0ull + it));

@@ -33,10 +33,10 @@ Status generate(const Weights& w, const VoxelSet& cond, uint32_t R, const Genera
     for (uint64_t ch = 0; ch < 8; ++ch) s.features[8 * v + ch] = random_normal(p.seed, 0, cell_key(s.voxels[v]), ch);
 
   const uint32_t steps = p.stochastic_steps + p.mode_steps;
+  NetworkInput input;
+  Tape tape;  // reused across steps: its buffers stay allocated
   for (uint32_t step = 0; step < steps && !s.voxels.empty(); ++step) {
-    NetworkInput input;
     build_network_input({&s}, input);
-    Tape tape;
     EXG_RETURN_IF_ERROR(forward(w, input, ForwardOptions(), par, tape));
     const Buffer& o = tape.buffers[static_cast<size_t>(tape.output)];
     const bool mode = step >= p.stochastic_steps;

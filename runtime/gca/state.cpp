@@ -39,22 +39,27 @@ float random_normal(uint64_t seed, uint64_t step, uint64_t key, uint64_t channel
 }
 
 void build_network_input(const std::vector<const SampleState*>& states, NetworkInput& out) {
-  std::vector<Coord> all, cand;
+  std::vector<Coord> all, voxels;
   for (size_t b = 0; b < states.size(); ++b) {
     const SampleState& s = *states[b];
     const int32_t bi = static_cast<int32_t>(b);
-    for (const Cell& c : s.voxels) all.push_back({bi, c[0], c[1], c[2]});
+    for (const Cell& c : s.voxels) voxels.push_back({bi, c[0], c[1], c[2]});
     for (const Cell& c : s.conditioning) all.push_back({bi, c[0], c[1], c[2]});
-    for (const Cell& v : s.voxels)
-      for (const Coord& u : offsets_l1_ball2()) {
-        const Cell c{v[0] + u.x, v[1] + u.y, v[2] + u.z};
-        bool inside = true;
-        for (int a = 0; a < 3; ++a) inside = inside && c[a] >= s.lo[a] && c[a] < s.hi[a];
-        if (inside) cand.push_back({bi, c[0], c[1], c[2]});
-      }
   }
+  all.insert(all.end(), voxels.begin(), voxels.end());
   out.samples = static_cast<uint32_t>(std::max<size_t>(1, states.size()));
   out.coords.assign(std::move(all));
+  // N(s): the state dilated by the L1 ball, kept inside each sample's bounds.
+  CoordSet state, dilated;
+  state.assign(std::move(voxels));
+  dilate_coords(state, offsets_l1_ball2(), dilated);
+  std::vector<Coord> cand;
+  cand.reserve(dilated.size());
+  for (const Coord& c : dilated.coords()) {
+    const SampleState& s = *states[static_cast<size_t>(c.b)];
+    if (c.x >= s.lo[0] && c.x < s.hi[0] && c.y >= s.lo[1] && c.y < s.hi[1] && c.z >= s.lo[2] && c.z < s.hi[2])
+      cand.push_back(c);
+  }
   out.candidates.assign(std::move(cand));
   out.features.assign(out.coords.size() * kInputChannels, 0.0f);
   for (size_t b = 0; b < states.size(); ++b) {

@@ -27,14 +27,17 @@ class Builder {
       if (w_.tensors[i].name == name) return static_cast<int32_t>(i);
     return -1;
   }
+  // Buffers of an earlier pass are reused (their memory stays touched): every op
+  // overwrites its whole output, so no clearing is needed.
   int32_t new_buffer(uint32_t rows, uint32_t channels) {
-    Buffer b;
+    if (used_ == t_.buffers.size()) t_.buffers.emplace_back();
+    Buffer& b = t_.buffers[used_];
     b.rows = rows;
     b.channels = channels;
-    b.data.assign(static_cast<size_t>(rows) * channels, 0.0f);
-    t_.buffers.push_back(std::move(b));
-    return static_cast<int32_t>(t_.buffers.size() - 1);
+    b.data.resize(static_cast<size_t>(rows) * channels);
+    return static_cast<int32_t>(used_++);
   }
+  size_t used() const { return used_; }
   const float* W(int32_t id) const { return w_.data.data() + w_.tensors[static_cast<size_t>(id)].offset; }
 
   int32_t conv(int32_t in, int32_t map, const std::string& name, uint32_t cout) {
@@ -117,6 +120,7 @@ class Builder {
   Tape& t_;
   const ForwardOptions& opt_;
   const Parallel& par_;
+  size_t used_ = 0;
 };
 
 void add_tensor(Weights& w, const std::string& name, std::vector<uint32_t> shape) {
@@ -258,7 +262,13 @@ Status forward(const Weights& w, const NetworkInput& input, const ForwardOptions
   EXG_RETURN_IF_ERROR(c.validate());
   if (input.features.size() != input.coords.size() * kInputChannels)
     return Status(StatusCode::invalid_argument, "network input features do not match the coordinates");
-  t = Tape();
+  // Keep the previous pass's buffers and maps: re-touching freed memory costs
+  // about 10 us a page here, more than many of the layers themselves.
+  t.ops.clear();
+  t.gn_mean.clear();
+  t.gn_rstd.clear();
+  t.gn_offsets.clear();
+  t.sample_of.clear();
   t.samples = std::max<uint32_t>(1, input.samples);
   t.levels.resize(c.levels);
   t.levels[0] = input.coords;
@@ -266,23 +276,20 @@ Status forward(const Weights& w, const NetworkInput& input, const ForwardOptions
   for (const CoordSet& s : t.levels) t.sample_of.push_back(samples_of(s));
   // Maps: submanifold per level, down / up between levels, head onto the candidates.
   std::vector<int32_t> sub(c.levels), down(c.levels, -1), up(c.levels, -1);
-  t.maps.reserve(3 * c.levels + 1);
+  t.maps.resize(3 * static_cast<size_t>(c.levels) - 1);
+  int32_t next_map = 0;
   for (uint32_t l = 0; l < c.levels; ++l) {
-    t.maps.emplace_back();
-    submanifold_map(t.levels[l], t.maps.back(), par);
-    sub[l] = static_cast<int32_t>(t.maps.size() - 1);
+    sub[l] = next_map++;
+    submanifold_map(t.levels[l], t.maps[static_cast<size_t>(sub[l])], par);
     if (l > 0) {
-      t.maps.emplace_back();
-      down_map(t.levels[l - 1], t.levels[l], t.maps.back(), par);
-      down[l] = static_cast<int32_t>(t.maps.size() - 1);
-      t.maps.emplace_back();
-      up_map(t.levels[l], t.levels[l - 1], t.maps.back(), par);
-      up[l] = static_cast<int32_t>(t.maps.size() - 1);
+      down[l] = next_map++;
+      down_map(t.levels[l - 1], t.levels[l], t.maps[static_cast<size_t>(down[l])], par);
+      up[l] = next_map++;
+      up_map(t.levels[l], t.levels[l - 1], t.maps[static_cast<size_t>(up[l])], par);
     }
   }
-  t.maps.emplace_back();
-  gather_map(t.levels[0], input.candidates, offsets_l1_ball2(), t.maps.back(), par);
-  const int32_t head_map = static_cast<int32_t>(t.maps.size() - 1);
+  const int32_t head_map = next_map;
+  gather_map(t.levels[0], input.candidates, offsets_l1_ball2(), t.maps[static_cast<size_t>(head_map)], par);
 
   Builder b(w, t, options, par);
   const int32_t in = b.new_buffer(static_cast<uint32_t>(input.coords.size()), kInputChannels);
@@ -306,6 +313,7 @@ Status forward(const Weights& w, const NetworkInput& input, const ForwardOptions
   }
   x = b.relu(b.gn(x, 0, "head.gn"));
   t.output = b.conv(x, head_map, "head.out", kOutputChannels);
+  t.buffers.resize(b.used());
   return Status();
 }
 
