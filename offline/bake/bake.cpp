@@ -102,7 +102,7 @@ GaussianScene canonical_selection(const GaussianScene& scene, const std::vector<
     std::copy_n(&scene.rotations[4 * i], 4, &sub.rotations[4 * j]);
     sub.opacity_logits[j] = scene.opacity_logits[i];
     std::copy_n(&scene.sh[i * K3], K3, &sub.sh[j * K3]);
-    std::copy_n(&scene.features[i * F], F, &sub.features[j * F]);
+    std::copy_n(scene.features.data() + i * F, F, sub.features.data() + j * F);
     ++j;
   }
   transform_scene(region.to_canonical, sub);
@@ -125,7 +125,7 @@ GaussianScene canonical_selection(const GaussianScene& scene, const std::vector<
     std::copy_n(&sub.rotations[4 * i], 4, &in.rotations[4 * k]);
     in.opacity_logits[k] = sub.opacity_logits[i];
     std::copy_n(&sub.sh[i * K3], K3, &in.sh[k * K3]);
-    std::copy_n(&sub.features[i * F], F, &in.features[k * F]);
+    std::copy_n(sub.features.data() + i * F, F, in.features.data() + k * F);
   }
   return in;
 }
