@@ -72,7 +72,16 @@ Status generate(const Weights& w, const VoxelSet& cond, uint32_t R, const Genera
   std::sort(order.begin(), order.end());
   for (const auto& [key, v] : order) {
     out.keys.push_back(key);
-    out.features.insert(out.features.end(), &s.features[8 * v], &s.features[8 * v + 8]);
+    // Exemplar features have unit-length halves; give generated ones the same form
+    // so they compare by direction (patch distances use dot products).
+    float f[8];
+    std::copy_n(&s.features[8 * v], 8, f);
+    for (int h = 0; h < 2; ++h) {
+      float* x = f + 4 * h;
+      const float n = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]);
+      for (int k = 0; k < 4; ++k) x[k] = n > 1e-12f ? x[k] / n : 0.0f;
+    }
+    out.features.insert(out.features.end(), f, f + 8);
   }
   if (stats) stats->ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return Status();

@@ -3,7 +3,8 @@
 // drawn from N(0, 1)), then runs `stochastic_steps` sampling steps (occupancy ~
 // Bernoulli(p), features = mu + sigma_t noise) and `mode_steps` mode-seeking
 // steps (occupancy = p > 0.5, features = mu). All randomness is keyed by
-// (seed, step, voxel), so the result is the same with any thread count.
+// (seed, step, voxel), so the result is the same with any thread count. The
+// output features' halves are scaled to unit length, like the exemplar's.
 #pragma once
 
 #include "core/status.h"
