@@ -192,6 +192,8 @@ int cmd_bake(int argc, char** argv) {
     std::printf("trained: %u iterations in %s; validation loss %.4f -> %.4f; loss log %s, curve %s\n",
                 report.iterations_done, clock_text(report.seconds).c_str(), report.validation_before,
                 report.validation_after, to.loss_log_path.c_str(), plot.c_str());
+    std::printf("iteration_ms: input %.1f, forward %.1f, loss+rollout %.1f, backward %.1f, optimizer %.1f\n",
+                report.input_ms, report.forward_ms, report.loss_ms, report.backward_ms, report.optimizer_ms);
   }
   const std::vector<uint8_t> bytes = serialize_bundle(result.contents);
   st = write_file_atomic(out, bytes.data(), bytes.size());

@@ -116,71 +116,78 @@ struct BatchLoss {
 };
 
 // Loss and its gradient for the batch; also samples every state's successor.
+// Samples are independent (candidates are sorted by sample), so each is one task
+// and the loss sums are combined in sample order: thread-count independent.
 BatchLoss loss_and_next(const Exemplar& ex, const TrainOptions& o, const NetworkInput& in, Tape& tape,
-                        std::vector<TrainState*>& batch, uint64_t iteration, bool advance = true) {
+                        std::vector<TrainState*>& batch, uint64_t iteration, bool advance = true,
+                        const Parallel& par = Parallel{}) {
   Buffer& out = tape.buffers[static_cast<size_t>(tape.output)];
   out.grad.assign(out.data.size(), 0.0f);
-  const size_t n = in.candidates.size();
+  const size_t n = in.candidates.size(), B = batch.size();
+  std::vector<size_t> begin(B + 1, n);
+  for (size_t i = n; i-- > 0;) begin[static_cast<size_t>(in.candidates[i].b)] = i;
+  for (size_t b = B; b-- > 0;) begin[b] = std::min(begin[b], begin[b + 1]);
   std::vector<float> target(n, 0.0f);
-  for (size_t b = 0; b < batch.size(); ++b)
-    for (const Cell& g : batch[b]->truth) {
+  std::vector<double> kl(B, 0.0), feat(B, 0.0);
+  std::vector<SampleState> next(B);
+  const float inv_batch = 1.0f / static_cast<float>(B);
+  par.for_each(static_cast<uint32_t>(B), [&](uint32_t b) {
+    TrainState& st = *batch[b];
+    for (const Cell& g : st.truth) {
       const int32_t i = nearest_candidate(in.candidates, static_cast<int32_t>(b), g, 64);
       if (i >= 0) target[static_cast<size_t>(i)] = 1.0f;
     }
-  std::vector<size_t> supervised(batch.size(), 0);
-  for (size_t i = 0; i < n; ++i) {
-    const Coord& c = in.candidates[i];
-    if (inside({c.x, c.y, c.z}, batch[static_cast<size_t>(c.b)]->crop_lo, batch[static_cast<size_t>(c.b)]->crop_hi))
-      supervised[static_cast<size_t>(c.b)]++;
-  }
-  BatchLoss loss;
-  std::vector<SampleState> next(batch.size());
-  for (size_t b = 0; b < batch.size(); ++b) {
-    next[b].conditioning = batch[b]->s.conditioning;
-    next[b].lo = batch[b]->s.lo;
-    next[b].hi = batch[b]->s.hi;
-  }
-  const float B = static_cast<float>(batch.size());
-  for (size_t i = 0; i < n; ++i) {
-    const Coord& c = in.candidates[i];
-    TrainState& st = *batch[static_cast<size_t>(c.b)];
-    const Cell cell{c.x, c.y, c.z};
+    size_t supervised = 0;
+    for (size_t i = begin[b]; i < begin[b + 1]; ++i) {
+      const Coord& c = in.candidates[i];
+      supervised += inside({c.x, c.y, c.z}, st.crop_lo, st.crop_hi);
+    }
+    SampleState& ns = next[b];
+    ns.conditioning = st.s.conditioning;
+    ns.lo = st.s.lo;
+    ns.hi = st.s.hi;
     const float alpha = infusion_alpha(st.t), sigma = feature_sigma(st.t);
-    const float* row = &out.data[i * kOutputChannels];
-    float* grad = &out.grad[i * kOutputChannels];
-    const float p = 1.0f / (1.0f + std::exp(-row[0]));
-    const float q = alpha * target[i] + (1.0f - alpha) * p;
-    const int32_t gt = ex.at(cell);
-    float mu_q[8];
-    for (int k = 0; k < 8; ++k) {
-      const float z = gt >= 0 ? ex.set->features[8 * static_cast<size_t>(gt) + static_cast<size_t>(k)] : 0.0f;
-      mu_q[k] = (1.0f - alpha) * row[1 + k] + alpha * z;
-    }
-    if (inside(cell, st.crop_lo, st.crop_hi)) {
-      const float norm = 1.0f / (static_cast<float>(supervised[static_cast<size_t>(c.b)]) * B);
-      const float pc = std::min(std::max(p, 1e-7f), 1.0f - 1e-7f), qc = std::min(std::max(q, 1e-7f), 1.0f - 1e-7f);
-      loss.kl += norm * (q * std::log(qc / pc) + (1 - q) * std::log((1 - qc) / (1 - pc)));
-      grad[0] = norm * (p - q);  // d KL(q || p) / d logit with q held fixed
-      float sq = 0;
+    const float norm = supervised ? inv_batch / static_cast<float>(supervised) : 0.0f;
+    const uint64_t seed = o.seed ^ mix(iteration * 131 + b);
+    for (size_t i = begin[b]; i < begin[b + 1]; ++i) {
+      const Coord& c = in.candidates[i];
+      const Cell cell{c.x, c.y, c.z};
+      const float* row = &out.data[i * kOutputChannels];
+      float* grad = &out.grad[i * kOutputChannels];
+      const float p = 1.0f / (1.0f + std::exp(-row[0]));
+      const float q = alpha * target[i] + (1.0f - alpha) * p;
+      const int32_t gt = ex.at(cell);
+      float mu_q[8];
       for (int k = 0; k < 8; ++k) {
-        const float d = mu_q[k] - row[1 + k];
-        sq += d * d;
-        grad[1 + k] = -norm * o.feature_weight * q * d / (sigma * sigma);
+        const float z = gt >= 0 ? ex.set->features[8 * static_cast<size_t>(gt) + static_cast<size_t>(k)] : 0.0f;
+        mu_q[k] = (1.0f - alpha) * row[1 + k] + alpha * z;
       }
-      loss.feature += norm * o.feature_weight * q * sq / (2 * sigma * sigma);
+      if (inside(cell, st.crop_lo, st.crop_hi)) {
+        const float pc = std::min(std::max(p, 1e-7f), 1.0f - 1e-7f), qc = std::min(std::max(q, 1e-7f), 1.0f - 1e-7f);
+        kl[b] += norm * (q * std::log(qc / pc) + (1 - q) * std::log((1 - qc) / (1 - pc)));
+        grad[0] = norm * (p - q);  // d KL(q || p) / d logit with q held fixed
+        float sq = 0;
+        for (int k = 0; k < 8; ++k) {
+          const float d = mu_q[k] - row[1 + k];
+          sq += d * d;
+          grad[1 + k] = -norm * o.feature_weight * q * d / (sigma * sigma);
+        }
+        feat[b] += norm * o.feature_weight * q * sq / (2 * sigma * sigma);
+      }
+      if (!advance) continue;
+      // Successor: occupancy ~ Bernoulli(q), features = mu_q + sigma noise.
+      const uint64_t key = cell_key(cell);
+      if (random_uniform(seed, st.t + 1, key, 0) < q) {
+        ns.voxels.push_back(cell);
+        for (int k = 0; k < 8; ++k)
+          ns.features.push_back(mu_q[k] + sigma * random_normal(seed, st.t + 1, key, 1 + static_cast<uint64_t>(k)));
+      }
     }
-    if (!advance) continue;
-    // Successor: occupancy ~ Bernoulli(q), features = mu_q + sigma noise.
-    const uint64_t key = cell_key(cell);
-    const uint64_t seed = o.seed ^ mix(iteration * 131 + static_cast<uint64_t>(c.b));
-    if (random_uniform(seed, st.t + 1, key, 0) < q) {
-      SampleState& ns = next[static_cast<size_t>(c.b)];
-      ns.voxels.push_back(cell);
-      for (int k = 0; k < 8; ++k) ns.features.push_back(mu_q[k] + sigma * random_normal(seed, st.t + 1, key, 1 + static_cast<uint64_t>(k)));
-    }
-  }
+  });
+  BatchLoss loss;
+  for (size_t b = 0; b < B; ++b) loss.kl += kl[b], loss.feature += feat[b];
   if (advance)
-    for (size_t b = 0; b < batch.size(); ++b) {
+    for (size_t b = 0; b < B; ++b) {
       batch[b]->s = std::move(next[b]);
       batch[b]->t++;
     }
@@ -222,7 +229,7 @@ double validation_loss(const Exemplar& ex, const TrainOptions& o, const Weights&
   build_network_input(inputs, in);
   Tape tape;
   if (!forward(w, in, ForwardOptions(), par, tape).ok()) return NAN;
-  const BatchLoss l = loss_and_next(ex, o, in, tape, batch, 0, false);
+  const BatchLoss l = loss_and_next(ex, o, in, tape, batch, 0, false, par);
   return l.kl + l.feature;
 }
 
@@ -311,14 +318,24 @@ Status train(const VoxelSet& fine, uint32_t coarse_resolution, const TrainOption
       batch.push_back(st);
       inputs.push_back(&st->s);
     }
+    auto tp = std::chrono::steady_clock::now();
+    auto lap = [&tp](double& acc) {
+      const auto now = std::chrono::steady_clock::now();
+      acc += std::chrono::duration<double, std::milli>(now - tp).count();
+      tp = now;
+    };
     build_network_input(inputs, in);
+    lap(report.input_ms);
     ForwardOptions fo;
     fo.training = true;
     fo.dropout_seed = mix(o.seed ^ (0xD0D0ull + it));
     EXG_RETURN_IF_ERROR(forward(w, in, fo, par, tape));
-    const BatchLoss loss = loss_and_next(ex, o, in, tape, batch, it);
+    lap(report.forward_ms);
+    const BatchLoss loss = loss_and_next(ex, o, in, tape, batch, it, true, par);
+    lap(report.loss_ms);
     std::fill(grad.begin(), grad.end(), 0.0f);
     backward(w, tape, grad, par);
+    lap(report.backward_ms);
     const double gnorm = clip_gradient(grad, o.clip_norm);
     if (!std::isfinite(loss.kl) || !std::isfinite(loss.feature) || !std::isfinite(gnorm)) {
       result = Status(StatusCode::internal, "training diverged at iteration " + std::to_string(it) +
@@ -326,6 +343,7 @@ Status train(const VoxelSet& fine, uint32_t coarse_resolution, const TrainOption
       break;
     }
     adamw_step(w, grad, adam, o);
+    lap(report.optimizer_ms);
     // Finished or emptied states are replaced by fresh crops.
     for (TrainState* st : batch)
       if (st->t >= o.steps || st->s.voxels.empty()) {
@@ -346,6 +364,9 @@ Status train(const VoxelSet& fine, uint32_t coarse_resolution, const TrainOption
   }
   if (log) std::fclose(log);
   report.validation_after = validation_loss(ex, o, w, validation, par);
+  if (report.iterations_done > 0)
+    for (double* v : {&report.input_ms, &report.forward_ms, &report.loss_ms, &report.backward_ms, &report.optimizer_ms})
+      *v /= report.iterations_done;
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const size_t n = report.kl.size();
   if (n > 0) {

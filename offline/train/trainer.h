@@ -50,6 +50,8 @@ struct TrainReport {
   double seconds = 0;
   std::vector<float> kl, feature;  // per iteration
   double first_loss = 0, last_loss = 0;  // mean of the first / last 5% of iterations
+  // Mean milliseconds per iteration of each phase.
+  double input_ms = 0, forward_ms = 0, loss_ms = 0, backward_ms = 0, optimizer_ms = 0;
   // Loss on fixed validation crops (one per rollout step) before and after training.
   double validation_before = 0, validation_after = 0;
 };
