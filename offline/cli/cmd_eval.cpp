@@ -102,12 +102,13 @@ int cmd_eval(int argc, char** argv) {
   params.stochastic_steps = static_cast<uint32_t>(steps);
   params.mode_steps = static_cast<uint32_t>(mode_steps);
   std::vector<VoxelSet> results;
+  gca::GenerateWorkspace workspace;
   double coverage_sum = 0, spill_sum = 0, ms_sum = 0, iou_ex_sum = 0, mean_d = 0, cov_d = 0, mean_r = 0, cov_r = 0;
   for (uint32_t seed : seeds) {
     params.seed = seed;
     VoxelSet out;
     gca::GenerateStats stats;
-    st = gca::generate(weights, cond, fine, params, pool.parallel(), out, &stats);
+    st = gca::generate(weights, cond, fine, params, pool.parallel(), out, &stats, &workspace);
     if (!st.ok()) return fail("eval", st.message());
     coverage_sum += coverage(out, cond);
     spill_sum += spill(out, cond);

@@ -9,7 +9,7 @@
 namespace exg::gca {
 
 Status generate(const Weights& w, const VoxelSet& cond, uint32_t R, const GenerateParams& p, const Parallel& par,
-                VoxelSet& out, GenerateStats* stats) {
+                VoxelSet& out, GenerateStats* stats, GenerateWorkspace* workspace) {
   out = VoxelSet();
   out.resolution = R;
   const auto t0 = std::chrono::steady_clock::now();
@@ -33,8 +33,10 @@ Status generate(const Weights& w, const VoxelSet& cond, uint32_t R, const Genera
     for (uint64_t ch = 0; ch < 8; ++ch) s.features[8 * v + ch] = random_normal(p.seed, 0, cell_key(s.voxels[v]), ch);
 
   const uint32_t steps = p.stochastic_steps + p.mode_steps;
-  NetworkInput input;
-  Tape tape;  // reused across steps: its buffers stay allocated
+  GenerateWorkspace local;
+  GenerateWorkspace& ws = workspace ? *workspace : local;  // reused across steps
+  NetworkInput& input = ws.input;
+  Tape& tape = ws.tape;
   for (uint32_t step = 0; step < steps && !s.voxels.empty(); ++step) {
     build_network_input({&s}, input);
     EXG_RETURN_IF_ERROR(forward(w, input, ForwardOptions(), par, tape));

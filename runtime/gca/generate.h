@@ -25,9 +25,17 @@ struct GenerateStats {
   std::vector<uint32_t> voxels_per_step;
 };
 
+// Buffers kept between calls (a host generating many volumes keeps one per
+// thread): re-touching freed memory costs more than many layers do.
+struct GenerateWorkspace {
+  NetworkInput input;
+  Tape tape;
+};
+
 // `conditioning`: coarse cells (resolution = fine_resolution / ratio). Output:
 // fine voxels inside [0, fine_resolution)^3 with their 8-d features.
 Status generate(const Weights& w, const VoxelSet& conditioning, uint32_t fine_resolution, const GenerateParams& p,
-                const Parallel& par, VoxelSet& out, GenerateStats* stats = nullptr);
+                const Parallel& par, VoxelSet& out, GenerateStats* stats = nullptr,
+                GenerateWorkspace* workspace = nullptr);
 
 }  // namespace exg::gca
