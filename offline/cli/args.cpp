@@ -5,6 +5,21 @@
 #include <cstdlib>
 
 namespace exg::cli {
+namespace {
+
+// Splits "a,b,c" into its comma-separated fields (an empty string gives one empty field).
+std::vector<std::string> split_commas(const std::string& s) {
+  std::vector<std::string> out;
+  size_t pos = 0;
+  for (;;) {
+    const size_t comma = s.find(',', pos);
+    out.push_back(s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos));
+    if (comma == std::string::npos) return out;
+    pos = comma + 1;
+  }
+}
+
+}  // namespace
 
 Status Args::parse(int argc, char** argv, const std::set<std::string>& valued, const std::set<std::string>& flags) {
   for (int i = 0; i < argc; ++i) {
@@ -49,18 +64,12 @@ Status Args::get_floats(const std::string& name, size_t count, std::vector<float
   auto it = values_.find(name);
   if (it == values_.end()) return Status();
   std::vector<float> v;
-  const std::string& s = it->second;
-  size_t pos = 0;
-  while (pos <= s.size()) {
-    size_t comma = s.find(',', pos);
-    if (comma == std::string::npos) comma = s.size();
-    const std::string tok = s.substr(pos, comma - pos);
+  for (const std::string& tok : split_commas(it->second)) {
     char* end = nullptr;
     const float f = std::strtof(tok.c_str(), &end);
     if (tok.empty() || *end != '\0' || !std::isfinite(f))
       return Status(StatusCode::invalid_argument, "option --" + name + ": '" + tok + "' is not a finite number");
     v.push_back(f);
-    pos = comma + 1;
   }
   if (v.size() != count)
     return Status(StatusCode::invalid_argument,
@@ -73,12 +82,7 @@ Status Args::get_uint_list(const std::string& name, uint32_t limit, std::vector<
   out.clear();
   auto it = values_.find(name);
   if (it == values_.end()) return Status();
-  const std::string& s = it->second;
-  size_t pos = 0;
-  while (pos <= s.size()) {
-    size_t comma = s.find(',', pos);
-    if (comma == std::string::npos) comma = s.size();
-    const std::string tok = s.substr(pos, comma - pos);
+  for (const std::string& tok : split_commas(it->second)) {
     char* end = nullptr;
     errno = 0;
     const unsigned long v = std::strtoul(tok.c_str(), &end, 10);
@@ -86,7 +90,6 @@ Status Args::get_uint_list(const std::string& name, uint32_t limit, std::vector<
       return Status(StatusCode::invalid_argument, "option --" + name + ": '" + tok +
                                                       "' is not an integer in [0, " + std::to_string(limit) + ")");
     out.push_back(static_cast<uint32_t>(v));
-    pos = comma + 1;
   }
   return Status();
 }

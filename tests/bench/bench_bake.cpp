@@ -9,23 +9,14 @@
 #include "bake/bake.h"
 #include "io/scene_io.h"
 #include "util/file.h"
+#include "support/bench_timer.h"
 #include "util/thread_pool.h"
 
 using namespace exg;
+using test::median_ms;
 
 namespace {
 
-template <class F>
-double median_ms(int runs, F&& f) {
-  std::vector<double> t;
-  for (int i = 0; i < runs; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
-}
 
 }  // namespace
 

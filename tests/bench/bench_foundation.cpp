@@ -13,27 +13,15 @@
 #include "render/cpu_rasterizer.h"
 #include "render/orbit_views.h"
 #include "util/file.h"
+#include "support/bench_timer.h"
 #include "util/thread_pool.h"
 
 using namespace exg;
+using test::median_ms;
 
 namespace {
 
-double now_ms() {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
-template <class F>
-double median_ms(int runs, F&& f) {
-  std::vector<double> t;
-  for (int i = 0; i < runs; ++i) {
-    const double t0 = now_ms();
-    f();
-    t.push_back(now_ms() - t0);
-  }
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
-}
 
 // Median decode time of an in-memory file; false if it does not decode.
 bool time_decode(const char* label, const std::vector<uint8_t>& bytes,

@@ -12,24 +12,15 @@
 
 #include "gca/sparse.h"
 #include "train/layers_backward.h"
+#include "support/bench_timer.h"
 #include "util/thread_pool.h"
 
 using namespace exg;
 using namespace exg::gca;
+using exg::test::best_ms;
 
 namespace {
 
-template <class F>
-double best_ms(int runs, F&& f) {
-  std::vector<double> t;
-  for (int i = 0; i < runs; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::sort(t.begin(), t.end());
-  return t[0];  // best of runs: this machine is shared, preemption only adds
-}
 
 std::vector<Coord> shell(int32_t samples) {
   std::vector<Coord> c;

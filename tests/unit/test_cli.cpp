@@ -5,25 +5,12 @@
 #include <fstream>
 #include <string>
 
+#include "support/run_cli.h"
+
 namespace {
 
-struct RunResult {
-  int exit_code;
-  std::string out;
-};
-
-RunResult run(const std::string& args) {
-  const std::string cmd = std::string(EXG_CLI_PATH) + " " + args + " 2>&1";
-  RunResult r{-1, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using exg::test::RunResult;
+RunResult run(const std::string& args) { return exg::test::run_cli(args); }
 
 const std::string kPlant = std::string(EXG_SHARED_DATA) + "/exemplars/plant/plant.splat";
 

@@ -3,6 +3,8 @@
 // argument errors, and the palette colours at projected pixels.
 #include <doctest/doctest.h>
 
+#include "support/run_cli.h"
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -354,22 +356,8 @@ TEST_CASE("kmeans: previews reject bad inputs") {
 
 namespace {
 
-struct CliResult {
-  int exit_code = -1;
-  std::string out;
-};
-
-CliResult cli(const std::string& args) {
-  CliResult r;
-  FILE* p = popen((std::string(EXG_CLI_PATH) + " " + args + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using CliResult = exg::test::RunResult;
+CliResult cli(const std::string& args) { return exg::test::run_cli(args); }
 
 }  // namespace
 

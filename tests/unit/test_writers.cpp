@@ -3,6 +3,8 @@
 // conversion checked exactly and on the raw bytes, range and error handling, the
 // shared plant's render after an SPZ round trip, and `excellgen convert`.
 #include <doctest/doctest.h>
+
+#include "support/run_cli.h"
 #include <sys/wait.h>
 #include <unistd.h>
 #include <zstd.h>
@@ -249,23 +251,8 @@ double psnr(const exg::Image& a, const exg::Image& b, bool foreground) {
 
 // --- CLI -------------------------------------------------------------------------
 
-struct RunResult {
-  int exit_code;
-  std::string out;
-};
-
-RunResult run_cli(const std::string& args) {
-  const std::string cmd = std::string(EXG_CLI_PATH) + " " + args + " 2>&1";
-  RunResult r{-1, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using exg::test::run_cli;
+using exg::test::RunResult;
 
 std::string tmp_path(const std::string& suffix) {
   return "/tmp/exg_writers_" + std::to_string(static_cast<long>(getpid())) + suffix;

@@ -1,0 +1,29 @@
+// Runs the `excellgen` tool (EXG_CLI_PATH) with arguments and captures its
+// combined output and exit code, for tests of the command-line contract.
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <sys/wait.h>
+
+namespace exg::test {
+
+struct RunResult {
+  int exit_code;
+  std::string out;
+};
+
+inline RunResult run_cli(const std::string& args) {
+  const std::string cmd = std::string(EXG_CLI_PATH) + " " + args + " 2>&1";
+  RunResult r{-1, ""};
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+}  // namespace exg::test
