@@ -5,12 +5,15 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/random.h"
 #include "gca/state.h"
 #include "train/checkpoint.h"
 #include "train/unet_backward.h"
 
 namespace exg::gca {
 namespace {
+
+uint64_t mix(uint64_t x) { return splitmix64(x); }
 
 // The exemplar's fine voxels with a dense index for membership and features.
 struct Exemplar {
@@ -30,13 +33,6 @@ struct TrainState {
   Cell crop_lo{}, crop_hi{};  // the supervised box [lo, hi)
   std::vector<Cell> truth;    // exemplar voxels in the supervised box
 };
-
-uint64_t mix(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 // Deterministic stream of random numbers for the trainer's own choices.
 struct Rng {

@@ -1,5 +1,7 @@
 #include "gca/unet.h"
 
+#include "core/random.h"
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -8,12 +10,7 @@
 namespace exg::gca {
 namespace {
 
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+using exg::splitmix64;
 
 uint32_t level_width(const UNetConfig& c, uint32_t l) { return c.width << l; }
 
