@@ -45,3 +45,47 @@ TEST_CASE("cli: bad files and options exit with code 1 and a message") {
   CHECK(r.exit_code == 1);
   std::remove(tmp.c_str());
 }
+
+TEST_CASE("cli: an untrained bundle bakes, loads and is refused for generation with its own message") {
+  const std::string bundle = "/tmp/exg_cli_test_untrained.exgb";
+  RunResult r = run("bake " + kPlant + " --out " + bundle + " --iterations 0 --threads 2");
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out.find("trained: no") != std::string::npos);
+  r = run("info " + bundle);
+  CHECK(r.exit_code == 0);
+  CHECK(r.out.find("trained: no") != std::string::npos);
+  CHECK(r.out.find("voxels_64: ") != std::string::npos);
+  r = run("eval " + bundle + " --volume exemplar");
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("no trained GCA weights") != std::string::npos);
+  r = run("eval " + bundle + " --volume sphere");
+  CHECK(r.exit_code == 1);
+  r = run("bake " + kPlant + " --out " + bundle + " --preset huge");
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("unknown training preset 'huge'") != std::string::npos);
+  r = run("bake " + kPlant + " --out " + bundle + " --drop-clusters 0,1,2,3,4,5,6,7,8,9 --iterations 0");
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("drops every cluster") != std::string::npos);
+  std::remove(bundle.c_str());
+}
+
+TEST_CASE("cli: eval names a bad volume; a trained bundle generates inside the conditioning") {
+  const std::string bundle = "/tmp/exg_cli_test_tiny.exgb";
+  RunResult r = run("bake " + kPlant + " --out " + bundle + " --preset tiny --threads 2");
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out.find("iteration 60/60") != std::string::npos);
+  r = run("eval " + bundle + " --volume box:-0.5,-0.5,-0.5,0.5,0.5 --seeds 1");
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("needs 6 numbers") != std::string::npos);
+  r = run("eval " + bundle + " --volume mesh:/nonexistent.glb --seeds 1");
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("/nonexistent.glb") != std::string::npos);
+  r = run("eval " + bundle + " --volume box:-0.5,-0.5,-0.5,0.5,0.5,0.5 --seeds 1,2 --threads 2");
+  REQUIRE(r.exit_code == 0);
+  for (const char* line : {"coverage: ", "spill: ", "iou_seeds: ", "feature_mean_distance: ", "gca_ms: "})
+    CHECK(r.out.find(line) != std::string::npos);
+  const size_t at = r.out.find("spill: ");
+  REQUIRE(at != std::string::npos);
+  CHECK(std::stod(r.out.substr(at + 7)) <= 0.05);
+  for (const char* suffix : {"", ".ckpt", ".loss.csv", ".loss.png"}) std::remove((bundle + suffix).c_str());
+}
