@@ -4,6 +4,7 @@ project(excellgen VERSION 0.1.0 LANGUAGES C CXX)
 option(EXG_BUILD_OFFLINE "Build the offline toolchain and the excellgen CLI" ON)
 option(EXG_BUILD_TESTS "Build the doctest suite and benchmarks" ON)
 option(EXG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(EXG_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; implies the sanitizers)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -20,6 +21,14 @@ set(EXG_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conver
 # No contraction into FMA: results must be bit-identical between builds and
 # between scalar and vector paths (determinism).
 add_compile_options(-ffp-contract=off)
+
+if(EXG_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "EXG_FUZZ needs clang (CC=clang CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  set(EXG_SANITIZE ON)
+endif()
 
 if(EXG_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
@@ -39,4 +48,7 @@ endif()
 if(EXG_BUILD_TESTS AND EXG_BUILD_OFFLINE)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(EXG_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -1,0 +1,28 @@
+// libFuzzer target: bundle loader with checksums off (so mutations reach the
+// FlatBuffers verifier and the semantic checks), then everything a host reads
+// from a loaded bundle: the bank decode, the voxel levels and the weights.
+#include <cstring>
+#include <vector>
+
+#include "bundle/bank_decode.h"
+#include "bundle/bundle.h"
+#include "bundle_generated.h"
+#include "gca/bundle_weights.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  std::vector<uint64_t> aligned((size + 7) / 8 + 1);
+  if (size) std::memcpy(aligned.data(), data, size);
+  exg::BundleLoadOptions options;
+  options.verify_checksums = false;
+  exg::Bundle bundle;
+  if (!exg::Bundle::load_memory(reinterpret_cast<const uint8_t*>(aligned.data()), size, "fuzz.exgb", options, bundle).ok())
+    return 0;
+  exg::GaussianScene bank;
+  exg::decode_bank(bundle, bank);
+  exg::VoxelSet fine, coarse;
+  (void)exg::gca::exemplar_level(bundle, bundle.metadata().fine_resolution(), fine);
+  (void)exg::gca::exemplar_level(bundle, bundle.metadata().coarse_resolution(), coarse);
+  exg::gca::Weights weights;
+  (void)exg::gca::weights_from_bundle(bundle, weights);
+  return 0;
+}
