@@ -8,7 +8,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$root"
 
 packages=(
-  cmake g++ make pkg-config
+  cmake g++ make
   zlib1g-dev libzstd-dev   # SPZ (gzip, zstd) readers
   libstb-dev               # PNG output
   libeigen3-dev            # baker: PCA
