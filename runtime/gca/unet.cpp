@@ -31,7 +31,9 @@ class Builder {
     Buffer& b = t_.buffers[used_];
     b.rows = rows;
     b.channels = channels;
-    b.data.resize(static_cast<size_t>(rows) * channels);
+    const size_t n = static_cast<size_t>(rows) * channels;
+    if (b.data.capacity() < n) b.data.reserve(n + n / 2);  // states grow step by step: grow once, with headroom
+    b.data.resize(n);
     return static_cast<int32_t>(used_++);
   }
   size_t used() const { return used_; }
