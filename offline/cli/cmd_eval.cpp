@@ -67,6 +67,19 @@ VoxelSet random_features(const VoxelSet& v, uint64_t seed) {
   return r;
 }
 
+// FNV-1a over the keys and feature bytes: equal output <=> equal hash (in practice),
+// for determinism checks across thread counts and builds.
+uint64_t hash_voxels(const VoxelSet& v) {
+  uint64_t h = 1469598103934665603ull;
+  auto eat = [&h](const void* p, size_t n) {
+    const uint8_t* b = static_cast<const uint8_t*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  eat(v.keys.data(), v.keys.size() * sizeof(uint32_t));
+  eat(v.features.data(), v.features.size() * sizeof(float));
+  return h;
+}
+
 }  // namespace
 
 int cmd_eval(int argc, char** argv) {
@@ -119,7 +132,8 @@ int cmd_eval(int argc, char** argv) {
     const VoxelSet rnd = random_features(out, seed);
     mean_r += mean_distance(rnd, exemplar);
     cov_r += cov_distance(rnd, exemplar);
-    std::printf("seed %u: voxels %zu, gca_ms %.1f\n", seed, out.size(), stats.ms);
+    std::printf("seed %u: voxels %zu, hash %016llx, gca_ms %.1f\n", seed, out.size(),
+                static_cast<unsigned long long>(hash_voxels(out)), stats.ms);
     results.push_back(std::move(out));
   }
   const double n = static_cast<double>(seeds.size());
