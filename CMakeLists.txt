@@ -31,7 +31,9 @@ if(EXG_FUZZ)
 endif()
 
 if(EXG_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  # vptr checks need RTTI everywhere; the runtime is built without it (as games
+  # build it), so that one UBSan check is off.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

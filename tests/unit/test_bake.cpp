@@ -9,6 +9,7 @@
 #include "bundle/bank_decode.h"
 #include "io/scene_io.h"
 #include "support/scene_fixtures.h"
+#include "util/file.h"
 #include "util/thread_pool.h"
 
 using namespace exg;
@@ -229,6 +230,17 @@ TEST_CASE("bake: misaligned memory, empty and foreign files are refused by the l
   CHECK(Bundle::load_memory(buf, good.size(), "m", BundleLoadOptions(), b).code() == StatusCode::invalid_argument);
   CHECK(Bundle::load_memory(good.data(), 0, "e", BundleLoadOptions(), b).message() == "e: empty file");
   CHECK(Bundle::load_file("/nonexistent.exgb", BundleLoadOptions(), b).code() == StatusCode::io_error);
+  // A file load owns its bytes: the bundle stays valid when copied around.
+  const std::string path = "/tmp/exg_test_tiny.exgb";
+  REQUIRE(write_file_atomic(path, good.data(), good.size()).ok());
+  {
+    Bundle loaded;
+    REQUIRE(Bundle::load_file(path, BundleLoadOptions(), loaded).ok());
+    b = loaded;
+  }
+  CHECK(b.loaded());
+  CHECK(b.bank().count() > 0);
+  std::remove(path.c_str());
 }
 
 TEST_CASE("bake: bank codec round trips within its quantisation steps") {
