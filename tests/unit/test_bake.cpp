@@ -4,6 +4,7 @@
 #include <set>
 
 #include "bake/bake.h"
+#include "support/plant_fixture.h"
 #include "bake/bank_quality.h"
 #include "bundle/bank_codec.h"
 #include "bundle/bank_decode.h"
@@ -16,31 +17,8 @@ using namespace exg;
 
 namespace {
 
-const std::string kPlant = std::string(EXG_SHARED_DATA) + "/exemplars/plant/plant.splat";
-
-// One bake of the shared plant, shared by the tests below (2 threads).
-const BakeResult& plant_bake() {
-  static BakeResult result = [] {
-    GaussianScene scene;
-    REQUIRE(io::read_scene_file(kPlant, scene).ok());
-    ThreadPool pool(2);
-    BakeOptions o;
-    o.source_name = "plant.splat";
-    BakeResult r;
-    REQUIRE(bake_exemplar(scene, o, pool.parallel(), r).ok());
-    return r;
-  }();
-  return result;
-}
-
-const GaussianScene& plant_scene() {
-  static GaussianScene s = [] {
-    GaussianScene scene;
-    REQUIRE(io::read_scene_file(kPlant, scene).ok());
-    return scene;
-  }();
-  return s;
-}
+using test::plant_bake;
+using test::plant_scene;
 
 // Independent voxelisation: double precision, std::set, straight from the stored transform.
 std::set<uint64_t> brute_force_keys(const GaussianScene& s, const std::vector<float>& m, float tau, uint32_t R) {

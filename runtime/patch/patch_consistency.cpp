@@ -1,0 +1,244 @@
+#include "patch/patch_consistency.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+
+namespace exg::patch {
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Status check_set(const VoxelSet& s, const char* what) {
+  if (s.resolution == 0 || s.resolution > static_cast<uint32_t>(kMaxResolution))
+    return Status(StatusCode::invalid_argument, std::string("patch consistency: ") + what + " resolution must be in 1.." +
+                                                    std::to_string(kMaxResolution));
+  if (s.features.size() != 8 * s.size())
+    return Status(StatusCode::invalid_argument, std::string("patch consistency: ") + what + " needs 8 features per voxel");
+  return Status();
+}
+
+// Cells within squared distance < limit_sq of a voxel of `base` (sorted keys).
+std::vector<uint32_t> dilate(const VoxelSet& base, float limit_sq) {
+  const int32_t reach = static_cast<int32_t>(std::ceil(std::sqrt(limit_sq)));
+  std::vector<std::array<int32_t, 3>> offsets;
+  for (int32_t z = -reach; z <= reach; ++z)
+    for (int32_t y = -reach; y <= reach; ++y)
+      for (int32_t x = -reach; x <= reach; ++x)
+        if (static_cast<float>(x * x + y * y + z * z) < limit_sq) offsets.push_back({x, y, z});
+  const int32_t R = static_cast<int32_t>(base.resolution);
+  std::vector<uint32_t> keys;
+  keys.reserve(base.size() * offsets.size());
+  for (uint32_t k : base.keys) {
+    uint32_t c[3];
+    VoxelSet::coords_of(k, base.resolution, c);
+    for (const auto& o : offsets) {
+      const int32_t x = static_cast<int32_t>(c[0]) + o[0], y = static_cast<int32_t>(c[1]) + o[1],
+                    z = static_cast<int32_t>(c[2]) + o[2];
+      if (x < 0 || y < 0 || z < 0 || x >= R || y >= R || z >= R) continue;
+      keys.push_back(VoxelSet::key_of(static_cast<uint32_t>(x), static_cast<uint32_t>(y), static_cast<uint32_t>(z), base.resolution));
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  return keys;
+}
+
+// One voting step: gathers, for every allowed cell, the votes of the matched
+// exemplar patches of the generated voxels whose patch covers it (fixed order
+// over the 125 offsets, so the sums are the same on any thread count).
+void vote(const ExemplarPatches& ex, const VoxelSet& gen, const DenseIndex& gen_index,
+          const std::vector<uint32_t>& match, const std::vector<uint32_t>& allowed, const Parallel& par,
+          VoxelSet& out) {
+  const size_t n = allowed.size();
+  std::vector<float> feat(8 * n);
+  std::vector<uint8_t> keep(n, 0);
+  int offsets[kPatchCells][3];
+  for (int c = 0; c < kPatchCells; ++c) patch_offset(c, offsets[c]);
+  const float* ef = ex.voxels().features.data();
+  constexpr uint32_t kBlock = 512;
+  const uint32_t blocks = static_cast<uint32_t>((n + kBlock - 1) / kBlock);
+  par.for_each(blocks, [&](uint32_t b) {
+    const size_t end = std::min(n, static_cast<size_t>(b + 1) * kBlock);
+    for (size_t i = static_cast<size_t>(b) * kBlock; i < end; ++i) {
+      uint32_t r[3];
+      VoxelSet::coords_of(allowed[i], gen.resolution, r);
+      int votes = 0, occupied = 0;
+      float sum[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      for (int c = 0; c < kPatchCells; ++c) {
+        const int32_t p = gen_index.find(static_cast<int32_t>(r[0]) - offsets[c][0], static_cast<int32_t>(r[1]) - offsets[c][1],
+                                         static_cast<int32_t>(r[2]) - offsets[c][2]);
+        if (p < 0) continue;
+        ++votes;
+        const int32_t q = ex.patches().table.cells(match[static_cast<size_t>(p)])[c];
+        if (q < 0) continue;
+        ++occupied;
+        for (int k = 0; k < 8; ++k) sum[k] += ef[8 * static_cast<size_t>(q) + k];
+      }
+      if (2 * occupied > votes) {
+        keep[i] = 1;
+        for (int k = 0; k < 8; ++k) feat[8 * i + k] = sum[k] / static_cast<float>(votes);
+      }
+    }
+  });
+  out.resolution = gen.resolution;
+  out.keys.clear();
+  out.features.clear();
+  for (size_t i = 0; i < n; ++i)
+    if (keep[i]) {
+      out.keys.push_back(allowed[i]);
+      out.features.insert(out.features.end(), &feat[8 * i], &feat[8 * i + 8]);
+    }
+}
+
+}  // namespace
+
+Status ExemplarPatches::build(const VoxelSet& fine, const Parallel& par) {
+  EXG_RETURN_IF_ERROR(check_set(fine, "the exemplar's"));
+  if (fine.size() == 0) return Status(StatusCode::invalid_argument, "patch consistency: the exemplar has no voxels");
+  voxels_ = fine;
+  index_.build(voxels_);
+  patches_.set = &voxels_;
+  patches_.max_half_norm = max_feature_half_norm(voxels_);
+  build_patch_table(voxels_, index_, par, patches_.table);
+  return Status();
+}
+
+Status validate_patch_params(const PatchParams& p) {
+  auto bad = [](const std::string& m) { return Status(StatusCode::invalid_argument, "patch consistency: " + m); };
+  if (p.iterations == 0 || p.iterations > 64) return bad("iterations must be in 1..64");
+  if (p.vote_iterations > p.iterations) return bad("vote_iterations must not exceed iterations");
+  if (!(p.feature_weight >= 0 && p.feature_weight <= 1)) return bad("feature_weight must be in [0, 1]");
+  if (!(p.geometry_limit_sq >= 1 && p.geometry_limit_sq <= 27)) return bad("geometry_limit_sq must be in [1, 27]");
+  if (p.mode == SearchMode::fast && (p.fast.rounds == 0 || p.fast.rounds > 64 || p.fast.cold_rounds == 0 ||
+                                     p.fast.cold_rounds > 64 || p.fast.random_global > 64))
+    return bad("fast search rounds must be in 1..64 and random_global in 0..64");
+  return Status();
+}
+
+Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, const PatchParams& params,
+                         const Parallel& par, VoxelSet& out, std::vector<uint32_t>& source, PatchStats* stats,
+                         PatchWorkspace* workspace) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!ex.built()) return Status(StatusCode::invalid_argument, "patch consistency: the exemplar patches are not built");
+  EXG_RETURN_IF_ERROR(validate_patch_params(params));
+  EXG_RETURN_IF_ERROR(check_set(gca_output, "the generated set's"));
+  if (gca_output.resolution != ex.voxels().resolution)
+    return Status(StatusCode::invalid_argument, "patch consistency: generated and exemplar voxels have different resolutions");
+  PatchWorkspace local;
+  PatchWorkspace& ws = workspace ? *workspace : local;
+  PatchStats st;
+
+  const std::vector<uint32_t> allowed = dilate(gca_output, params.geometry_limit_sq);
+  VoxelSet gen = gca_output, voted;
+  std::vector<uint32_t> match;
+  std::vector<float> dist;
+  bool matched_current = false;
+  for (uint32_t it = 0; it < params.iterations; ++it) {
+    const auto ti = std::chrono::steady_clock::now();
+    if (gen.size() == 0) break;
+    ws.gen_index.build(gen);
+    PatchSet gp;
+    gp.set = &gen;
+    gp.max_half_norm = max_feature_half_norm(gen);
+    gp.table.mask.swap(ws.gen_table.mask);
+    gp.table.neighbour.swap(ws.gen_table.neighbour);
+    build_patch_table(gen, ws.gen_index, par, gp.table);
+    if (params.mode == SearchMode::exact) {
+      EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search));
+    } else {
+      if (match.size() != gen.size()) match.clear();  // geometry changed: the warm start was remapped below
+      EXG_RETURN_IF_ERROR(search_fast(ex.patches(), ex.index(), gp, ws.gen_index, params.feature_weight, params.fast, it,
+                                      par, match, dist, &st.search));
+      if (params.compare_fast_to_exact) {
+        std::vector<uint32_t> em;
+        std::vector<float> ed;
+        EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, em, ed));
+        size_t same = 0;
+        double excess = 0;
+        for (size_t g = 0; g < gen.size(); ++g) {
+          same += dist[g] == ed[g];
+          excess += static_cast<double>(dist[g]) - ed[g];
+        }
+        st.exact_share = static_cast<double>(same) / static_cast<double>(gen.size());
+        st.mean_excess = excess / static_cast<double>(gen.size());
+      }
+    }
+    matched_current = true;
+    if (it < params.vote_iterations) {
+      vote(ex, gen, ws.gen_index, match, allowed, par, voted);
+      if (voted.size() > 0) {
+        if (params.mode == SearchMode::fast) {
+          // Warm start for the new geometry: a voxel that stays keeps its match.
+          std::vector<uint32_t> warm(voted.size(), 0xFFFFFFFFu);
+          for (size_t i = 0; i < voted.size(); ++i) {
+            uint32_t c[3];
+            VoxelSet::coords_of(voted.keys[i], voted.resolution, c);
+            const int32_t old = ws.gen_index.find(static_cast<int32_t>(c[0]), static_cast<int32_t>(c[1]), static_cast<int32_t>(c[2]));
+            if (old >= 0) warm[i] = match[static_cast<size_t>(old)];
+          }
+          match.swap(warm);
+        }
+        gen.keys.swap(voted.keys);
+        gen.features.swap(voted.features);
+        matched_current = false;
+      }
+    } else {
+      const float* ef = ex.voxels().features.data();
+      for (size_t g = 0; g < gen.size(); ++g) std::copy_n(ef + 8 * static_cast<size_t>(match[g]), 8, &gen.features[8 * g]);
+    }
+    ws.gen_table.mask.swap(gp.table.mask);
+    ws.gen_table.neighbour.swap(gp.table.neighbour);
+    st.iteration_ms.push_back(ms_since(ti));
+    st.voxels_per_iteration.push_back(static_cast<uint32_t>(gen.size()));
+  }
+  if (!matched_current && gen.size() > 0) {
+    // The last iteration voted: match the final geometry once more for the sources.
+    ws.gen_index.build(gen);
+    PatchSet gp;
+    gp.set = &gen;
+    gp.max_half_norm = max_feature_half_norm(gen);
+    build_patch_table(gen, ws.gen_index, par, gp.table);
+    EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search));
+  }
+  double sum = 0;
+  for (float d : dist) sum += d;
+  st.mean_distance = dist.empty() ? 0 : sum / static_cast<double>(dist.size());
+  out = std::move(gen);
+  source = std::move(match);
+  st.ms = ms_since(t0);
+  if (stats) *stats = std::move(st);
+  return Status();
+}
+
+Status mean_nearest_patch_distance(const VoxelSet& queries, const VoxelSet& targets, float w, const Parallel& par,
+                                   double& out) {
+  EXG_RETURN_IF_ERROR(check_set(queries, "the query set's"));
+  EXG_RETURN_IF_ERROR(check_set(targets, "the target set's"));
+  if (queries.resolution != targets.resolution)
+    return Status(StatusCode::invalid_argument, "patch distance: sets of different resolutions");
+  out = 0;
+  if (queries.size() == 0) return Status();
+  DenseIndex qi, ti;
+  qi.build(queries);
+  ti.build(targets);
+  PatchSet qp, tp;
+  qp.set = &queries;
+  tp.set = &targets;
+  qp.max_half_norm = max_feature_half_norm(queries);
+  tp.max_half_norm = max_feature_half_norm(targets);
+  build_patch_table(queries, qi, par, qp.table);
+  build_patch_table(targets, ti, par, tp.table);
+  std::vector<uint32_t> match;
+  std::vector<float> dist;
+  EXG_RETURN_IF_ERROR(search_exact(tp, qp, w, par, match, dist));
+  double sum = 0;
+  for (float d : dist) sum += d;
+  out = sum / static_cast<double>(dist.size());
+  return Status();
+}
+
+}  // namespace exg::patch

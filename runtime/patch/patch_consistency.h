@@ -1,0 +1,80 @@
+// Patch consistency (METHOD.md section 5): turns the GCA's approximate voxels
+// into exemplar-consistent ones and gives each generated voxel the exemplar
+// voxel whose Gaussians it will copy.
+//   iterations 1..vote_iterations: match every generated patch to an exemplar
+//     patch; every cell r near the GCA output (squared distance < geometry_limit_sq
+//     to one of its voxels) takes the votes of the matched patches covering it:
+//     feature = mean of their features at r (zeros included), occupied iff a
+//     strict majority of them is occupied there;
+//   remaining iterations: geometry frozen, each voxel takes its match's centre feature.
+// The last matching is the result's source table.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "core/parallel.h"
+#include "core/status.h"
+#include "patch/search.h"
+
+namespace exg::patch {
+
+struct PatchParams {
+  uint32_t iterations = 7;
+  uint32_t vote_iterations = 5;
+  float feature_weight = 0.5f;      // w of the distance
+  float geometry_limit_sq = 2.0f;   // a voted cell must be this close (squared, in voxels) to the GCA output
+  SearchMode mode = SearchMode::exact;
+  FastSearchParams fast;
+  bool compare_fast_to_exact = false;  // fast mode: also run exact each iteration and report the gap
+};
+
+struct PatchStats {
+  double ms = 0;
+  std::vector<double> iteration_ms;
+  std::vector<uint32_t> voxels_per_iteration;  // after each iteration
+  SearchStats search;
+  double mean_distance = 0;   // of the last matching: the coherence of the result
+  double exact_share = -1;    // compare_fast_to_exact: fraction of fast matches that are exactly optimal
+  double mean_excess = -1;    //   and their mean distance above the optimum
+};
+
+// The exemplar side, built once per bundle and reused by every generation.
+class ExemplarPatches {
+ public:
+  Status build(const VoxelSet& fine_with_features, const Parallel& par);
+  const VoxelSet& voxels() const { return voxels_; }
+  const DenseIndex& index() const { return index_; }
+  const PatchSet& patches() const { return patches_; }
+  bool built() const { return patches_.set != nullptr; }
+
+  ExemplarPatches() = default;
+  ExemplarPatches(const ExemplarPatches&) = delete;
+  ExemplarPatches& operator=(const ExemplarPatches&) = delete;
+
+ private:
+  VoxelSet voxels_;
+  DenseIndex index_;
+  PatchSet patches_;
+};
+
+// Reused buffers for the generated side (keep one per generating thread).
+struct PatchWorkspace {
+  DenseIndex gen_index;
+  PatchTable gen_table;
+};
+
+Status validate_patch_params(const PatchParams& p);
+
+// `gca_output`: fine voxels with 8 features at the exemplar's resolution. Output:
+// the consistent voxels and, per voxel, the index of its exemplar source voxel.
+Status patch_consistency(const ExemplarPatches& exemplar, const VoxelSet& gca_output, const PatchParams& params,
+                         const Parallel& par, VoxelSet& out, std::vector<uint32_t>& source,
+                         PatchStats* stats = nullptr, PatchWorkspace* workspace = nullptr);
+
+// Mean distance from every patch of `queries` to its nearest patch of `targets`
+// (exact search): coherence (generated -> exemplar) and completeness (exemplar -> generated).
+Status mean_nearest_patch_distance(const VoxelSet& queries, const VoxelSet& targets, float w, const Parallel& par,
+                                   double& out);
+
+}  // namespace exg::patch

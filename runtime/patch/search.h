@@ -1,0 +1,48 @@
+// Nearest exemplar patch for every generated patch, two ways behind one call:
+//   exact  every generated patch gets its true argmin over ALL exemplar patches
+//          (ties to the lower exemplar index): the contract. Fast because of the
+//          distance's structure: co-occupancy (two popcounts a pair) bounds
+//          d >= (1-w)(1 - co/125) + w (1 - Ke Kg), so after scoring the
+//          highest-co candidates only those whose bound can still win are scored.
+//   fast   PatchMatch in 3D: each patch keeps a candidate, improves it from its
+//          face neighbours' matches shifted by the offset (propagation) and from
+//          random cells around it at halving radii and anywhere (random search),
+//          warm-started from the previous iteration. Rounds are Jacobi-style
+//          (read the last round, write the next), so results do not depend on
+//          the thread count. Not exact: measure it against exact (see stats).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/status.h"
+#include "patch/patch_distance.h"
+
+namespace exg::patch {
+
+enum class SearchMode { exact, fast };
+
+struct FastSearchParams {
+  uint32_t rounds = 4;        // PatchMatch rounds per call with a warm start
+  uint32_t cold_rounds = 8;   // rounds when there is no warm start
+  uint32_t random_global = 2; // uniformly drawn exemplar voxels per patch and round
+  uint64_t seed = 1;
+};
+
+struct SearchStats {
+  uint64_t pairs_bounded = 0;  // candidate pairs whose co-occupancy was counted
+  uint64_t pairs_scored = 0;   // candidate pairs whose full distance was computed
+};
+
+// Exact search. `match` and `dist` are resized to gen's size.
+Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Parallel& par,
+                    std::vector<uint32_t>& match, std::vector<float>& dist, SearchStats* stats = nullptr);
+
+// PatchMatch search. `match` holds the warm start on entry (gen's size; entries
+// >= the exemplar's size mean "none"), or is empty for a cold start; `call` keys
+// the random draws (use the iteration number).
+Status search_fast(const PatchSet& ex, const DenseIndex& ex_index, const PatchSet& gen, const DenseIndex& gen_index,
+                   float w, const FastSearchParams& params, uint32_t call, const Parallel& par,
+                   std::vector<uint32_t>& match, std::vector<float>& dist, SearchStats* stats = nullptr);
+
+}  // namespace exg::patch

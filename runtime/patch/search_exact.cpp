@@ -1,0 +1,79 @@
+#include <algorithm>
+#include <atomic>
+
+#include "patch/search.h"
+
+namespace exg::patch {
+namespace {
+
+// Slack on the bound against float rounding of d (d values are O(1), their
+// rounding error O(1e-7)): a candidate is skipped only when it cannot tie.
+constexpr float kBoundSlack = 1e-5f;
+
+}  // namespace
+
+Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Parallel& par,
+                    std::vector<uint32_t>& match, std::vector<float>& dist, SearchStats* stats) {
+  if (ex.set == nullptr || gen.set == nullptr || ex.table.size() != ex.set->size() || gen.table.size() != gen.set->size())
+    return Status(StatusCode::invalid_argument, "patch search: patch tables do not match their sets");
+  if (ex.set->size() == 0) return Status(StatusCode::invalid_argument, "patch search: the exemplar has no voxels");
+  if (!(w >= 0 && w <= 1)) return Status(StatusCode::invalid_argument, "patch search: weight w must be in [0, 1]");
+  const size_t E = ex.set->size(), G = gen.set->size();
+  match.assign(G, 0);
+  dist.assign(G, 0);
+  const float feature_bound = ex.max_half_norm * gen.max_half_norm * (1.0f + 1e-5f);
+  // Smallest co whose bound can still reach distance `best`: lb(co) <= best + slack.
+  auto min_useful_co = [&](float best) {
+    int co = 1;
+    while (co <= kPatchCells && distance_lower_bound(co, w, feature_bound) > best + kBoundSlack) ++co;
+    return co;
+  };
+  constexpr uint32_t kBlock = 64;
+  const uint32_t blocks = static_cast<uint32_t>((G + kBlock - 1) / kBlock);
+  std::atomic<uint64_t> scored{0};
+  par.for_each(blocks, [&](uint32_t b) {
+    std::vector<uint8_t> co(E);
+    uint64_t local_scored = 0;
+    const size_t end = std::min(G, static_cast<size_t>(b + 1) * kBlock);
+    for (size_t g = static_cast<size_t>(b) * kBlock; g < end; ++g) {
+      const uint64_t m0 = gen.table.mask[2 * g], m1 = gen.table.mask[2 * g + 1];
+      const uint64_t* em = ex.table.mask.data();
+      int max_co = 0;
+      for (size_t e = 0; e < E; ++e) {
+        const int c = __builtin_popcountll(em[2 * e] & m0) + __builtin_popcountll(em[2 * e + 1] & m1);
+        co[e] = static_cast<uint8_t>(c);
+        max_co = std::max(max_co, c);
+      }
+      // Pass 1: the best of the highest-co candidates sets a tight first bound.
+      float best = 3.0f;
+      uint32_t best_e = 0;
+      for (size_t e = 0; e < E; ++e)
+        if (co[e] == max_co) {
+          const float d = patch_distance(ex, e, gen, g, w);
+          ++local_scored;
+          if (better_match(d, static_cast<uint32_t>(e), best, best_e)) best = d, best_e = static_cast<uint32_t>(e);
+        }
+      // Pass 2: every candidate whose bound can still win or tie, in index order.
+      int threshold = min_useful_co(best);
+      for (size_t e = 0; e < E; ++e) {
+        if (co[e] < threshold || co[e] == max_co) continue;
+        const float d = patch_distance(ex, e, gen, g, w);
+        ++local_scored;
+        if (better_match(d, static_cast<uint32_t>(e), best, best_e)) {
+          best = d, best_e = static_cast<uint32_t>(e);
+          threshold = min_useful_co(best);
+        }
+      }
+      match[g] = best_e;
+      dist[g] = best;
+    }
+    scored.fetch_add(local_scored, std::memory_order_relaxed);
+  });
+  if (stats) {
+    stats->pairs_bounded += static_cast<uint64_t>(E) * G;
+    stats->pairs_scored += scored.load();
+  }
+  return Status();
+}
+
+}  // namespace exg::patch

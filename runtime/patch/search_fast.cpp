@@ -1,0 +1,122 @@
+#include <algorithm>
+#include <atomic>
+
+#include "core/random.h"
+#include "patch/search.h"
+
+namespace exg::patch {
+namespace {
+
+constexpr float kBoundSlack = 1e-5f;
+constexpr int kFaceOffsets[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+
+uint64_t draw(uint64_t seed, uint64_t call, uint64_t round, uint64_t key, uint64_t j) {
+  return splitmix64(seed ^ splitmix64(call * 0x10001ull + round) ^ splitmix64(key * 64 + j));
+}
+
+struct Candidate {
+  float d = 3.0f;
+  uint32_t e = 0xFFFFFFFFu;
+};
+
+}  // namespace
+
+Status search_fast(const PatchSet& ex, const DenseIndex& ex_index, const PatchSet& gen, const DenseIndex& gen_index,
+                   float w, const FastSearchParams& params, uint32_t call, const Parallel& par,
+                   std::vector<uint32_t>& match, std::vector<float>& dist, SearchStats* stats) {
+  if (ex.set == nullptr || gen.set == nullptr || ex.table.size() != ex.set->size() || gen.table.size() != gen.set->size())
+    return Status(StatusCode::invalid_argument, "patch search: patch tables do not match their sets");
+  if (ex.set->size() == 0) return Status(StatusCode::invalid_argument, "patch search: the exemplar has no voxels");
+  if (!(w >= 0 && w <= 1)) return Status(StatusCode::invalid_argument, "patch search: weight w must be in [0, 1]");
+  if (!match.empty() && match.size() != gen.set->size())
+    return Status(StatusCode::invalid_argument, "patch search: the warm start needs one entry per generated voxel");
+  const size_t G = gen.set->size();
+  const uint32_t E = static_cast<uint32_t>(ex.set->size());
+  const uint32_t R = gen.set->resolution;
+  const float feature_bound = ex.max_half_norm * gen.max_half_norm * (1.0f + 1e-5f);
+  const bool warm = !match.empty();
+  std::vector<Candidate> cur(G), next(G);
+  std::atomic<uint64_t> bounded{0}, scored{0};
+
+  constexpr uint32_t kBlock = 256;
+  const uint32_t blocks = static_cast<uint32_t>((G + kBlock - 1) / kBlock);
+  // Initial candidates: the warm start, else the exemplar voxel at the same cell, else a random one.
+  par.for_each(blocks, [&](uint32_t b) {
+    const size_t end = std::min(G, static_cast<size_t>(b + 1) * kBlock);
+    for (size_t g = static_cast<size_t>(b) * kBlock; g < end; ++g) {
+      uint32_t e = warm ? match[g] : 0xFFFFFFFFu;
+      if (e >= E) {
+        uint32_t c[3];
+        VoxelSet::coords_of(gen.set->keys[g], R, c);
+        const int32_t same = ex_index.find(static_cast<int32_t>(c[0]), static_cast<int32_t>(c[1]), static_cast<int32_t>(c[2]));
+        e = same >= 0 ? static_cast<uint32_t>(same)
+                      : static_cast<uint32_t>(draw(params.seed, call, 0xFFFF, gen.set->keys[g], 0) % E);
+      }
+      cur[g].e = e;
+      cur[g].d = patch_distance(ex, e, gen, g, w);
+    }
+  });
+
+  const uint32_t rounds = warm ? params.rounds : params.cold_rounds;
+  const int32_t max_radius = static_cast<int32_t>(ex_index.resolution()) / 2;
+  for (uint32_t round = 0; round < rounds; ++round) {
+    par.for_each(blocks, [&](uint32_t b) {
+      uint64_t local_bounded = 0, local_scored = 0;
+      const size_t end = std::min(G, static_cast<size_t>(b + 1) * kBlock);
+      for (size_t g = static_cast<size_t>(b) * kBlock; g < end; ++g) {
+        Candidate best = cur[g];
+        auto consider = [&](int32_t e) {
+          if (e < 0 || static_cast<uint32_t>(e) == best.e) return;
+          ++local_bounded;
+          const int co = co_occupied(ex, static_cast<size_t>(e), gen, g);
+          if (distance_lower_bound(co, w, feature_bound) > best.d + kBoundSlack) return;
+          ++local_scored;
+          const float d = patch_distance(ex, static_cast<size_t>(e), gen, g, w);
+          if (better_match(d, static_cast<uint32_t>(e), best.d, best.e)) best.d = d, best.e = static_cast<uint32_t>(e);
+        };
+        uint32_t gc[3];
+        VoxelSet::coords_of(gen.set->keys[g], R, gc);
+        const int32_t gx = static_cast<int32_t>(gc[0]), gy = static_cast<int32_t>(gc[1]), gz = static_cast<int32_t>(gc[2]);
+        // Propagation: neighbour n = g + o matched to q suggests q - o for g.
+        for (const auto& o : kFaceOffsets) {
+          const int32_t n = gen_index.find(gx + o[0], gy + o[1], gz + o[2]);
+          if (n < 0) continue;
+          uint32_t qc[3];
+          VoxelSet::coords_of(ex.set->keys[cur[static_cast<size_t>(n)].e], ex.set->resolution, qc);
+          consider(ex_index.find(static_cast<int32_t>(qc[0]) - o[0], static_cast<int32_t>(qc[1]) - o[1],
+                                 static_cast<int32_t>(qc[2]) - o[2]));
+        }
+        // Random search around the current best at halving radii, then anywhere.
+        const uint64_t key = gen.set->keys[g];
+        uint64_t j = 0;
+        for (int32_t radius = max_radius; radius >= 1; radius /= 2) {
+          uint32_t bc[3];
+          VoxelSet::coords_of(ex.set->keys[best.e], ex.set->resolution, bc);
+          const uint64_t r = draw(params.seed, call, round, key, j++);
+          const int32_t span = 2 * radius + 1;
+          const int32_t dx = static_cast<int32_t>(r % static_cast<uint64_t>(span)) - radius;
+          const int32_t dy = static_cast<int32_t>((r >> 20) % static_cast<uint64_t>(span)) - radius;
+          const int32_t dz = static_cast<int32_t>((r >> 40) % static_cast<uint64_t>(span)) - radius;
+          consider(ex_index.find(static_cast<int32_t>(bc[0]) + dx, static_cast<int32_t>(bc[1]) + dy,
+                                 static_cast<int32_t>(bc[2]) + dz));
+        }
+        for (uint32_t k = 0; k < params.random_global; ++k)
+          consider(static_cast<int32_t>(draw(params.seed, call, round, key, j++) % E));
+        next[g] = best;
+      }
+      bounded.fetch_add(local_bounded, std::memory_order_relaxed);
+      scored.fetch_add(local_scored, std::memory_order_relaxed);
+    });
+    cur.swap(next);
+  }
+  match.resize(G);
+  dist.resize(G);
+  for (size_t g = 0; g < G; ++g) match[g] = cur[g].e, dist[g] = cur[g].d;
+  if (stats) {
+    stats->pairs_bounded += bounded.load() + G;
+    stats->pairs_scored += scored.load() + G;
+  }
+  return Status();
+}
+
+}  // namespace exg::patch

@@ -1,0 +1,291 @@
+// Patch consistency: the exact search against a brute-force oracle, the voting
+// rule against an independent recomputation, PatchMatch against exact, and
+// determinism across thread counts.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <map>
+
+#include "bake/bundle_writer.h"
+#include "core/random.h"
+#include "gca/bundle_weights.h"
+#include "patch/patch_consistency.h"
+#include "support/plant_fixture.h"
+#include "support/voxel_fixtures.h"
+#include "util/thread_pool.h"
+
+using namespace exg;
+using namespace exg::patch;
+using exg::test::random_voxels;
+
+namespace {
+
+// Brute force straight from the definition: dense loops over the 125 cells of
+// both patches, cells looked up in std::map, the sum in ascending cell order.
+struct Oracle {
+  const VoxelSet& set;
+  std::map<std::array<int, 3>, size_t> where;
+  explicit Oracle(const VoxelSet& s) : set(s) {
+    for (size_t i = 0; i < s.size(); ++i) {
+      uint32_t c[3];
+      VoxelSet::coords_of(s.keys[i], s.resolution, c);
+      where[{static_cast<int>(c[0]), static_cast<int>(c[1]), static_cast<int>(c[2])}] = i;
+    }
+  }
+  const float* at(size_t i, int cell) const {
+    uint32_t c[3];
+    VoxelSet::coords_of(set.keys[i], set.resolution, c);
+    int u[3];
+    patch_offset(cell, u);
+    auto it = where.find({static_cast<int>(c[0]) + u[0], static_cast<int>(c[1]) + u[1], static_cast<int>(c[2]) + u[2]});
+    return it == where.end() ? nullptr : &set.features[8 * it->second];
+  }
+};
+
+float oracle_distance(const Oracle& e, size_t ie, const Oracle& g, size_t ig, float w) {
+  int co = 0;
+  float s = 0;
+  for (int c = 0; c < kPatchCells; ++c) {
+    const float* a = e.at(ie, c);
+    const float* b = g.at(ig, c);
+    if (!a || !b) continue;
+    ++co;
+    s += dot8(a, b);
+  }
+  return distance_from_terms(co, s, w);
+}
+
+void oracle_argmin(const Oracle& e, const Oracle& g, size_t ig, float w, uint32_t& arg, float& best) {
+  best = 1e30f;
+  arg = 0;
+  for (size_t ie = 0; ie < e.set.size(); ++ie) {
+    const float d = oracle_distance(e, ie, g, ig, w);
+    if (d < best) best = d, arg = static_cast<uint32_t>(ie);
+  }
+}
+
+PatchSet patch_set_of(const VoxelSet& s, DenseIndex& index) {
+  PatchSet p;
+  p.set = &s;
+  index.build(s);
+  p.max_half_norm = max_feature_half_norm(s);
+  build_patch_table(s, index, Parallel{}, p.table);
+  return p;
+}
+
+const VoxelSet& plant_fine() {
+  static VoxelSet fine = [] {
+    static std::vector<uint8_t> bytes = serialize_bundle(test::plant_bake().contents);
+    Bundle b;
+    REQUIRE(Bundle::load_memory(bytes.data(), bytes.size(), "plant", BundleLoadOptions(), b).ok());
+    VoxelSet v;
+    REQUIRE(gca::exemplar_level(b, 64, v).ok());
+    return v;
+  }();
+  return fine;
+}
+
+// The plant's voxels moved by (1, 0, 1) with every 7th dropped: a generated set
+// that is close to, but not a copy of, the exemplar.
+VoxelSet perturbed(const VoxelSet& ex) {
+  VoxelSet g;
+  g.resolution = ex.resolution;
+  for (size_t i = 0; i < ex.size(); ++i) {
+    if (i % 7 == 3) continue;
+    uint32_t c[3];
+    VoxelSet::coords_of(ex.keys[i], ex.resolution, c);
+    if (c[0] + 1 >= ex.resolution || c[2] + 1 >= ex.resolution) continue;
+    g.keys.push_back(VoxelSet::key_of(c[0] + 1, c[1], c[2] + 1, ex.resolution));
+    g.features.insert(g.features.end(), &ex.features[8 * i], &ex.features[8 * i + 8]);
+  }
+  std::vector<size_t> order(g.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return g.keys[a] < g.keys[b]; });
+  VoxelSet s;
+  s.resolution = g.resolution;
+  for (size_t i : order) {
+    s.keys.push_back(g.keys[i]);
+    s.features.insert(s.features.end(), &g.features[8 * i], &g.features[8 * i + 8]);
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("patch: the exact search equals brute force on random small cases, ties to the lower index") {
+  for (uint32_t seed = 1; seed <= 6; ++seed) {
+    const VoxelSet ex = random_voxels(10, 0.25f + 0.1f * static_cast<float>(seed % 3), seed, seed == 4);
+    const VoxelSet gen = random_voxels(10, 0.3f, seed + 100, false);
+    DenseIndex ei, gi;
+    const PatchSet ep = patch_set_of(ex, ei), gp = patch_set_of(gen, gi);
+    std::vector<uint32_t> match;
+    std::vector<float> dist;
+    SearchStats stats;
+    const float w = seed == 5 ? 0.2f : 0.5f;
+    REQUIRE(search_exact(ep, gp, w, Parallel{}, match, dist, &stats).ok());
+    const Oracle eo(ex), go(gen);
+    size_t wrong = 0;
+    for (size_t g = 0; g < gen.size(); ++g) {
+      uint32_t arg;
+      float best;
+      oracle_argmin(eo, go, g, w, arg, best);
+      wrong += (arg != match[g] || best != dist[g]);
+    }
+    CHECK(wrong == 0);
+  }
+}
+
+TEST_CASE("patch: the exact search equals brute force on the plant (sampled queries)") {
+  const VoxelSet& ex = plant_fine();
+  REQUIRE(ex.size() > 5000);
+  const VoxelSet gen = perturbed(ex);
+  DenseIndex ei, gi;
+  const PatchSet ep = patch_set_of(ex, ei), gp = patch_set_of(gen, gi);
+  ThreadPool pool(2);
+  std::vector<uint32_t> match;
+  std::vector<float> dist;
+  SearchStats stats;
+  REQUIRE(search_exact(ep, gp, 0.5f, pool.parallel(), match, dist, &stats).ok());
+  MESSAGE("plant: " << gen.size() << " queries x " << ex.size() << " patches, scored "
+                    << 100.0 * static_cast<double>(stats.pairs_scored) / static_cast<double>(stats.pairs_bounded) << "% of pairs");
+  const Oracle eo(ex), go(gen);
+  size_t wrong = 0;
+  for (size_t g = 0; g < gen.size(); g += gen.size() / 40) {
+    uint32_t arg;
+    float best;
+    oracle_argmin(eo, go, g, 0.5f, arg, best);
+    wrong += (arg != match[g] || best != dist[g]);
+  }
+  CHECK(wrong == 0);
+  CHECK(stats.pairs_scored < stats.pairs_bounded / 10);  // the co-occupancy bound prunes most pairs
+}
+
+TEST_CASE("patch: voting follows the majority and mean rule (independent recomputation)") {
+  const VoxelSet ex = random_voxels(12, 0.35f, 7, false);
+  const VoxelSet gen = random_voxels(12, 0.3f, 8, false);
+  ExemplarPatches patches;
+  REQUIRE(patches.build(ex, Parallel{}).ok());
+  // One voting iteration; the output geometry is that vote.
+  PatchParams p;
+  p.iterations = 1;
+  p.vote_iterations = 1;
+  VoxelSet out;
+  std::vector<uint32_t> source;
+  REQUIRE(patch_consistency(patches, gen, p, Parallel{}, out, source).ok());
+  // The matches of the first iteration, then a scatter-style vote over std::map.
+  DenseIndex ei, gi;
+  const PatchSet ep = patch_set_of(ex, ei), gp = patch_set_of(gen, gi);
+  std::vector<uint32_t> match;
+  std::vector<float> dist;
+  REQUIRE(search_exact(ep, gp, 0.5f, Parallel{}, match, dist).ok());
+  const Oracle eo(ex);
+  struct Tally { int votes = 0, occupied = 0; double sum[8] = {0, 0, 0, 0, 0, 0, 0, 0}; };
+  std::map<uint32_t, Tally> tally;
+  const int R = static_cast<int>(gen.resolution);
+  auto near_gca = [&](int x, int y, int z) {
+    for (const auto& o : std::vector<std::array<int, 3>>{{0, 0, 0}, {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}) {
+      const int a = x + o[0], b = y + o[1], c = z + o[2];
+      if (a >= 0 && b >= 0 && c >= 0 && a < R && b < R && c < R &&
+          gen.contains(VoxelSet::key_of(static_cast<uint32_t>(a), static_cast<uint32_t>(b), static_cast<uint32_t>(c), gen.resolution)))
+        return true;
+    }
+    return false;
+  };
+  for (size_t g = 0; g < gen.size(); ++g) {
+    uint32_t c[3];
+    VoxelSet::coords_of(gen.keys[g], gen.resolution, c);
+    for (int cell = 0; cell < kPatchCells; ++cell) {
+      int u[3];
+      patch_offset(cell, u);
+      const int x = static_cast<int>(c[0]) + u[0], y = static_cast<int>(c[1]) + u[1], z = static_cast<int>(c[2]) + u[2];
+      if (x < 0 || y < 0 || z < 0 || x >= R || y >= R || z >= R || !near_gca(x, y, z)) continue;
+      Tally& t = tally[VoxelSet::key_of(static_cast<uint32_t>(x), static_cast<uint32_t>(y), static_cast<uint32_t>(z), gen.resolution)];
+      ++t.votes;
+      if (const float* f = eo.at(match[g], cell)) {
+        ++t.occupied;
+        for (int k = 0; k < 8; ++k) t.sum[k] += f[k];
+      }
+    }
+  }
+  std::vector<uint32_t> expect_keys;
+  std::vector<float> expect_features;
+  for (const auto& [key, t] : tally)
+    if (2 * t.occupied > t.votes) {
+      expect_keys.push_back(key);
+      for (int k = 0; k < 8; ++k) expect_features.push_back(static_cast<float>(t.sum[k] / t.votes));
+    }
+  REQUIRE(out.keys == expect_keys);
+  REQUIRE(out.features.size() == expect_features.size());
+  double worst = 0;
+  for (size_t i = 0; i < expect_features.size(); ++i)
+    worst = std::max(worst, static_cast<double>(std::fabs(out.features[i] - expect_features[i])));
+  CHECK(worst < 1e-5);
+}
+
+TEST_CASE("patch: a copy of the exemplar is its own consistent result") {
+  const VoxelSet ex = random_voxels(12, 0.4f, 21, false);
+  ExemplarPatches patches;
+  REQUIRE(patches.build(ex, Parallel{}).ok());
+  VoxelSet out;
+  std::vector<uint32_t> source;
+  PatchStats stats;
+  REQUIRE(patch_consistency(patches, ex, PatchParams(), Parallel{}, out, source, &stats).ok());
+  CHECK(out.keys == ex.keys);
+  // Every patch is its own unique best match (random features: no other patch ties).
+  size_t self = 0;
+  for (size_t i = 0; i < source.size(); ++i) self += source[i] == i;
+  CHECK(self == source.size());
+  CHECK(stats.iteration_ms.size() == 7);
+}
+
+TEST_CASE("patch: PatchMatch is close to exact on the plant and identical with 1 and 2 threads") {
+  const VoxelSet& ex = plant_fine();
+  const VoxelSet gen = perturbed(ex);
+  ExemplarPatches patches;
+  ThreadPool pool(2);
+  REQUIRE(patches.build(ex, pool.parallel()).ok());
+  PatchParams p;
+  p.mode = SearchMode::fast;
+  p.compare_fast_to_exact = true;
+  VoxelSet a, b;
+  std::vector<uint32_t> sa, sb;
+  PatchStats stats;
+  REQUIRE(patch_consistency(patches, gen, p, pool.parallel(), a, sa, &stats).ok());
+  p.compare_fast_to_exact = false;
+  REQUIRE(patch_consistency(patches, gen, p, Parallel{}, b, sb).ok());
+  CHECK(a.keys == b.keys);
+  CHECK(a.features == b.features);
+  CHECK(sa == sb);
+  MESSAGE("fast: exact share " << stats.exact_share << ", mean excess " << stats.mean_excess << " (mean distance "
+                               << stats.mean_distance << ")");
+  CHECK(stats.exact_share > 0.6);
+  CHECK(stats.mean_excess < 0.05 * stats.mean_distance);
+}
+
+TEST_CASE("patch: exact mode is identical with 1 and 2 threads; bad parameters are refused") {
+  const VoxelSet ex = random_voxels(12, 0.3f, 31, false);
+  const VoxelSet gen = random_voxels(12, 0.3f, 32, false);
+  ExemplarPatches patches;
+  REQUIRE(patches.build(ex, Parallel{}).ok());
+  ThreadPool pool(2);
+  VoxelSet a, b;
+  std::vector<uint32_t> sa, sb;
+  REQUIRE(patch_consistency(patches, gen, PatchParams(), Parallel{}, a, sa).ok());
+  REQUIRE(patch_consistency(patches, gen, PatchParams(), pool.parallel(), b, sb).ok());
+  CHECK(a.keys == b.keys);
+  CHECK(a.features == b.features);
+  CHECK(sa == sb);
+  PatchParams bad;
+  bad.vote_iterations = 9;
+  Status st = patch_consistency(patches, gen, bad, Parallel{}, a, sa);
+  CHECK(st.code() == StatusCode::invalid_argument);
+  CHECK(st.message().find("vote_iterations") != std::string::npos);
+  bad = PatchParams();
+  bad.feature_weight = 2;
+  CHECK(!patch_consistency(patches, gen, bad, Parallel{}, a, sa).ok());
+  VoxelSet other = gen;
+  other.resolution = 16;
+  CHECK(!patch_consistency(patches, other, PatchParams(), Parallel{}, a, sa).ok());
+  ExemplarPatches empty;
+  CHECK(!patch_consistency(empty, gen, PatchParams(), Parallel{}, a, sa).ok());
+}
