@@ -8,7 +8,8 @@ file(GLOB EXG_RUNTIME_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/bundle/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/assemble/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/grid/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/patch/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/patch/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/*.cpp)
 
 # The bundle schema (sdk/schema) compiled by flatc into a header both the baker
 # (writer) and the runtime loader (reader, verifier) include.

@@ -29,6 +29,10 @@ static void usage(FILE* to) {
                "                                 bake an exemplar into a versioned bundle\n"
                "  eval BUNDLE --volume exemplar|box:x0,y0,z0,x1,y1,z1|mesh:FILE.glb [--seeds 1,2] [--threads T]\n"
                "       [--steps 7 --mode-steps 1]   generate and print coverage, spill, IoU, feature distances\n"
+               "  generate BUNDLE --volume exemplar|box:...|mesh:FILE.glb --seed N --out scene.ply|.spz [--stats]\n"
+               "       [--render G.png] [--threads T] [--exact | --fast] [--steps 7 --mode-steps 1]\n"
+               "       [--patch-iterations 7 --vote-iterations 5] [--translate x,y,z --yaw DEG --scale S] [--budget-mb M]\n"
+               "                                 generate splats for a volume (GCA, patch consistency, assembly)\n"
                "  convert IN --out OUT [--spz-version 3|4]\n"
                "                                 rewrite a scene as .ply, .spz or .compressed.ply (by OUT's extension)\n"
                "  info FILE                      summary of a Gaussian scene (.ply, .splat, .spz)\n"
@@ -51,6 +55,7 @@ int main(int argc, char** argv) {
   if (cmd == "convert") return exg::cli::cmd_convert(argc - 2, argv + 2);
   if (cmd == "bake") return exg::cli::cmd_bake(argc - 2, argv + 2);
   if (cmd == "eval") return exg::cli::cmd_eval(argc - 2, argv + 2);
+  if (cmd == "generate") return exg::cli::cmd_generate(argc - 2, argv + 2);
   if (cmd == "select") return exg::cli::cmd_select(argc - 2, argv + 2);
   std::fprintf(stderr, "excellgen: error: unknown command '%s'\n", cmd.c_str());
   usage(stderr);

@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 
 namespace exg::patch {
 namespace {
@@ -94,6 +95,41 @@ void vote(const ExemplarPatches& ex, const VoxelSet& gen, const DenseIndex& gen_
     }
 }
 
+// Marks generated patches identical (occupancy and every feature bit) to a patch
+// of the previous iteration and carries that patch's exact match over.
+uint64_t carry_unchanged(const PatchSet& gp, const VoxelSet& prev, const DenseIndex& prev_index,
+                         const PatchTable& prev_table, const std::vector<uint32_t>& prev_match,
+                         const std::vector<float>& prev_dist, std::vector<uint8_t>& known,
+                         std::vector<uint32_t>& match, std::vector<float>& dist) {
+  const VoxelSet& gen = *gp.set;
+  known.assign(gen.size(), 0);
+  match.assign(gen.size(), 0);
+  dist.assign(gen.size(), 0);
+  if (prev.size() == 0 || prev_match.size() != prev.size()) return 0;
+  uint64_t reused = 0;
+  for (size_t g = 0; g < gen.size(); ++g) {
+    uint32_t c[3];
+    VoxelSet::coords_of(gen.keys[g], gen.resolution, c);
+    const int32_t j = prev_index.find(static_cast<int32_t>(c[0]), static_cast<int32_t>(c[1]), static_cast<int32_t>(c[2]));
+    if (j < 0) continue;
+    const size_t pj = static_cast<size_t>(j);
+    if (gp.table.mask[2 * g] != prev_table.mask[2 * pj] || gp.table.mask[2 * g + 1] != prev_table.mask[2 * pj + 1]) continue;
+    const int32_t* a = gp.table.cells(g);
+    const int32_t* b = prev_table.cells(pj);
+    bool same = true;
+    for (int cell = 0; cell < kPatchCells && same; ++cell)
+      if (a[cell] >= 0)
+        same = std::memcmp(&gen.features[8 * static_cast<size_t>(a[cell])], &prev.features[8 * static_cast<size_t>(b[cell])],
+                           8 * sizeof(float)) == 0;
+    if (!same) continue;
+    known[g] = 1;
+    match[g] = prev_match[pj];
+    dist[g] = prev_dist[pj];
+    ++reused;
+  }
+  return reused;
+}
+
 }  // namespace
 
 Status ExemplarPatches::build(const VoxelSet& fine, const Parallel& par) {
@@ -136,6 +172,8 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
   VoxelSet gen = gca_output, voted;
   std::vector<uint32_t> match;
   std::vector<float> dist;
+  std::vector<uint8_t> known;
+  ws.prev = VoxelSet();
   bool matched_current = false;
   for (uint32_t it = 0; it < params.iterations; ++it) {
     const auto ti = std::chrono::steady_clock::now();
@@ -148,7 +186,22 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
     gp.table.neighbour.swap(ws.gen_table.neighbour);
     build_patch_table(gen, ws.gen_index, par, gp.table);
     if (params.mode == SearchMode::exact) {
-      EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search));
+      if (it > 0) {
+        std::vector<uint32_t> prev_match = std::move(match);
+        std::vector<float> prev_dist = std::move(dist);
+        st.patches_reused += carry_unchanged(gp, ws.prev, ws.prev_index, ws.prev_table, prev_match, prev_dist, known,
+                                             match, dist);
+        EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search, &known));
+      } else {
+        EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search));
+      }
+      // Keep this iteration's patches to recognise unchanged ones next time.
+      ws.prev.resolution = gen.resolution;
+      ws.prev.keys = gen.keys;
+      ws.prev.features = gen.features;
+      ws.prev_table.mask = gp.table.mask;
+      ws.prev_table.neighbour = gp.table.neighbour;
+      ws.prev_index.build(ws.prev);
     } else {
       if (match.size() != gen.size()) match.clear();  // geometry changed: the warm start was remapped below
       EXG_RETURN_IF_ERROR(search_fast(ex.patches(), ex.index(), gp, ws.gen_index, params.feature_weight, params.fast, it,

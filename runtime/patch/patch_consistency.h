@@ -34,6 +34,7 @@ struct PatchStats {
   std::vector<double> iteration_ms;
   std::vector<uint32_t> voxels_per_iteration;  // after each iteration
   SearchStats search;
+  uint64_t patches_reused = 0;  // exact mode: patches unchanged since the last iteration keep their match
   double mean_distance = 0;   // of the last matching: the coherence of the result
   double exact_share = -1;    // compare_fast_to_exact: fraction of fast matches that are exactly optimal
   double mean_excess = -1;    //   and their mean distance above the optimum
@@ -60,8 +61,9 @@ class ExemplarPatches {
 
 // Reused buffers for the generated side (keep one per generating thread).
 struct PatchWorkspace {
-  DenseIndex gen_index;
-  PatchTable gen_table;
+  DenseIndex gen_index, prev_index;
+  PatchTable gen_table, prev_table;
+  VoxelSet prev;
 };
 
 Status validate_patch_params(const PatchParams& p);

@@ -34,9 +34,12 @@ struct SearchStats {
   uint64_t pairs_scored = 0;   // candidate pairs whose full distance was computed
 };
 
-// Exact search. `match` and `dist` are resized to gen's size.
+// Exact search. `match` and `dist` are resized to gen's size. With `known`
+// (gen's size), queries where known[g] != 0 keep the match and distance already
+// in match[g] / dist[g] (a patch unchanged since an earlier exact search).
 Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Parallel& par,
-                    std::vector<uint32_t>& match, std::vector<float>& dist, SearchStats* stats = nullptr);
+                    std::vector<uint32_t>& match, std::vector<float>& dist, SearchStats* stats = nullptr,
+                    const std::vector<uint8_t>* known = nullptr);
 
 // PatchMatch search. `match` holds the warm start on entry (gen's size; entries
 // >= the exemplar's size mean "none"), or is empty for a cold start; `call` keys

@@ -1,7 +1,11 @@
 // Deterministic random voxel sets with unit-half features, for patch tests.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "core/random.h"
 #include "grid/voxel_set.h"
@@ -31,6 +35,45 @@ inline VoxelSet random_voxels(uint32_t r, float density, uint64_t seed, bool few
       for (int c = 0; c < 4; ++c) f[4 * h + c] /= n;
     }
     v.features.insert(v.features.end(), f, f + 8);
+  }
+  return v;
+}
+
+}  // namespace exg::test
+
+namespace exg::test {
+
+// A dense "lawn" at resolution r: every column (x, z) filled from the floor up to
+// a wavy height (about 4.5 voxels), features varying in clumps of 2x2 columns
+// (colour) and with height (semantic). Dense content on which the co-occupancy
+// bound prunes little; `seed` changes the clumps and the waves.
+inline VoxelSet dense_lawn(uint32_t r, uint64_t seed, uint32_t mean_height = 4) {
+  VoxelSet v;
+  v.resolution = r;
+  std::vector<std::pair<uint32_t, std::array<float, 8>>> cells;
+  for (uint32_t z = 0; z < r; ++z)
+    for (uint32_t x = 0; x < r; ++x) {
+      const float wave = std::sin(0.31f * static_cast<float>(x) + static_cast<float>(seed)) +
+                         std::cos(0.23f * static_cast<float>(z) - 0.5f * static_cast<float>(seed));
+      const uint32_t h = mean_height + static_cast<uint32_t>(1.0f + wave + unit_random(seed, x + r * z));
+      const uint64_t clump = (x / 2) + r * (z / 2);
+      for (uint32_t y = 0; y < h && y < r; ++y) {
+        std::array<float, 8> f;
+        for (uint64_t c = 0; c < 4; ++c) f[c] = unit_random(seed + 11, clump * 4 + c) - 0.3f;
+        for (uint64_t c = 0; c < 4; ++c) f[4 + c] = (c == 0 ? static_cast<float>(y) : 1.0f) + 0.3f * unit_random(seed + 13, (x + r * z) * 4 + c);
+        for (int hh = 0; hh < 2; ++hh) {
+          float n = 0;
+          for (int c = 0; c < 4; ++c) n += f[4 * hh + c] * f[4 * hh + c];
+          n = std::sqrt(n);
+          for (int c = 0; c < 4; ++c) f[4 * hh + c] /= n;
+        }
+        cells.push_back({VoxelSet::key_of(x, y, z, r), f});
+      }
+    }
+  std::sort(cells.begin(), cells.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& c : cells) {
+    v.keys.push_back(c.first);
+    v.features.insert(v.features.end(), c.second.begin(), c.second.end());
   }
   return v;
 }

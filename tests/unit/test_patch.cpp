@@ -43,15 +43,19 @@ struct Oracle {
 };
 
 float oracle_distance(const Oracle& e, size_t ie, const Oracle& g, size_t ig, float w) {
+  // Independent of the searches' bit masks and index tables; the same summation
+  // order as FeatureSum (alternating accumulators over co-occupied cells).
+  float lanes[2][8] = {};
   int co = 0;
-  float s = 0;
   for (int c = 0; c < kPatchCells; ++c) {
     const float* a = e.at(ie, c);
     const float* b = g.at(ig, c);
     if (!a || !b) continue;
+    for (int k = 0; k < 8; ++k) lanes[co % 2][k] += a[k] * b[k];
     ++co;
-    s += dot8(a, b);
   }
+  float s = 0;
+  for (int k = 0; k < 8; ++k) s += lanes[0][k] + lanes[1][k];
   return distance_from_terms(co, s, w);
 }
 

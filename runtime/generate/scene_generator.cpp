@@ -1,0 +1,98 @@
+#include "generate/scene_generator.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "assemble/transform_scene.h"
+#include "assemble/voxel_nn.h"
+#include "bundle_generated.h"
+#include "gca/bundle_weights.h"
+
+namespace exg {
+namespace {
+
+double ms_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+}  // namespace
+
+Status PreparedExemplar::prepare(const Bundle& bundle, const Parallel& par) {
+  if (!bundle.loaded()) return Status(StatusCode::invalid_argument, "the bundle is not loaded");
+  EXG_RETURN_IF_ERROR(gca::weights_from_bundle(bundle, weights_));
+  fine_ = bundle.metadata().fine_resolution();
+  coarse_ = bundle.metadata().coarse_resolution();
+  VoxelSet fine;
+  EXG_RETURN_IF_ERROR(gca::exemplar_level(bundle, fine_, fine));
+  EXG_RETURN_IF_ERROR(patches_.build(fine, par));
+  bundle_ = &bundle;
+  return Status();
+}
+
+size_t scene_bytes(size_t n, int sh_degree) {
+  return n * sizeof(float) * (3 + 3 + 4 + 1 + 3 * static_cast<size_t>(sh_coeff_count(sh_degree)));
+}
+
+Status assemble_gaussians(const Bundle& bundle, const VoxelSet& generated, const std::vector<uint32_t>& source,
+                          float max_scale_voxels, GaussianScene& out) {
+  EXG_RETURN_IF_ERROR(assemble_matched(bundle, generated, source, out));
+  const float limit = std::log(max_scale_voxels * 2.0f / static_cast<float>(generated.resolution));
+  for (float& s : out.log_scales) s = std::min(s, limit);
+  return Status();
+}
+
+Status generate_scene(const PreparedExemplar& ex, const VoxelSet& cond, const SceneGenerateParams& p,
+                      const Parallel& par, GaussianScene& out, SceneGenerateStats* stats, SceneWorkspace* workspace) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (ex.fine_resolution() == 0) return Status(StatusCode::invalid_argument, "the exemplar is not prepared");
+  if (cond.resolution != ex.coarse_resolution())
+    return Status(StatusCode::invalid_argument, "conditioning resolution " + std::to_string(cond.resolution) +
+                                                    " is not the bundle's coarse resolution " +
+                                                    std::to_string(ex.coarse_resolution()));
+  if (cond.size() == 0) return Status(StatusCode::invalid_argument, "the conditioning is empty");
+  if (!(p.max_scale_voxels > 0 && std::isfinite(p.max_scale_voxels)))
+    return Status(StatusCode::invalid_argument, "max_scale_voxels must be positive");
+  if (!(p.placement.scale > 0 && std::isfinite(p.placement.scale)))
+    return Status(StatusCode::invalid_argument, "the placement's scale must be positive and finite");
+  // A bound on the result before any work: the GCA grows at most max_voxels voxels.
+  const schema::GaussianBank& bank = ex.bundle().bank();
+  SceneWorkspace local;
+  SceneWorkspace& ws = workspace ? *workspace : local;
+  SceneGenerateStats st;
+  st.conditioning_cells = static_cast<uint32_t>(cond.size());
+
+  VoxelSet gca_out;
+  gca::GenerateStats gs;
+  EXG_RETURN_IF_ERROR(gca::generate(ex.weights(), cond, ex.fine_resolution(), p.gca, par, gca_out, &gs, &ws.gca));
+  const auto t1 = std::chrono::steady_clock::now();
+  st.gca_voxels = static_cast<uint32_t>(gca_out.size());
+  if (gca_out.size() == 0) return Status(StatusCode::internal, "the network generated no voxels for this conditioning");
+
+  VoxelSet voxels;
+  std::vector<uint32_t> source;
+  patch::PatchStats ps;
+  EXG_RETURN_IF_ERROR(patch::patch_consistency(ex.patches(), gca_out, p.patch, par, voxels, source, &ps, &ws.patch));
+  const auto t2 = std::chrono::steady_clock::now();
+  st.voxels = static_cast<uint32_t>(voxels.size());
+  st.coherence = ps.mean_distance;
+
+  size_t total = 0;
+  for (uint32_t s : source) total += bank.cell_offsets()->Get(s + 1) - bank.cell_offsets()->Get(s);
+  const size_t bytes = scene_bytes(total, static_cast<int>(bank.sh_degree()));
+  if (p.memory_budget_bytes != 0 && bytes > p.memory_budget_bytes)
+    return Status(StatusCode::out_of_memory, "the result (" + std::to_string(total) + " splats, " +
+                                                 std::to_string(bytes) + " bytes) is over the memory budget of " +
+                                                 std::to_string(p.memory_budget_bytes) + " bytes");
+  EXG_RETURN_IF_ERROR(assemble_gaussians(ex.bundle(), voxels, source, p.max_scale_voxels, out));
+  transform_scene(p.placement, out);
+  const auto t3 = std::chrono::steady_clock::now();
+  st.splats = out.size();
+  st.gca_ms = ms_between(t0, t1);
+  st.patch_ms = ms_between(t1, t2);
+  st.assemble_ms = ms_between(t2, t3);
+  st.total_ms = ms_between(t0, t3);
+  if (stats) *stats = st;
+  return Status();
+}
+
+}  // namespace exg
