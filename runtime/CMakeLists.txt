@@ -9,7 +9,8 @@ file(GLOB EXG_RUNTIME_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/assemble/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/grid/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/patch/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/generate/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp)
 
 # The bundle schema (sdk/schema) compiled by flatc into a header both the baker
 # (writer) and the runtime loader (reader, verifier) include.
@@ -26,7 +27,7 @@ add_custom_target(exg_schema DEPENDS ${EXG_GENERATED_DIR}/bundle_generated.h)
 
 add_library(exg_runtime STATIC ${EXG_RUNTIME_SOURCES})
 add_dependencies(exg_runtime exg_schema)
-target_include_directories(exg_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(exg_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/sdk/include)
 target_include_directories(exg_runtime SYSTEM PUBLIC ${EXG_GENERATED_DIR} ${FLATBUFFERS_INCLUDE_DIR})
 target_compile_options(exg_runtime PRIVATE -fno-rtti)
 exg_target_defaults(exg_runtime)

@@ -1,0 +1,65 @@
+// What the C API's handles hold, and the helpers every entry point shares:
+// logging with message ids, Status -> exg_result mapping, host allocation.
+#pragma once
+
+#include <excellgen/excellgen.h>
+
+#include <new>
+#include <string>
+#include <vector>
+
+#include "bundle/bundle.h"
+#include "core/parallel.h"
+#include "generate/scene_generator.h"
+#include "grid/voxel_set.h"
+
+struct exg_context {
+  exg_context_desc desc;
+  exg::Parallel parallel;
+
+  void log(exg_log_level level, exg_message_id id, const std::string& message) const;
+  // Logs at error level and returns `result`.
+  exg_result fail(exg_result result, exg_message_id id, const std::string& message) const;
+  void* allocate(size_t size, size_t alignment) const;
+  void release(void* p) const;
+
+  template <class T, class... A>
+  T* make(A&&... args) const {
+    void* p = allocate(sizeof(T), alignof(T));
+    return p ? new (p) T(std::forward<A>(args)...) : nullptr;
+  }
+  template <class T>
+  void destroy(T* t) const {
+    if (!t) return;
+    t->~T();
+    release(t);
+  }
+};
+
+struct exg_bundle {
+  const exg_context* ctx = nullptr;
+  std::vector<uint64_t> copy;  // EXG_BUNDLE_LOAD_COPY: 8-byte aligned bytes
+  exg::Bundle bundle;
+  exg::PreparedExemplar prepared;  // trained bundles only
+  bool trained = false;
+  std::string credit, licence;
+};
+
+struct exg_conditioning {
+  const exg_context* ctx = nullptr;
+  exg::VoxelSet cells;
+  std::vector<uint32_t> xyz;
+};
+
+struct exg_splats {
+  const exg_context* ctx = nullptr;
+  void* block = nullptr;  // one host allocation holding every array
+  exg_splats_data data{};
+  exg_generate_stats stats{};
+};
+
+namespace exg::api {
+
+exg_result result_of(StatusCode code);
+
+}  // namespace exg::api

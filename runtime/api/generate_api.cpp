@@ -1,0 +1,150 @@
+// exg_generate: the whole runtime generation for one volume, its result copied
+// into one block from the host's allocator so the host owns all of its memory.
+#include <cmath>
+#include <cstring>
+
+#include "api/api_internal.h"
+
+namespace {
+
+size_t align64(size_t n) { return (n + 63) / 64 * 64; }
+
+exg_result translate_desc(const exg_context* ctx, const exg_generate_desc& d, exg::SceneGenerateParams& p) {
+  auto bad = [&](const std::string& m) {
+    return ctx->fail(EXG_ERROR_INVALID_ARGUMENT, EXG_MSG_INVALID_ARGUMENT, "exg_generate: " + m);
+  };
+  p.gca.seed = d.seed;
+  p.gca.stochastic_steps = d.gca_steps ? d.gca_steps : 7;
+  p.gca.mode_steps = d.gca_mode_steps ? d.gca_mode_steps : 1;
+  if (p.gca.stochastic_steps > 64 || p.gca.mode_steps > 64) return bad("gca_steps and gca_mode_steps must be at most 64");
+  p.patch.iterations = d.patch_iterations ? d.patch_iterations : 7;
+  p.patch.vote_iterations = d.patch_vote_iterations ? d.patch_vote_iterations : std::min(5u, p.patch.iterations);
+  p.patch.feature_weight = d.patch_feature_weight != 0 ? d.patch_feature_weight : 0.5f;
+  if (d.search != EXG_SEARCH_EXACT && d.search != EXG_SEARCH_FAST) return bad("unknown search mode");
+  p.patch.mode = d.search == EXG_SEARCH_FAST ? exg::patch::SearchMode::fast : exg::patch::SearchMode::exact;
+  p.patch.fast.seed = d.seed;
+  const exg::Status pst = exg::patch::validate_patch_params(p.patch);
+  if (!pst.ok()) return bad(pst.message());
+  p.memory_budget_bytes = d.memory_budget_bytes;
+  bool zero = true;
+  for (float v : d.placement.rotation) zero = zero && v == 0;
+  if (!zero) {
+    for (int i = 0; i < 9; ++i) {
+      if (!std::isfinite(d.placement.rotation[i])) return bad("placement rotation is not finite");
+      p.placement.R.m[i] = d.placement.rotation[i];
+    }
+    const exg::Mat3 rrt = exg::mul(p.placement.R, exg::transpose(p.placement.R));
+    for (int i = 0; i < 9; ++i)
+      if (std::fabs(rrt.m[i] - (i % 4 == 0 ? 1.0f : 0.0f)) > 1e-3f) return bad("placement rotation is not orthonormal");
+    const exg::Mat3& r = p.placement.R;
+    const float det = r(0, 0) * (r(1, 1) * r(2, 2) - r(1, 2) * r(2, 1)) - r(0, 1) * (r(1, 0) * r(2, 2) - r(1, 2) * r(2, 0)) +
+                      r(0, 2) * (r(1, 0) * r(2, 1) - r(1, 1) * r(2, 0));
+    if (det < 0) return bad("placement rotation is a reflection (determinant -1)");
+  }
+  for (int a = 0; a < 3; ++a) {
+    if (!std::isfinite(d.placement.translation[a])) return bad("placement translation is not finite");
+    p.placement.t[a] = d.placement.translation[a];
+  }
+  p.placement.scale = d.placement.scale != 0 ? d.placement.scale : 1.0f;
+  if (!(p.placement.scale > 0) || !std::isfinite(p.placement.scale)) return bad("placement scale must be positive and finite");
+  return EXG_OK;
+}
+
+}  // namespace
+
+extern "C" {
+
+exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_generate_desc* desc, exg_splats** out) {
+  if (!ctx) return EXG_ERROR_NULL_POINTER;
+  if (!bundle || !desc || !out)
+    return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_generate: bundle, desc and out must not be NULL");
+  *out = nullptr;
+  if (desc->struct_size != sizeof(exg_generate_desc))
+    return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE, "exg_generate: desc->struct_size is not sizeof(exg_generate_desc)");
+  if (!desc->conditioning)
+    return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_generate: desc->conditioning is NULL");
+  if (!bundle->trained)
+    return ctx->fail(EXG_ERROR_UNTRAINED_BUNDLE, EXG_MSG_BUNDLE_UNTRAINED,
+                     "exg_generate: the bundle holds no trained network weights (bake it with training)");
+  const exg::VoxelSet& cells = desc->conditioning->cells;
+  if (cells.size() == 0)
+    return ctx->fail(EXG_ERROR_EMPTY_CONDITIONING, EXG_MSG_CONDITIONING_EMPTY, "exg_generate: the conditioning is empty");
+  if (cells.resolution != bundle->prepared.coarse_resolution())
+    return ctx->fail(EXG_ERROR_INVALID_ARGUMENT, EXG_MSG_INVALID_ARGUMENT,
+                     "exg_generate: the conditioning was built for another bundle's grid");
+  exg::SceneGenerateParams params;
+  const exg_result r = translate_desc(ctx, *desc, params);
+  if (r != EXG_OK) return r;
+  try {
+    exg::GaussianScene scene;
+    exg::SceneGenerateStats st;
+    const exg::Status gs = exg::generate_scene(bundle->prepared, cells, params, ctx->parallel, scene, &st);
+    if (!gs.ok()) {
+      if (gs.code() == exg::StatusCode::out_of_memory)
+        return ctx->fail(EXG_ERROR_OVER_BUDGET, EXG_MSG_OVER_BUDGET, "exg_generate: " + gs.message());
+      return ctx->fail(exg::api::result_of(gs.code()), EXG_MSG_GENERATION_FAILED, "exg_generate: " + gs.message());
+    }
+    const size_t n = scene.size();
+    const size_t sizes[5] = {scene.positions.size(), scene.log_scales.size(), scene.rotations.size(),
+                             scene.opacity_logits.size(), scene.sh.size()};
+    size_t total = 0;
+    for (size_t s : sizes) total += align64(s * sizeof(float));
+    exg_splats* splats = ctx->make<exg_splats>();
+    void* block = splats ? ctx->allocate(total ? total : 64, 64) : nullptr;
+    if (!block) {
+      ctx->destroy(splats);
+      return ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_generate: the host allocator returned NULL");
+    }
+    splats->ctx = ctx;
+    splats->block = block;
+    const std::vector<float>* arrays[5] = {&scene.positions, &scene.log_scales, &scene.rotations, &scene.opacity_logits, &scene.sh};
+    const float* views[5];
+    char* at = static_cast<char*>(block);
+    for (int i = 0; i < 5; ++i) {
+      if (sizes[i]) std::memcpy(at, arrays[i]->data(), sizes[i] * sizeof(float));
+      views[i] = reinterpret_cast<const float*>(at);
+      at += align64(sizes[i] * sizeof(float));
+    }
+    splats->data = exg_splats_data{n, static_cast<uint32_t>(scene.sh_degree), views[0], views[1], views[2], views[3], views[4]};
+    splats->stats.struct_size = sizeof(exg_generate_stats);
+    splats->stats.gca_ms = st.gca_ms;
+    splats->stats.patch_ms = st.patch_ms;
+    splats->stats.assemble_ms = st.assemble_ms;
+    splats->stats.total_ms = st.total_ms;
+    splats->stats.conditioning_cells = st.conditioning_cells;
+    splats->stats.gca_voxels = st.gca_voxels;
+    splats->stats.voxels = st.voxels;
+    splats->stats.splats = st.splats;
+    ctx->log(EXG_LOG_INFO, EXG_MSG_GENERATED,
+             "exg_generate: " + std::to_string(n) + " splats from " + std::to_string(st.voxels) + " voxels in " +
+                 std::to_string(static_cast<int>(st.total_ms + 0.5)) + " ms");
+    *out = splats;
+    return EXG_OK;
+  } catch (const std::bad_alloc&) {
+    return ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_generate: out of memory");
+  } catch (...) {
+    return ctx->fail(EXG_ERROR_INTERNAL, EXG_MSG_GENERATION_FAILED, "exg_generate: internal error");
+  }
+}
+
+exg_result exg_splats_view(const exg_splats* s, exg_splats_data* out) {
+  if (!s || !out) return EXG_ERROR_NULL_POINTER;
+  *out = s->data;
+  return EXG_OK;
+}
+
+exg_result exg_splats_stats(const exg_splats* s, exg_generate_stats* out) {
+  if (!s || !out) return EXG_ERROR_NULL_POINTER;
+  if (out->struct_size != sizeof(exg_generate_stats)) return EXG_ERROR_STRUCT_SIZE;
+  *out = s->stats;
+  return EXG_OK;
+}
+
+void exg_splats_destroy(exg_splats* s) {
+  if (!s) return;
+  const exg_context* ctx = s->ctx;
+  ctx->release(s->block);
+  ctx->destroy(s);
+}
+
+}  // extern "C"

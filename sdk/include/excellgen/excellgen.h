@@ -1,0 +1,201 @@
+/* excellgen runtime C API: load a baked exemplar bundle, build conditioning for
+ * a volume, generate splats. The runtime's only public header; C99.
+ *
+ * Conventions
+ *  - Every call returns exg_result; exg_result_string() names it. No exception
+ *    crosses this API. Failures are also reported to the host's logger with a
+ *    stable message id (exg_message_id) and a text naming what is wrong.
+ *  - Description structs start with struct_size (set it to sizeof) and are
+ *    zero-initialised by the host: 0 means "default" for every field.
+ *  - No hidden threads: parallel work goes through the host's parallel_for hook
+ *    (serial when absent). Results are bit-identical for any thread count.
+ *  - Coordinates of conditioning are in the bundle's canonical space: the
+ *    exemplar's region cube mapped to [-1, 1)^3, +y up. The placement maps
+ *    canonical space to the host's world.
+ */
+#ifndef EXCELLGEN_H
+#define EXCELLGEN_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define EXG_API_VERSION_MAJOR 0
+#define EXG_API_VERSION_MINOR 2
+#define EXG_API_VERSION ((EXG_API_VERSION_MAJOR << 16) | EXG_API_VERSION_MINOR)
+
+typedef enum exg_result {
+  EXG_OK = 0,
+  EXG_ERROR_NULL_POINTER = 1,        /* a required pointer argument is NULL */
+  EXG_ERROR_STRUCT_SIZE = 2,         /* struct_size does not match this library */
+  EXG_ERROR_VERSION_MISMATCH = 3,    /* header/library API or bundle format version differ */
+  EXG_ERROR_INVALID_ARGUMENT = 4,    /* a parameter is out of range */
+  EXG_ERROR_IO = 5,                  /* a file could not be read */
+  EXG_ERROR_MALFORMED = 6,           /* the bytes are not a valid bundle */
+  EXG_ERROR_CORRUPT = 7,             /* checksum mismatch */
+  EXG_ERROR_UNTRAINED_BUNDLE = 8,    /* the bundle holds no network weights */
+  EXG_ERROR_EMPTY_CONDITIONING = 9,  /* the volume covers no coarse cell */
+  EXG_ERROR_OUTSIDE_GRID = 10,       /* the volume lies outside the bundle's grid */
+  EXG_ERROR_OVER_BUDGET = 11,        /* the result would exceed the memory budget */
+  EXG_ERROR_OUT_OF_MEMORY = 12,      /* the host allocator returned NULL */
+  EXG_ERROR_INTERNAL = 13
+} exg_result;
+
+const char* exg_result_string(exg_result result);
+
+/* Stable ids of the messages the library logs (tests and hosts may match them). */
+typedef enum exg_message_id {
+  EXG_MSG_NULL_POINTER = 1001,
+  EXG_MSG_STRUCT_SIZE = 1002,
+  EXG_MSG_API_VERSION = 1003,
+  EXG_MSG_INVALID_ARGUMENT = 1004,
+  EXG_MSG_BUNDLE_LOADED = 1100,
+  EXG_MSG_BUNDLE_REJECTED = 1101,
+  EXG_MSG_BUNDLE_UNTRAINED = 1102,
+  EXG_MSG_CONDITIONING_EMPTY = 1201,
+  EXG_MSG_CONDITIONING_OUTSIDE_GRID = 1202,
+  EXG_MSG_CONDITIONING_INVALID = 1203,
+  EXG_MSG_GENERATED = 1300,
+  EXG_MSG_OVER_BUDGET = 1301,
+  EXG_MSG_GENERATION_FAILED = 1302,
+  EXG_MSG_ALLOCATION_FAILED = 1401
+} exg_message_id;
+
+typedef enum exg_log_level { EXG_LOG_DEBUG = 0, EXG_LOG_INFO = 1, EXG_LOG_WARNING = 2, EXG_LOG_ERROR = 3 } exg_log_level;
+
+typedef struct exg_allocator {
+  /* Both NULL: malloc/free. alignment is a power of two <= 64. */
+  void* (*allocate)(void* user, size_t size, size_t alignment);
+  void (*release)(void* user, void* pointer);
+  void* user;
+} exg_allocator;
+
+typedef struct exg_logger {
+  void (*log)(void* user, exg_log_level level, uint32_t message_id, const char* message);
+  void* user;
+} exg_logger;
+
+/* Runs task(task_data, i) for every i in [0, count) and returns when all are done. */
+typedef void (*exg_task_fn)(void* task_data, uint32_t index);
+typedef struct exg_parallel {
+  void (*parallel_for)(void* user, uint32_t count, exg_task_fn task, void* task_data);
+  void* user;
+  uint32_t workers; /* threads the hook may use (a hint for splitting work); 0: 1 */
+} exg_parallel;
+
+typedef struct exg_context_desc {
+  uint32_t struct_size; /* sizeof(exg_context_desc) */
+  uint32_t api_version; /* EXG_API_VERSION of the header the host compiled against */
+  exg_allocator allocator;
+  exg_logger logger;
+  exg_parallel parallel;
+} exg_context_desc;
+
+typedef struct exg_context exg_context;
+typedef struct exg_bundle exg_bundle;
+typedef struct exg_conditioning exg_conditioning;
+typedef struct exg_splats exg_splats;
+
+/* The library's EXG_API_VERSION. */
+uint32_t exg_library_api_version(void);
+
+exg_result exg_context_create(const exg_context_desc* desc, exg_context** out);
+void exg_context_destroy(exg_context* ctx);
+
+/* --- bundles ------------------------------------------------------------- */
+#define EXG_BUNDLE_LOAD_COPY 0x1u /* copy the bytes (otherwise they must outlive the bundle, 8-byte aligned) */
+
+exg_result exg_bundle_load_memory(exg_context* ctx, const void* bytes, size_t size, uint32_t flags, exg_bundle** out);
+exg_result exg_bundle_load_file(exg_context* ctx, const char* path, exg_bundle** out);
+void exg_bundle_destroy(exg_bundle* bundle);
+
+typedef struct exg_bundle_info {
+  uint32_t struct_size;
+  uint32_t format_version;
+  uint32_t fine_resolution, coarse_resolution;
+  uint32_t fine_voxels, coarse_voxels;
+  uint32_t bank_gaussians;
+  uint32_t sh_degree;
+  uint32_t trained; /* 1 when the bundle holds network weights */
+  const char* credit;  /* attribution to ship with the content; valid while the bundle lives */
+  const char* licence;
+} exg_bundle_info;
+exg_result exg_bundle_get_info(const exg_bundle* bundle, exg_bundle_info* info);
+
+/* --- conditioning (coarse voxels of the bundle's grid) -------------------- */
+/* count cells, 3 coordinates each in [0, coarse_resolution). */
+exg_result exg_conditioning_from_cells(exg_context* ctx, const exg_bundle* bundle, const uint32_t* cells_xyz,
+                                       size_t count, exg_conditioning** out);
+/* Box centre + rotation * [-h, h]^3 in canonical units; rotation_row_major NULL: identity. */
+exg_result exg_conditioning_from_box(exg_context* ctx, const exg_bundle* bundle, const float center[3],
+                                     const float half_extents[3], const float* rotation_row_major,
+                                     exg_conditioning** out);
+typedef enum exg_mesh_fill { EXG_MESH_SURFACE = 0, EXG_MESH_SOLID = 1 } exg_mesh_fill;
+/* Triangles (3 indices each) over positions (3 floats each) in canonical units. */
+exg_result exg_conditioning_from_mesh(exg_context* ctx, const exg_bundle* bundle, const float* positions,
+                                      size_t vertex_count, const uint32_t* indices, size_t index_count,
+                                      exg_mesh_fill fill, exg_conditioning** out);
+/* samples_x * samples_z heights (canonical y) over the x-z square [-1, 1]^2, z outer. */
+exg_result exg_conditioning_from_height_field(exg_context* ctx, const exg_bundle* bundle, const float* heights,
+                                              uint32_t samples_x, uint32_t samples_z, uint32_t thickness,
+                                              exg_conditioning** out);
+/* The cells a conditioning holds (3 coordinates each); valid while it lives. */
+exg_result exg_conditioning_cells(const exg_conditioning* cond, const uint32_t** cells_xyz, size_t* count);
+void exg_conditioning_destroy(exg_conditioning* cond);
+
+/* --- generation ------------------------------------------------------------ */
+typedef struct exg_placement {
+  float rotation[9];    /* row-major proper rotation; all zero: identity */
+  float translation[3];
+  float scale;          /* uniform; 0: 1 */
+} exg_placement;
+
+typedef enum exg_search_mode { EXG_SEARCH_EXACT = 0, EXG_SEARCH_FAST = 1 } exg_search_mode;
+
+typedef struct exg_generate_desc {
+  uint32_t struct_size; /* sizeof(exg_generate_desc) */
+  const exg_conditioning* conditioning;
+  uint64_t seed;
+  exg_placement placement;
+  uint32_t gca_steps;           /* stochastic steps; 0: 7 */
+  uint32_t gca_mode_steps;      /* mode-seeking steps; 0: 1 */
+  uint32_t patch_iterations;    /* 0: 7 */
+  uint32_t patch_vote_iterations; /* 0: 5 (must not exceed patch_iterations) */
+  float patch_feature_weight;   /* w of the patch distance; 0: 0.5 */
+  exg_search_mode search;       /* 0: exact */
+  size_t memory_budget_bytes;   /* 0: no limit; else EXG_ERROR_OVER_BUDGET beyond it */
+} exg_generate_desc;
+
+typedef struct exg_generate_stats {
+  uint32_t struct_size;
+  double gca_ms, patch_ms, assemble_ms, total_ms;
+  uint32_t conditioning_cells, gca_voxels, voxels;
+  size_t splats;
+} exg_generate_stats;
+
+exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_generate_desc* desc, exg_splats** out);
+
+/* Splats in the host's world (placement applied), structure of arrays, the
+ * 3DGS trainer's conventions: log scales, logit opacity, w-first quaternions,
+ * SH coefficient-major with RGB innermost ((sh_degree+1)^2 * 3 floats a splat). */
+typedef struct exg_splats_data {
+  size_t count;
+  uint32_t sh_degree;
+  const float* positions;      /* 3 a splat */
+  const float* log_scales;     /* 3 a splat */
+  const float* rotations;      /* 4 a splat */
+  const float* opacity_logits; /* 1 a splat */
+  const float* sh;             /* 3 (sh_degree+1)^2 a splat */
+} exg_splats_data;
+exg_result exg_splats_view(const exg_splats* splats, exg_splats_data* out);
+exg_result exg_splats_stats(const exg_splats* splats, exg_generate_stats* out);
+void exg_splats_destroy(exg_splats* splats);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* EXCELLGEN_H */

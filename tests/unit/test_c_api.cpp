@@ -1,0 +1,254 @@
+// The C API: every bad input gets its own result code and logged message id;
+// generation is identical with 1, 2 and 4 threads; the host allocator gets every
+// allocation back; the header works from C99.
+#include <doctest/doctest.h>
+
+#include <excellgen/excellgen.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <vector>
+
+#include "support/trained_bundle.h"
+#include "util/thread_pool.h"
+
+extern "C" int exg_c99_generate(const char* bundle_path, uint64_t seed, size_t* splats_out);
+
+namespace {
+
+struct Host {
+  std::vector<uint32_t> ids;
+  std::vector<std::string> messages;
+  long live_allocations = 0;
+  exg::ThreadPool* pool = nullptr;
+};
+
+void host_log(void* user, exg_log_level, uint32_t id, const char* message) {
+  static_cast<Host*>(user)->ids.push_back(id);
+  static_cast<Host*>(user)->messages.push_back(message);
+}
+void* host_alloc(void* user, size_t size, size_t alignment) {
+  ++static_cast<Host*>(user)->live_allocations;
+  return std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment);
+}
+void host_free(void* user, void* p) {
+  --static_cast<Host*>(user)->live_allocations;
+  std::free(p);
+}
+void host_parallel_for(void* user, uint32_t count, exg_task_fn task, void* data) {
+  static_cast<Host*>(user)->pool->run(count, task, data);
+}
+
+exg_context_desc make_desc(Host& host) {
+  exg_context_desc d;
+  std::memset(&d, 0, sizeof d);
+  d.struct_size = sizeof d;
+  d.api_version = EXG_API_VERSION;
+  d.logger.log = host_log;
+  d.logger.user = &host;
+  d.allocator.allocate = host_alloc;
+  d.allocator.release = host_free;
+  d.allocator.user = &host;
+  if (host.pool) {
+    d.parallel.parallel_for = host_parallel_for;
+    d.parallel.user = &host;
+    d.parallel.workers = static_cast<uint32_t>(host.pool->threads());
+  }
+  return d;
+}
+
+exg_generate_desc make_generate(const exg_conditioning* cond, uint64_t seed) {
+  exg_generate_desc g;
+  std::memset(&g, 0, sizeof g);
+  g.struct_size = sizeof g;
+  g.conditioning = cond;
+  g.seed = seed;
+  return g;
+}
+
+bool logged(const Host& h, exg_message_id id) {
+  for (uint32_t i : h.ids)
+    if (i == static_cast<uint32_t>(id)) return true;
+  return false;
+}
+
+uint64_t hash_splats(const exg_splats* s) {
+  exg_splats_data d;
+  REQUIRE(exg_splats_view(s, &d) == EXG_OK);
+  uint64_t h = 1469598103934665603ull;
+  auto eat = [&](const float* p, size_t n) {
+    const uint8_t* b = reinterpret_cast<const uint8_t*>(p);
+    for (size_t i = 0; i < n * sizeof(float); ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  const size_t k = 3 * (d.sh_degree + 1) * (d.sh_degree + 1);
+  eat(d.positions, 3 * d.count);
+  eat(d.log_scales, 3 * d.count);
+  eat(d.rotations, 4 * d.count);
+  eat(d.opacity_logits, d.count);
+  eat(d.sh, k * d.count);
+  return h;
+}
+
+}  // namespace
+
+TEST_CASE("c api: context creation checks pointers, struct size, version and allocator") {
+  Host host;
+  exg_context* ctx = nullptr;
+  CHECK(exg_context_create(nullptr, &ctx) == EXG_ERROR_NULL_POINTER);
+  exg_context_desc d = make_desc(host);
+  d.struct_size = 8;
+  CHECK(exg_context_create(&d, &ctx) == EXG_ERROR_STRUCT_SIZE);
+  d = make_desc(host);
+  d.api_version = EXG_API_VERSION + (1u << 16);
+  CHECK(exg_context_create(&d, &ctx) == EXG_ERROR_VERSION_MISMATCH);
+  CHECK(logged(host, EXG_MSG_API_VERSION));
+  d = make_desc(host);
+  d.allocator.release = nullptr;
+  CHECK(exg_context_create(&d, &ctx) == EXG_ERROR_INVALID_ARGUMENT);
+  CHECK(ctx == nullptr);
+  CHECK(exg_library_api_version() == EXG_API_VERSION);
+  CHECK(std::string(exg_result_string(EXG_ERROR_OVER_BUDGET)).find("budget") != std::string::npos);
+  d = make_desc(host);
+  REQUIRE(exg_context_create(&d, &ctx) == EXG_OK);
+  exg_context_destroy(ctx);
+  CHECK(host.live_allocations == 0);
+}
+
+TEST_CASE("c api: bad bundles, untrained bundles and bad conditioning get their own codes and message ids") {
+  Host host;
+  exg_context_desc d = make_desc(host);
+  exg_context* ctx = nullptr;
+  REQUIRE(exg_context_create(&d, &ctx) == EXG_OK);
+  exg_bundle* b = nullptr;
+  CHECK(exg_bundle_load_file(ctx, "/nonexistent/plant.exgb", &b) == EXG_ERROR_IO);
+  CHECK(logged(host, EXG_MSG_BUNDLE_REJECTED));
+  CHECK(exg_bundle_load_file(ctx, nullptr, &b) == EXG_ERROR_NULL_POINTER);
+  CHECK(logged(host, EXG_MSG_NULL_POINTER));
+  std::ifstream f(exg::test::untrained_bundle(), std::ios::binary);
+  std::vector<char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  REQUIRE(bytes.size() > 1000);
+  CHECK(exg_bundle_load_memory(ctx, bytes.data(), bytes.size() / 2, EXG_BUNDLE_LOAD_COPY, &b) == EXG_ERROR_MALFORMED);
+  std::vector<char> flipped = bytes;
+  flipped[flipped.size() / 2] ^= 0x10;  // inside the Gaussian bank: only the CRC sees it
+  CHECK(exg_bundle_load_memory(ctx, flipped.data(), flipped.size(), EXG_BUNDLE_LOAD_COPY, &b) == EXG_ERROR_CORRUPT);
+  REQUIRE(exg_bundle_load_memory(ctx, bytes.data(), bytes.size(), EXG_BUNDLE_LOAD_COPY, &b) == EXG_OK);
+  exg_bundle_info info;
+  std::memset(&info, 0, sizeof info);
+  info.struct_size = sizeof info;
+  REQUIRE(exg_bundle_get_info(b, &info) == EXG_OK);
+  CHECK(info.trained == 0);
+  CHECK(info.coarse_resolution == 16);
+
+  exg_conditioning* c = nullptr;
+  CHECK(exg_conditioning_from_cells(ctx, b, nullptr, 0, &c) == EXG_ERROR_EMPTY_CONDITIONING);
+  CHECK(logged(host, EXG_MSG_CONDITIONING_EMPTY));
+  const uint32_t outside[3] = {3, 16, 2};
+  CHECK(exg_conditioning_from_cells(ctx, b, outside, 1, &c) == EXG_ERROR_OUTSIDE_GRID);
+  CHECK(logged(host, EXG_MSG_CONDITIONING_OUTSIDE_GRID));
+  const float far_center[3] = {5, 0, 0}, half[3] = {0.5f, 0.5f, 0.5f}, tiny_half[3] = {0.001f, 0.001f, 0.001f};
+  CHECK(exg_conditioning_from_box(ctx, b, far_center, half, nullptr, &c) == EXG_ERROR_OUTSIDE_GRID);
+  const float between[3] = {0.0f, 0.0f, 0.0f};  // a cell corner: no cell centre inside
+  CHECK(exg_conditioning_from_box(ctx, b, between, tiny_half, nullptr, &c) == EXG_ERROR_EMPTY_CONDITIONING);
+  const float bad_half[3] = {0.5f, -1.0f, 0.5f};
+  CHECK(exg_conditioning_from_box(ctx, b, between, bad_half, nullptr, &c) == EXG_ERROR_INVALID_ARGUMENT);
+  CHECK(logged(host, EXG_MSG_CONDITIONING_INVALID));
+  const float tri[9] = {0, 0, 0, 0.5f, 0, 0, 0, 0.5f, 0};
+  const uint32_t bad_index[3] = {0, 1, 7};
+  CHECK(exg_conditioning_from_mesh(ctx, b, tri, 3, bad_index, 0, EXG_MESH_SURFACE, &c) == EXG_ERROR_EMPTY_CONDITIONING);
+  CHECK(exg_conditioning_from_mesh(ctx, b, tri, 3, bad_index, 3, EXG_MESH_SURFACE, &c) == EXG_ERROR_INVALID_ARGUMENT);
+  const float heights[4] = {5, 5, 5, 5};
+  CHECK(exg_conditioning_from_height_field(ctx, b, heights, 2, 2, 1, &c) == EXG_ERROR_OUTSIDE_GRID);
+  REQUIRE(exg_conditioning_from_box(ctx, b, between, half, nullptr, &c) == EXG_OK);
+  const uint32_t* cells = nullptr;
+  size_t count = 0;
+  REQUIRE(exg_conditioning_cells(c, &cells, &count) == EXG_OK);
+  CHECK(count == 8 * 8 * 8);
+
+  exg_splats* s = nullptr;
+  exg_generate_desc g = make_generate(c, 1);
+  CHECK(exg_generate(ctx, b, &g, &s) == EXG_ERROR_UNTRAINED_BUNDLE);
+  CHECK(logged(host, EXG_MSG_BUNDLE_UNTRAINED));
+  CHECK(exg_generate(ctx, b, nullptr, &s) == EXG_ERROR_NULL_POINTER);
+  g.struct_size = 4;
+  CHECK(exg_generate(ctx, b, &g, &s) == EXG_ERROR_STRUCT_SIZE);
+  CHECK(logged(host, EXG_MSG_STRUCT_SIZE));
+  CHECK(exg_generate(nullptr, b, &g, &s) == EXG_ERROR_NULL_POINTER);
+  CHECK(s == nullptr);
+  exg_conditioning_destroy(c);
+  exg_bundle_destroy(b);
+  exg_context_destroy(ctx);
+  CHECK(host.live_allocations == 0);
+}
+
+TEST_CASE("c api: generation is bit-identical with 1, 2 and 4 threads; budgets and parameters are checked") {
+  Host host;
+  exg_context_desc d = make_desc(host);
+  exg_context* serial = nullptr;
+  REQUIRE(exg_context_create(&d, &serial) == EXG_OK);
+  exg_bundle* b = nullptr;
+  REQUIRE(exg_bundle_load_file(serial, exg::test::tiny_trained_bundle().c_str(), &b) == EXG_OK);
+  const float center[3] = {0, -0.2f, 0}, half[3] = {0.45f, 0.4f, 0.45f};
+  exg_conditioning* c = nullptr;
+  REQUIRE(exg_conditioning_from_box(serial, b, center, half, nullptr, &c) == EXG_OK);
+  exg_generate_desc g = make_generate(c, 7);
+  g.placement.translation[0] = 10;
+  g.placement.scale = 2;
+  g.search = EXG_SEARCH_FAST;  // the exact search is covered by the patch tests; fast keeps this test quick
+  exg_splats* s1 = nullptr;
+  REQUIRE(exg_generate(serial, b, &g, &s1) == EXG_OK);
+  CHECK(logged(host, EXG_MSG_GENERATED));
+  exg_generate_stats st;
+  std::memset(&st, 0, sizeof st);
+  st.struct_size = sizeof st;
+  REQUIRE(exg_splats_stats(s1, &st) == EXG_OK);
+  exg_splats_data data;
+  REQUIRE(exg_splats_view(s1, &data) == EXG_OK);
+  CHECK(data.count == st.splats);
+  CHECK(data.count > 0);
+  CHECK(st.voxels > 0);
+  double mean_x = 0;
+  for (size_t i = 0; i < data.count; ++i) mean_x += data.positions[3 * i];
+  CHECK(mean_x / static_cast<double>(data.count) > 8.0);  // placed around x = 10
+  const uint64_t h1 = hash_splats(s1);
+  for (int threads : {2, 4}) {
+    exg::ThreadPool pool(threads);
+    Host h2;
+    h2.pool = &pool;
+    exg_context_desc d2 = make_desc(h2);
+    exg_context* par = nullptr;
+    REQUIRE(exg_context_create(&d2, &par) == EXG_OK);
+    exg_splats* s2 = nullptr;
+    REQUIRE(exg_generate(par, b, &g, &s2) == EXG_OK);
+    CHECK_MESSAGE(hash_splats(s2) == h1, threads << " threads");
+    exg_splats_destroy(s2);
+    exg_context_destroy(par);
+    CHECK(h2.live_allocations == 0);
+  }
+  exg_splats* s3 = nullptr;
+  g.seed = 8;
+  REQUIRE(exg_generate(serial, b, &g, &s3) == EXG_OK);
+  CHECK(hash_splats(s3) != h1);
+  exg_splats_destroy(s3);
+  g.memory_budget_bytes = 1000;
+  CHECK(exg_generate(serial, b, &g, &s3) == EXG_ERROR_OVER_BUDGET);
+  CHECK(logged(host, EXG_MSG_OVER_BUDGET));
+  g.memory_budget_bytes = 0;
+  g.patch_vote_iterations = 9;
+  CHECK(exg_generate(serial, b, &g, &s3) == EXG_ERROR_INVALID_ARGUMENT);
+  g.patch_vote_iterations = 0;
+  g.placement.rotation[0] = 2;
+  CHECK(exg_generate(serial, b, &g, &s3) == EXG_ERROR_INVALID_ARGUMENT);
+  CHECK(host.messages.back().find("orthonormal") != std::string::npos);
+  exg_splats_destroy(s1);
+  exg_conditioning_destroy(c);
+  exg_bundle_destroy(b);
+  exg_context_destroy(serial);
+  CHECK(host.live_allocations == 0);
+
+  size_t from_c = 0;
+  CHECK(exg_c99_generate(exg::test::tiny_trained_bundle().c_str(), 3, &from_c) == EXG_OK);
+  CHECK(from_c > 0);
+}
