@@ -11,6 +11,7 @@
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/volume_spec.h"
+#include "eval/methods.h"
 #include "eval/metrics.h"
 #include "gca/bundle_weights.h"
 #include "gca/generate.h"
@@ -52,11 +53,55 @@ uint64_t hash_voxels(const VoxelSet& v) {
   return h;
 }
 
+struct Row {
+  double coverage = 0, spill = 0, iou_seeds = 0, iou_exemplar = 0, coherence = 0, completeness = 0, mean_d = 0,
+         cov_d = 0, mean_r = 0, cov_r = 0, ms = 0, voxels = 0;
+  MethodResult first;
+};
+
+Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, const std::vector<uint32_t>& seeds,
+                gca::GenerateParams gp, const patch::PatchParams& pp, const Parallel& par, bool print_seeds, Row& row) {
+  const VoxelSet& exemplar = ex.patches().voxels();
+  std::vector<VoxelSet> results;
+  for (uint32_t seed : seeds) {
+    gp.seed = seed;
+    MethodResult r;
+    EXG_RETURN_IF_ERROR(run_method(m, ex, cond, gp, pp, par, r));
+    row.coverage += coverage(r.voxels, cond);
+    row.spill += spill(r.voxels, cond);
+    row.iou_exemplar += iou(r.voxels, exemplar);
+    row.mean_d += mean_distance(r.voxels, exemplar);
+    row.cov_d += cov_distance(r.voxels, exemplar);
+    const VoxelSet rnd = random_features(r.voxels, seed);
+    row.mean_r += mean_distance(rnd, exemplar);
+    row.cov_r += cov_distance(rnd, exemplar);
+    double coh = 0, comp = 0;
+    EXG_RETURN_IF_ERROR(patch::mean_nearest_patch_distance(r.voxels, exemplar, pp.feature_weight, par, coh));
+    EXG_RETURN_IF_ERROR(patch::mean_nearest_patch_distance(exemplar, r.voxels, pp.feature_weight, par, comp));
+    row.coherence += coh;
+    row.completeness += comp;
+    row.ms += r.ms;
+    row.voxels += static_cast<double>(r.voxels.size());
+    if (print_seeds)
+      std::printf("seed %u: voxels %zu, hash %016llx, ms %.1f\n", seed, r.voxels.size(),
+                  static_cast<unsigned long long>(hash_voxels(r.voxels)), r.ms);
+    if (results.empty()) row.first = r;
+    results.push_back(std::move(r.voxels));
+  }
+  const double n = static_cast<double>(seeds.size());
+  for (double* v : {&row.coverage, &row.spill, &row.iou_exemplar, &row.mean_d, &row.cov_d, &row.mean_r, &row.cov_r,
+                    &row.coherence, &row.completeness, &row.ms, &row.voxels})
+    *v /= n;
+  row.iou_seeds = results.size() >= 2 ? iou(results[0], results[1]) : NAN;
+  return Status();
+}
+
 }  // namespace
 
 int cmd_eval(int argc, char** argv) {
   Args args;
-  Status st = args.parse(argc, argv, {"volume", "seeds", "threads", "steps", "mode-steps", "render"}, {});
+  Status st = args.parse(argc, argv, {"volume", "seeds", "threads", "steps", "mode-steps", "render", "method", "baseline"},
+                         {"fast", "exact"});
   if (!st.ok()) return fail("eval", st.message());
   if (args.positional().size() != 1) return fail("eval", "expected one BUNDLE argument");
   long threads, steps, mode_steps;
@@ -67,72 +112,85 @@ int cmd_eval(int argc, char** argv) {
   st = args.get_uint_list("seeds", 0xFFFFFFFFu, seeds);
   if (!st.ok()) return fail("eval", st.message());
   if (seeds.empty()) seeds = {1, 2};
+  Method method = Method::full;
+  st = parse_method(args.get("method", "full"), method);
+  if (!st.ok()) return fail("eval", "--method: " + st.message());
+  std::vector<Method> baselines;
+  if (args.has("baseline")) {
+    const std::string b = args.get("baseline");
+    if (b == "all") {
+      baselines = {Method::gca, Method::voxel_nn, Method::patch_nn, Method::patch_only};
+    } else {
+      Method m;
+      st = parse_method(b, m);
+      if (!st.ok() || m == Method::full) return fail("eval", "--baseline must be voxel-nn, patch-nn, patch-only, gca or all");
+      baselines = {m};
+    }
+  }
 
   Bundle bundle;
   st = Bundle::load_file(args.positional()[0], BundleLoadOptions(), bundle);
   if (!st.ok()) return fail("eval", st.message());
-  gca::Weights weights;
-  st = gca::weights_from_bundle(bundle, weights);
+  ThreadPool pool(static_cast<int>(threads));
+  PreparedExemplar ex;
+  st = ex.prepare(bundle, pool.parallel());
   if (!st.ok()) return fail("eval", args.positional()[0] + ": " + st.message());
-  VoxelSet cond, exemplar;
+  VoxelSet cond;
   bool is_exemplar = false;
   st = parse_volume(args.get("volume", "exemplar"), bundle, cond, is_exemplar);
   if (!st.ok()) return fail("eval", st.message());
-  const uint32_t fine = bundle.metadata().fine_resolution();
-  st = gca::exemplar_level(bundle, fine, exemplar);
-  if (!st.ok()) return fail("eval", st.message());
 
-  ThreadPool pool(static_cast<int>(threads));
-  gca::GenerateParams params;
-  params.stochastic_steps = static_cast<uint32_t>(steps);
-  params.mode_steps = static_cast<uint32_t>(mode_steps);
-  std::vector<VoxelSet> results;
-  gca::GenerateWorkspace workspace;
-  double coverage_sum = 0, spill_sum = 0, ms_sum = 0, iou_ex_sum = 0, mean_d = 0, cov_d = 0, mean_r = 0, cov_r = 0;
-  for (uint32_t seed : seeds) {
-    params.seed = seed;
-    VoxelSet out;
-    gca::GenerateStats stats;
-    st = gca::generate(weights, cond, fine, params, pool.parallel(), out, &stats, &workspace);
-    if (!st.ok()) return fail("eval", st.message());
-    coverage_sum += coverage(out, cond);
-    spill_sum += spill(out, cond);
-    ms_sum += stats.ms;
-    iou_ex_sum += iou(out, exemplar);
-    mean_d += mean_distance(out, exemplar);
-    cov_d += cov_distance(out, exemplar);
-    const VoxelSet rnd = random_features(out, seed);
-    mean_r += mean_distance(rnd, exemplar);
-    cov_r += cov_distance(rnd, exemplar);
-    std::printf("seed %u: voxels %zu, hash %016llx, gca_ms %.1f\n", seed, out.size(),
-                static_cast<unsigned long long>(hash_voxels(out)), stats.ms);
-    results.push_back(std::move(out));
-  }
-  const double n = static_cast<double>(seeds.size());
+  gca::GenerateParams gp;
+  gp.stochastic_steps = static_cast<uint32_t>(steps);
+  gp.mode_steps = static_cast<uint32_t>(mode_steps);
+  patch::PatchParams pp;
+  pp.mode = args.has("fast") ? patch::SearchMode::fast : patch::SearchMode::exact;
+  Row row;
+  st = evaluate(method, ex, cond, seeds, gp, pp, pool.parallel(), true, row);
+  if (!st.ok()) return fail("eval", st.message());
+  std::printf("method: %s (%s search)\n", method_name(method), pp.mode == patch::SearchMode::fast ? "fast" : "exact");
   std::printf("volume: %s\n", args.get("volume", "exemplar").c_str());
   std::printf("conditioning_cells: %zu\n", cond.size());
-  std::printf("exemplar_voxels: %zu\n", exemplar.size());
-  std::printf("voxels: %.1f\n", [&] { double s = 0; for (auto& r : results) s += static_cast<double>(r.size()); return s / n; }());
-  std::printf("gca_ms: %.1f\n", ms_sum / n);
-  std::printf("coverage: %.4f\n", coverage_sum / n);
-  std::printf("spill: %.4f\n", spill_sum / n);
-  if (results.size() >= 2) std::printf("iou_seeds: %.4f\n", iou(results[0], results[1]));
-  if (is_exemplar) std::printf("iou_exemplar: %.4f\n", iou_ex_sum / n);
-  std::printf("feature_mean_distance: %.4f\n", mean_d / n);
-  std::printf("feature_cov_distance: %.4f\n", cov_d / n);
-  std::printf("feature_mean_distance_random_baseline: %.4f\n", mean_r / n);
-  std::printf("feature_cov_distance_random_baseline: %.4f\n", cov_r / n);
+  std::printf("exemplar_voxels: %zu\n", ex.patches().voxels().size());
+  std::printf("voxels: %.1f\n", row.voxels);
+  std::printf("ms: %.1f\n", row.ms);
+  std::printf("coverage: %.4f\n", row.coverage);
+  std::printf("spill: %.4f\n", row.spill);
+  if (seeds.size() >= 2) std::printf("iou_seeds: %.4f\n", row.iou_seeds);
+  if (is_exemplar) std::printf("iou_exemplar: %.4f\n", row.iou_exemplar);
+  std::printf("coherence: %.4f\n", row.coherence);
+  std::printf("completeness: %.4f\n", row.completeness);
+  std::printf("feature_mean_distance: %.4f\n", row.mean_d);
+  std::printf("feature_cov_distance: %.4f\n", row.cov_d);
+  std::printf("feature_mean_distance_random_baseline: %.4f\n", row.mean_r);
+  std::printf("feature_cov_distance_random_baseline: %.4f\n", row.cov_r);
+  if (!baselines.empty()) {
+    std::printf("\n| method | coverage | spill | coherence | completeness | iou_seeds | feature_mean | ms |\n");
+    std::printf("|---|---|---|---|---|---|---|---|\n");
+    auto print_row = [](Method m, const Row& r) {
+      std::printf("| %s | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.0f |\n", method_name(m), r.coverage, r.spill,
+                  r.coherence, r.completeness, r.iou_seeds, r.mean_d, r.ms);
+    };
+    print_row(method, row);
+    for (Method b : baselines) {
+      Row br;
+      st = evaluate(b, ex, cond, seeds, gp, pp, pool.parallel(), false, br);
+      if (!st.ok()) return fail("eval", std::string(method_name(b)) + ": " + st.message());
+      print_row(b, br);
+    }
+  }
   if (args.has("render")) {
-    // A picture of the first seed: voxel-wise nearest-neighbour assembly from the bank.
-    std::vector<uint32_t> match;
+    // A picture of the first seed, assembled from the bank.
+    const MethodResult& r = row.first;
+    std::vector<uint32_t> source = r.source;
     GaussianScene scene;
-    st = match_voxels_nn(exemplar, results[0], pool.parallel(), match);
-    if (st.ok()) st = assemble_matched(bundle, results[0], match, scene);
+    st = source.empty() ? match_voxels_nn(ex.patches().voxels(), r.voxels, pool.parallel(), source) : Status();
+    if (st.ok()) st = assemble_gaussians(bundle, r.voxels, source, 2.0f, scene);
     std::vector<uint8_t> rgb;
     if (st.ok()) st = render_view_rgb8(scene, scene, 1, 1280, 720, pool.parallel(), rgb);
     if (st.ok()) st = write_png(args.get("render"), 1280, 720, 3, rgb.data());
     if (!st.ok()) return fail("eval", st.message());
-    std::printf("splats: %zu (voxel-nn assembly of seed %u)\n", scene.size(), seeds[0]);
+    std::printf("splats: %zu (%s, seed %u)\n", scene.size(), method_name(method), seeds[0]);
     std::printf("wrote: %s\n", args.get("render").c_str());
   }
   return 0;
