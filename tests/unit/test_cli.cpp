@@ -1,6 +1,8 @@
 // The command-line tool's contract: `name: value` lines and exit code 1 on errors.
 #include <doctest/doctest.h>
 
+#include "io/scene_io.h"
+
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -82,10 +84,27 @@ TEST_CASE("cli: eval names a bad volume; a trained bundle generates inside the c
   CHECK(r.out.find("/nonexistent.glb") != std::string::npos);
   r = run("eval " + bundle + " --volume box:-0.5,-0.5,-0.5,0.5,0.5,0.5 --seeds 1,2 --threads 2");
   REQUIRE(r.exit_code == 0);
-  for (const char* line : {"coverage: ", "spill: ", "iou_seeds: ", "feature_mean_distance: ", "gca_ms: "})
+  for (const char* line : {"coverage: ", "spill: ", "iou_seeds: ", "feature_mean_distance: ", "ms: ", "coherence: ", "completeness: "})
     CHECK(r.out.find(line) != std::string::npos);
   const size_t at = r.out.find("spill: ");
   REQUIRE(at != std::string::npos);
   CHECK(std::stod(r.out.substr(at + 7)) <= 0.05);
+  // generate: the whole pipeline to a PLY that reads back, with per-stage stats.
+  const std::string ply = "/tmp/exg_cli_test_generated.ply";
+  r = run("generate " + bundle + " --volume box:-0.5,-0.5,-0.5,0.5,0.5,0.5 --seed 3 --out " + ply + " --stats --fast --threads 2");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  for (const char* line : {"gca_ms: ", "patch_ms: ", "assemble_ms: ", "total_ms: ", "voxels: ", "splats: "})
+    CHECK(r.out.find(line) != std::string::npos);
+  exg::GaussianScene scene;
+  REQUIRE(exg::io::read_scene_file(ply, scene).ok());
+  const size_t sp = r.out.find("\nsplats: ");
+  REQUIRE(sp != std::string::npos);
+  CHECK(scene.size() == std::stoul(r.out.substr(sp + 9)));
+  r = run("generate " + bundle + " --volume box:-0.5,-0.5,-0.5,0.5,0.5,0.5 --out " + ply + " --budget-mb 1");
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("memory budget") != std::string::npos);
+  r = run("generate " + bundle + " --out " + ply + " --exact --fast");
+  CHECK(r.exit_code == 1);
+  std::remove(ply.c_str());
   for (const char* suffix : {"", ".ckpt", ".loss.csv", ".loss.png"}) std::remove((bundle + suffix).c_str());
 }
