@@ -100,7 +100,7 @@ Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, cons
 
 int cmd_eval(int argc, char** argv) {
   Args args;
-  Status st = args.parse(argc, argv, {"volume", "seeds", "threads", "steps", "mode-steps", "render", "method", "baseline"},
+  Status st = args.parse(argc, argv, {"volume", "seeds", "threads", "steps", "mode-steps", "render", "method", "baseline", "fast-rounds", "fast-cold-rounds", "fast-random"},
                          {"fast", "exact"});
   if (!st.ok()) return fail("eval", st.message());
   if (args.positional().size() != 1) return fail("eval", "expected one BUNDLE argument");
@@ -145,6 +145,14 @@ int cmd_eval(int argc, char** argv) {
   gp.mode_steps = static_cast<uint32_t>(mode_steps);
   patch::PatchParams pp;
   pp.mode = args.has("fast") ? patch::SearchMode::fast : patch::SearchMode::exact;
+  long rounds, cold_rounds, random_global;
+  for (const Status& s : {args.get_int("fast-rounds", 1, 64, pp.fast.rounds, rounds),
+                          args.get_int("fast-cold-rounds", 1, 64, pp.fast.cold_rounds, cold_rounds),
+                          args.get_int("fast-random", 0, 64, pp.fast.random_global, random_global)})
+    if (!s.ok()) return fail("eval", s.message());
+  pp.fast.rounds = static_cast<uint32_t>(rounds);
+  pp.fast.cold_rounds = static_cast<uint32_t>(cold_rounds);
+  pp.fast.random_global = static_cast<uint32_t>(random_global);
   Row row;
   st = evaluate(method, ex, cond, seeds, gp, pp, pool.parallel(), true, row);
   if (!st.ok()) return fail("eval", st.message());

@@ -4,6 +4,7 @@
 // mode its exact share and mean excess over the exact distances.
 //   build/bin/bench_patch [BUNDLE]   (default out/plant.exgb from the quick start)
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include "gca/bundle_weights.h"
@@ -21,9 +22,14 @@ void run(const char* name, const VoxelSet& exemplar, const VoxelSet& generated, 
   if (!ex.build(exemplar, pool.parallel()).ok()) return;
   std::printf("%s: exemplar %zu voxels, generated %zu voxels\n", name, exemplar.size(), generated.size());
   std::printf("| mode | ms (7 it.) | per iteration ms | scored pairs | mean distance | exact share | mean excess |\n|---|---|---|---|---|---|---|\n");
+  const bool skip_exact = std::getenv("EXG_BENCH_FAST_ONLY") != nullptr;
   for (patch::SearchMode mode : {patch::SearchMode::exact, patch::SearchMode::fast}) {
+    if (skip_exact && mode == patch::SearchMode::exact) continue;
     patch::PatchParams p;
     p.mode = mode;
+    if (const char* r = std::getenv("EXG_FAST_ROUNDS")) p.fast.rounds = static_cast<uint32_t>(std::atoi(r));
+    if (const char* r = std::getenv("EXG_FAST_COLD_ROUNDS")) p.fast.cold_rounds = static_cast<uint32_t>(std::atoi(r));
+    if (const char* r = std::getenv("EXG_FAST_RANDOM")) p.fast.random_global = static_cast<uint32_t>(std::atoi(r));
     VoxelSet out;
     std::vector<uint32_t> source;
     patch::PatchStats st;
@@ -62,6 +68,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   run("plant (GCA output, seed 1)", prepared.patches().voxels(), gca_out, pool);
+  if (std::getenv("EXG_BENCH_PLANT_ONLY")) return 0;
   run("dense lawn", test::dense_lawn(64, 1), test::dense_lawn(64, 2), pool);
   return 0;
 }
