@@ -75,7 +75,19 @@ Status write_line_plot(const std::string& path, const std::vector<PlotSeries>& s
   const float llo = std::floor(std::log10(lo)), lhi = std::ceil(std::log10(hi));
   const int left = 48, right = width - 12, top = 12, bottom = height - 28;
   const float fbottom = static_cast<float>(bottom), span = static_cast<float>(bottom - top);
-  auto X = [&](size_t i) { return static_cast<float>(left) + static_cast<float>(right - left) * static_cast<float>(i) / static_cast<float>(std::max<size_t>(1, n - 1)); };
+  float xlo = 0, xhi = static_cast<float>(std::max<size_t>(1, n - 1));
+  bool have_xs = false;
+  for (const PlotSeries& s : series)
+    if (!s.xs.empty()) {
+      if (!have_xs) xlo = INFINITY, xhi = -INFINITY;
+      have_xs = true;
+      for (float x : s.xs) xlo = std::min(xlo, x), xhi = std::max(xhi, x);
+    }
+  if (!(xlo < xhi)) xhi = xlo + 1;
+  auto Xv = [&](float x) { return static_cast<float>(left) + static_cast<float>(right - left) * (x - xlo) / (xhi - xlo); };
+  auto X = [&](size_t s, size_t i) {
+    return Xv(series[s].xs.size() == series[s].values.size() ? series[s].xs[i] : static_cast<float>(i));
+  };
   auto Y = [&](float v) { return fbottom - span * (std::log10(std::max(v, lo)) - llo) / std::max(1e-6f, lhi - llo); };
   // Decade grid lines with labels, iteration ticks at the ends.
   for (float d = llo; d <= lhi; d += 1) {
@@ -87,11 +99,13 @@ Status write_line_plot(const std::string& path, const std::vector<PlotSeries>& s
   }
   cv.line(static_cast<float>(left), static_cast<float>(top), static_cast<float>(left), static_cast<float>(bottom), {80, 80, 80});
   cv.line(static_cast<float>(left), static_cast<float>(bottom), static_cast<float>(right), static_cast<float>(bottom), {80, 80, 80});
-  cv.text(left, bottom + 8, "0", 2);
-  cv.text(right - 4 * 2 * static_cast<int>(std::to_string(n).size()), bottom + 8, std::to_string(n), 2);
+  const std::string lo_label = have_xs ? std::to_string(static_cast<long>(xlo)) : "0";
+  const std::string hi_label = have_xs ? std::to_string(static_cast<long>(xhi)) : std::to_string(n);
+  cv.text(left, bottom + 8, lo_label, 2);
+  cv.text(right - 4 * 2 * static_cast<int>(hi_label.size()), bottom + 8, hi_label, 2);
   for (size_t s = 0; s < series.size(); ++s)
     for (size_t i = 1; i < sm[s].size(); ++i)
-      cv.line(X(i - 1), Y(sm[s][i - 1]), X(i), Y(sm[s][i]), series[s].color);
+      cv.line(X(s, i - 1), Y(sm[s][i - 1]), X(s, i), Y(sm[s][i]), series[s].color);
   return write_png(path, width, height, 3, cv.px.data());
 }
 

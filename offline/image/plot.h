@@ -14,6 +14,7 @@ struct PlotSeries {
   std::vector<float> values;  // y per x = 1..n
   std::array<uint8_t, 3> color;
   uint32_t smooth = 1;        // moving-average window
+  std::vector<float> xs;      // optional x per value (then the x axis spans their range, linear)
 };
 
 Status write_line_plot(const std::string& path, const std::vector<PlotSeries>& series, int width, int height);

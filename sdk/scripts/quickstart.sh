@@ -16,9 +16,11 @@ $exg render "$plant" --out out/plant_front.png --width 1280 --height 720 --view 
 $exg bake "$plant" --out out/plant.exgb --preset "${EXG_PRESET:-default}" --credit "$credit" \
   --licence "CC-BY-4.0" --preview out/plant_clusters.png --quality
 $exg info out/plant.exgb
-$exg eval out/plant.exgb --volume exemplar --seeds 1,2 --render out/plant_generated.png
+$exg generate out/plant.exgb --volume exemplar --seed 1 --out out/plant_generated.ply --stats \
+  --render out/plant_generated.png
+$exg eval out/plant.exgb --volume exemplar --seeds 1,2 --fast
 echo "capture render:   $root/out/plant_front.png"
 echo "cluster preview:  $root/out/plant_clusters.png"
 echo "training curve:   $root/out/plant.exgb.loss.png"
 echo "bundle:           $root/out/plant.exgb"
-echo "generated plant:  $root/out/plant_generated.png"
+echo "generated plant:  $root/out/plant_generated.png ($root/out/plant_generated.ply)"
