@@ -6,6 +6,20 @@ option(EXG_BUILD_TESTS "Build the doctest suite and benchmarks" ON)
 option(EXG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(EXG_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; implies the sanitizers)" OFF)
 
+# The Vulkan splat renderer needs the Vulkan headers (the runtime never links
+# libvulkan) and glslangValidator; on by default when both are found.
+find_path(EXG_VULKAN_INCLUDE_DIR vulkan/vulkan.h)
+find_program(GLSLANG_VALIDATOR glslangValidator)
+if(EXG_VULKAN_INCLUDE_DIR AND GLSLANG_VALIDATOR)
+  set(EXG_VULKAN_DEFAULT ON)
+else()
+  set(EXG_VULKAN_DEFAULT OFF)
+endif()
+option(EXG_WITH_VULKAN "Build the Vulkan splat renderer" ${EXG_VULKAN_DEFAULT})
+if(EXG_WITH_VULKAN AND NOT (EXG_VULKAN_INCLUDE_DIR AND GLSLANG_VALIDATOR))
+  message(FATAL_ERROR "EXG_WITH_VULKAN needs vulkan/vulkan.h (libvulkan-dev) and glslangValidator (glslang-tools)")
+endif()
+
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

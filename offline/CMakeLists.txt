@@ -23,6 +23,12 @@ target_include_directories(exg_offline SYSTEM PRIVATE ${ZSTD_INCLUDE_DIR} ${STB_
   ${TINYGLTF_INCLUDE_DIR} ${NLOHMANN_JSON_INCLUDE_DIR})
 target_link_libraries(exg_offline PUBLIC exg_runtime Threads::Threads PRIVATE ZLIB::ZLIB ${ZSTD_LIBRARY} Eigen3::Eigen)
 exg_target_defaults(exg_offline)
+# The tools (CLI, tests, benchmarks) link the Vulkan loader and hand its
+# vkGetInstanceProcAddr to the runtime, which never links it itself.
+if(EXG_WITH_VULKAN)
+  find_package(Vulkan REQUIRED)
+  target_link_libraries(exg_offline PUBLIC Vulkan::Vulkan)
+endif()
 
 file(GLOB EXG_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(excellgen ${EXG_CLI_SOURCES})

@@ -28,3 +28,32 @@ target_include_directories(exg_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(exg_runtime SYSTEM PUBLIC ${EXG_GENERATED_DIR} ${FLATBUFFERS_INCLUDE_DIR})
 target_compile_options(exg_runtime PRIVATE -fno-rtti)
 exg_target_defaults(exg_runtime)
+
+# The Vulkan splat renderer: GLSL compiled to SPIR-V at build time and embedded.
+if(EXG_WITH_VULKAN)
+  set(EXG_SHADER_DIR ${PROJECT_SOURCE_DIR}/shaders)
+  set(EXG_SPIRV_DIR ${CMAKE_BINARY_DIR}/generated/spirv)
+  set(EXG_SPIRV_FILES)
+  foreach(src splat_preprocess.comp splat.vert splat.frag)
+    string(REPLACE "." "_" stem ${src})
+    set(spv ${EXG_SPIRV_DIR}/spv_${stem}.spv)
+    add_custom_command(OUTPUT ${spv}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${EXG_SPIRV_DIR}
+      COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.0 -I${EXG_SHADER_DIR} -o ${spv} ${EXG_SHADER_DIR}/${src}
+      DEPENDS ${EXG_SHADER_DIR}/${src} ${EXG_SHADER_DIR}/splat_bindings.h
+      COMMENT "glslang: ${src}" VERBATIM)
+    list(APPEND EXG_SPIRV_FILES ${spv})
+  endforeach()
+  string(REPLACE ";" "|" EXG_SPIRV_LIST "${EXG_SPIRV_FILES}")
+  add_custom_command(OUTPUT ${EXG_SPIRV_DIR}/spirv_embedded.cpp
+    COMMAND ${CMAKE_COMMAND} -DOUT=${EXG_SPIRV_DIR}/spirv_embedded.cpp -DINPUTS=${EXG_SPIRV_LIST}
+            -P ${EXG_SHADER_DIR}/embed_spirv.cmake
+    DEPENDS ${EXG_SPIRV_FILES} ${EXG_SHADER_DIR}/embed_spirv.cmake
+    COMMENT "embedding SPIR-V" VERBATIM)
+  file(GLOB EXG_VULKAN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/vulkan/*.cpp)
+  target_sources(exg_runtime PRIVATE ${EXG_VULKAN_SOURCES} ${EXG_SPIRV_DIR}/spirv_embedded.cpp)
+  target_include_directories(exg_runtime SYSTEM PUBLIC ${EXG_VULKAN_INCLUDE_DIR})
+  target_include_directories(exg_runtime PRIVATE ${EXG_SHADER_DIR})
+  # Every Vulkan call goes through the renderer's own dispatch table.
+  target_compile_definitions(exg_runtime PUBLIC EXG_WITH_VULKAN=1 PRIVATE VK_NO_PROTOTYPES)
+endif()

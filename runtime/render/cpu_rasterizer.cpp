@@ -377,6 +377,10 @@ Status invalid(const std::string& message) { return make_error(StatusCode::inval
 
 }  // namespace
 
+bool gaussian_covariance3d(const float* log_scale, const float* quat, float sigma[6]) {
+  return covariance3d(log_scale, quat, sigma);
+}
+
 Status validate_render_inputs(const GaussianScene& scene, const Camera& cam, const RasterSettings& s) {
   if (cam.width <= 0 || cam.height <= 0 || cam.width > kMaxImageSide || cam.height > kMaxImageSide)
     return invalid("camera size " + std::to_string(cam.width) + "x" + std::to_string(cam.height) +

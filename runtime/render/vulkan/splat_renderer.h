@@ -1,0 +1,122 @@
+// Gaussian-splat renderer that lives inside a host's Vulkan device: the host
+// passes its instance, physical device, device, queue family, loader entry point
+// and attachment formats; the renderer records into the host's command buffers
+// and never submits, presents or owns a queue.
+//
+// Per frame, in the host's command buffer:
+//   record_preprocess(cmd, view)  outside a render pass: the CPU sorts every
+//       visible splat of all sets together by view depth (only when the view or
+//       the sets changed) into a host-visible index buffer, then a compute
+//       dispatch per chunk projects the splats (reference semantics, SH colour).
+//   record_draw(cmd)              inside the host's render pass / dynamic
+//       rendering: one instanced draw of oriented quads, back to front,
+//       premultiplied (ONE, ONE_MINUS_SRC_ALPHA), depth-tested against the
+//       host's depth buffer without depth writes.
+// Why the sort is on the CPU: the renderer may not submit, so a GPU sort would
+// need either a GPU radix sort (those assuming 32-wide subgroups break on
+// lavapipe's 8) or a frame of latency; the depth of a splat is one dot product
+// on positions the CPU already has, and a radix sort of 260k keys takes a few ms.
+//
+// Frames in flight: the renderer keeps `frames_in_flight` copies of what the
+// CPU writes (the order buffer) and uses them round robin, one per
+// record_preprocess. The host must have waited for the submission that
+// contained the record_preprocess `frames_in_flight` calls earlier (the usual
+// per-frame fence) before calling it again. Removed sets are freed only after
+// that many frames; destroy() waits for the device to go idle.
+// All commands must go to queues of the family given at create.
+#pragma once
+
+#include <vulkan/vulkan_core.h>
+
+#include <cstdint>
+#include <memory>
+
+#include "core/parallel.h"
+#include "core/status.h"
+#include "render/camera.h"
+#include "scene/gaussian_scene.h"
+
+namespace exg {
+
+struct VulkanRendererDesc {
+  VkInstance instance = VK_NULL_HANDLE;
+  VkPhysicalDevice physical_device = VK_NULL_HANDLE;
+  VkDevice device = VK_NULL_HANDLE;
+  uint32_t queue_family = 0;  // needs graphics and compute
+  PFN_vkGetInstanceProcAddr get_instance_proc_addr = nullptr;
+  const VkAllocationCallbacks* allocator = nullptr;
+  VkFormat color_format = VK_FORMAT_UNDEFINED;  // must support blending
+  VkFormat depth_format = VK_FORMAT_UNDEFINED;  // UNDEFINED: no depth test
+  // The host's render pass the draw is recorded in; VK_NULL_HANDLE: dynamic
+  // rendering (Vulkan 1.3 or VK_KHR_dynamic_rendering enabled by the host).
+  VkRenderPass render_pass = VK_NULL_HANDLE;
+  uint32_t subpass = 0;
+  uint32_t frames_in_flight = 2;  // 1..4
+  bool reverse_z = false;         // host depth: 1 near, 0 far, compare GREATER_OR_EQUAL
+  // Largest buffer the renderer makes, in bytes; 0: the device's maxStorageBufferRange.
+  // Sets beyond it are split into chunks (tests lower it to force splitting).
+  uint64_t max_buffer_bytes = 0;
+  Parallel parallel;  // the CPU sort's worker hook
+};
+
+// How a set is placed: row-major 4x4 object -> world matrix (last row 0 0 0 1,
+// invertible linear part); null = the splats are already in world space.
+// SH are evaluated in object space, which is exact for rotations and uniform scales.
+struct SplatSetDesc {
+  const float* placement = nullptr;
+  bool antialiased = false;  // Mip-splatting captures: opacity times the 2D filter's factor
+};
+
+using SplatSetId = uint32_t;
+constexpr SplatSetId kInvalidSplatSet = 0;
+
+struct SplatView {
+  Camera camera;          // also the viewport: width x height pixels from the origin
+  float znear = 0.2f;     // the host's depth mapping: depth = zfar (z - znear) / (z (zfar - znear))
+  float zfar = 1000.0f;
+  int max_sh_degree = 3;  // 0..3
+};
+
+struct SplatFrameStats {
+  uint64_t splats = 0;     // in all sets
+  uint32_t sorted = 0;     // in front of the near plane, in the draw
+  uint32_t chunks = 0;     // compute dispatches
+  bool resorted = false;   // the order was recomputed this frame
+  double sort_ms = 0;      // CPU: depths, sort and copy into the frame's buffer
+};
+
+class VulkanSplatRenderer {
+ public:
+  VulkanSplatRenderer();
+  ~VulkanSplatRenderer();
+  VulkanSplatRenderer(const VulkanSplatRenderer&) = delete;
+  VulkanSplatRenderer& operator=(const VulkanSplatRenderer&) = delete;
+
+  Status create(const VulkanRendererDesc& desc);
+  void destroy();  // waits for the device to be idle; safe to call twice
+  bool created() const;
+
+  Status add_set(const GaussianScene& scene, const SplatSetDesc& desc, SplatSetId* out);
+  Status remove_set(SplatSetId id);
+  Status set_placement(SplatSetId id, const float* placement);  // null: identity
+  Status replace_set(SplatSetId id, const GaussianScene& scene, const SplatSetDesc& desc);
+  uint32_t set_count() const;
+
+  // Outside a render pass. Errors leave the command buffer without renderer commands.
+  Status record_preprocess(VkCommandBuffer cmd, const SplatView& view);
+  // Inside the host's render pass (or dynamic rendering), after record_preprocess
+  // in the same command buffer. Sets viewport and scissor to the view's size.
+  Status record_draw(VkCommandBuffer cmd);
+
+  const SplatFrameStats& stats() const;
+  // Splats one set may hold in one chunk and in all sets together.
+  uint64_t max_chunk_splats(int sh_degree) const;
+  uint64_t max_total_splats() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace exg

@@ -1,0 +1,104 @@
+// Internals of VulkanSplatRenderer shared by its source files (not installed).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "render/vulkan/depth_sort.h"
+#include "render/vulkan/splat_renderer.h"
+#include "render/vulkan/vk_api.h"
+#include "render/vulkan/vk_buffer.h"
+
+namespace exg {
+
+constexpr uint32_t kMaxFramesInFlight = 4;
+
+// A piece of one set small enough for one storage buffer binding.
+struct SplatChunk {
+  GpuBuffer data;  // input records (splat_bindings.h), upload memory
+  uint32_t count = 0;
+  uint32_t first = 0;  // index of its first splat within the set
+  VkDescriptorPool pool = VK_NULL_HANDLE;
+  VkDescriptorSet sets[kMaxFramesInFlight] = {};
+  VkBuffer bound_projected[kMaxFramesInFlight] = {};  // what each frame's set points at
+};
+
+struct SplatSet {
+  SplatSetId id = kInvalidSplatSet;
+  int sh_degree = 0;
+  uint32_t stride = 0;  // floats a splat
+  bool antialiased = false;
+  float model[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};  // rows of object -> world
+  float inverse[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+  std::vector<float> positions;  // object space, NaN for splats the preprocess must cull
+  std::vector<SplatChunk> chunks;
+  uint32_t count = 0;
+  uint32_t base = 0;  // first index in the projected buffer
+};
+
+struct FrameSlot {
+  GpuBuffer order;  // back-to-front indices, upload memory
+  uint64_t order_version = ~0ull;
+  uint32_t order_count = 0;
+  VkDescriptorSet draw_set = VK_NULL_HANDLE;
+  VkBuffer bound_projected = VK_NULL_HANDLE, bound_order = VK_NULL_HANDLE;
+};
+
+// Freed once no frame that may still run uses it.
+struct Retired {
+  uint64_t last_frame = 0;
+  GpuBuffer buffer;
+  VkDescriptorPool pool = VK_NULL_HANDLE;
+};
+
+struct VulkanSplatRenderer::Impl {
+  VulkanRendererDesc desc;
+  VkApi vk;
+  VkContext ctx;
+  VkPhysicalDeviceLimits limits{};
+  uint64_t max_buffer_bytes = 0;
+
+  VkDescriptorSetLayout compute_layout = VK_NULL_HANDLE, draw_layout = VK_NULL_HANDLE;
+  VkPipelineLayout compute_pipeline_layout = VK_NULL_HANDLE, draw_pipeline_layout = VK_NULL_HANDLE;
+  VkPipeline compute_pipeline = VK_NULL_HANDLE, draw_pipeline = VK_NULL_HANDLE;
+  VkDescriptorPool draw_pool = VK_NULL_HANDLE;
+
+  std::vector<SplatSet> sets;
+  SplatSetId next_id = 1;
+  uint64_t sets_version = 1;  // bumped by every change of the sets
+  uint64_t layout_version = 0;  // sets_version the flat arrays below were built for
+  uint32_t total = 0;
+  std::vector<float> world_positions;  // all sets, projected-buffer order
+  std::vector<float> depths;
+  GpuBuffer projected;
+
+  // The cached order and what it was computed for.
+  DepthSorter sorter;
+  std::vector<uint32_t> order;
+  uint64_t order_version = 0;  // bumps when `order` changes
+  uint64_t order_sets_version = 0;
+  float order_R[9] = {}, order_t[3] = {};
+
+  FrameSlot slots[kMaxFramesInFlight];
+  uint64_t frame = 0;  // record_preprocess calls so far
+  uint32_t current_slot = 0;
+  bool preprocessed = false;  // record_draw has a matching record_preprocess
+  SplatView view;
+  std::vector<Retired> retired;
+  SplatFrameStats stats;
+
+  uint64_t chunk_limit(uint32_t stride_floats) const;
+  uint64_t max_total_splats_limit() const;
+  Status create_pipelines();
+  void destroy_pipelines();
+  Status upload_set(const GaussianScene& scene, const SplatSetDesc& d, SplatSet& set);
+  Status rebuild_layout();
+  void retire(GpuBuffer& b, VkDescriptorPool pool);
+  void collect_garbage();
+  void release_set(SplatSet& set);
+};
+
+// Object -> world rows and their inverse from a row-major 4x4; false with a reason.
+bool parse_placement(const float* m, float model[12], float inverse[12], const char** reason);
+
+}  // namespace exg

@@ -1,0 +1,103 @@
+// Sets: GaussianScene -> input records in upload memory, split into chunks that
+// each fit one storage-buffer binding.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "render/cpu_rasterizer.h"
+#include "render/vulkan/splat_renderer_impl.h"
+#include "splat_bindings.h"
+
+namespace exg {
+
+bool parse_placement(const float* m, float model[12], float inverse[12], const char** reason) {
+  for (int i = 0; i < 16; ++i)
+    if (!std::isfinite(m[i])) {
+      *reason = "placement matrix is not finite";
+      return false;
+    }
+  if (m[12] != 0.0f || m[13] != 0.0f || m[14] != 0.0f || m[15] != 1.0f) {
+    *reason = "placement matrix's last row must be 0 0 0 1 (row-major affine)";
+    return false;
+  }
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) model[r * 4 + c] = m[r * 4 + c];
+  // Inverse of the linear part by cofactors, in double.
+  auto a = [&](int r, int c) { return static_cast<double>(m[r * 4 + c]); };
+  const double c00 = a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1), c01 = a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2),
+               c02 = a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0);
+  const double det = a(0, 0) * c00 + a(0, 1) * c01 + a(0, 2) * c02;
+  double norm = 0;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) norm = std::max(norm, std::fabs(a(r, c)));
+  if (!(std::fabs(det) > 1e-12 * norm * norm * norm) || !std::isfinite(det)) {
+    *reason = "placement matrix is singular";
+    return false;
+  }
+  const double inv[9] = {c00 / det, (a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2)) / det, (a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1)) / det,
+                         c01 / det, (a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0)) / det, (a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2)) / det,
+                         c02 / det, (a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1)) / det, (a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0)) / det};
+  for (int r = 0; r < 3; ++r) {
+    double t = 0;
+    for (int c = 0; c < 3; ++c) {
+      inverse[r * 4 + c] = static_cast<float>(inv[r * 3 + c]);
+      t -= inv[r * 3 + c] * a(c, 3);
+    }
+    inverse[r * 4 + 3] = static_cast<float>(t);
+  }
+  return true;
+}
+
+Status VulkanSplatRenderer::Impl::upload_set(const GaussianScene& scene, const SplatSetDesc& d, SplatSet& set) {
+  const std::string bad = scene.check_consistent();
+  if (!bad.empty()) return make_error(StatusCode::invalid_argument, "vulkan renderer", "scene: " + bad);
+  if (scene.sh_degree < 0 || scene.sh_degree > 3)
+    return make_error(StatusCode::invalid_argument, "vulkan renderer", "scene SH degree outside 0..3");
+  if (d.placement != nullptr) {
+    const char* reason = "";
+    if (!parse_placement(d.placement, set.model, set.inverse, &reason))
+      return make_error(StatusCode::invalid_argument, "vulkan renderer", reason);
+  }
+  const size_t n = scene.size();
+  if (static_cast<uint64_t>(total) + n > max_total_splats_limit())
+    return make_error(StatusCode::out_of_memory, "vulkan renderer",
+                      "set of " + std::to_string(n) + " splats refused: with the " + std::to_string(total) +
+                          " already added it exceeds the " + std::to_string(max_total_splats_limit()) +
+                          " splats one sort can hold (the projected buffer is bounded by maxStorageBufferRange)");
+  set.sh_degree = scene.sh_degree;
+  set.stride = static_cast<uint32_t>(EXG_SPLAT_HEADER_FLOATS + 3 * scene.sh_coeffs());
+  set.antialiased = d.antialiased;
+  set.count = static_cast<uint32_t>(n);
+  set.positions.assign(scene.positions.begin(), scene.positions.end());
+  const uint64_t per_chunk = chunk_limit(set.stride);
+  const size_t K3 = static_cast<size_t>(3 * scene.sh_coeffs());
+  for (size_t first = 0; first < n; first += per_chunk) {
+    SplatChunk chunk;
+    chunk.first = static_cast<uint32_t>(first);
+    chunk.count = static_cast<uint32_t>(std::min<uint64_t>(per_chunk, n - first));
+    const VkDeviceSize bytes = static_cast<VkDeviceSize>(chunk.count) * set.stride * sizeof(float);
+    Status st = create_buffer(ctx, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::upload, chunk.data);
+    if (!st.ok()) {
+      release_set(set);
+      return st;
+    }
+    float* out = static_cast<float*>(chunk.data.mapped);
+    for (uint32_t k = 0; k < chunk.count; ++k, out += set.stride) {
+      const size_t i = first + k;
+      float sigma[6];
+      const bool ok = gaussian_covariance3d(&scene.log_scales[3 * i], &scene.rotations[4 * i], sigma);
+      // A NaN position is culled by the sort and by the preprocess alike.
+      for (int c = 0; c < 3; ++c) out[c] = ok ? scene.positions[3 * i + c] : std::numeric_limits<float>::quiet_NaN();
+      if (!ok) std::memcpy(&set.positions[3 * i], out, 3 * sizeof(float));
+      out[3] = sigmoid(scene.opacity_logits[i]);
+      for (int c = 0; c < 6; ++c) out[4 + c] = ok ? sigma[c] : 0.0f;
+      std::memcpy(out + EXG_SPLAT_HEADER_FLOATS, &scene.sh[i * K3], K3 * sizeof(float));
+    }
+    set.chunks.push_back(chunk);
+  }
+  return Status::ok_status();
+}
+
+}  // namespace exg

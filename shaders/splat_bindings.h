@@ -1,0 +1,49 @@
+// Binding numbers, workgroup size and record layouts shared by the GLSL shaders
+// and the C++ renderer, so the two sides cannot drift apart.
+#ifndef EXG_SPLAT_BINDINGS_H
+#define EXG_SPLAT_BINDINGS_H
+
+// Preprocess (compute): set 0.
+#define EXG_BIND_SPLATS 0     // readonly: one input chunk, EXG_SPLAT_HEADER_FLOATS + 3*K floats a splat
+#define EXG_BIND_PROJECTED 1  // preprocess writes, vertex shader reads: EXG_PROJECTED_BYTES a splat
+// Draw (vertex shader): set 0.
+#define EXG_BIND_ORDER 2      // readonly: back-to-front indices into the projected buffer
+
+#define EXG_PREPROCESS_LOCAL_SIZE 128
+
+// Input record: position xyz, opacity (sigmoid applied), 3D covariance
+// xx xy xz yy yz zz (object space), then SH coefficients k-major, RGB innermost.
+#define EXG_SPLAT_HEADER_FLOATS 10
+// Projected record: 4 x vec4 (see splat_preprocess.comp).
+#define EXG_PROJECTED_BYTES 64
+
+// Preprocess push constants: 128 bytes (the guaranteed minimum).
+#define EXG_PREPROCESS_PUSH_BYTES 128
+#define EXG_DRAW_PUSH_BYTES 8
+
+#define EXG_FLAG_REVERSE_Z 1u
+#define EXG_FLAG_ANTIALIASED 2u
+
+#ifdef __cplusplus
+#include <cstdint>
+namespace exg::shader {
+// Mirrors the GLSL push_constant block in splat_preprocess.comp (std430).
+struct PreprocessPush {
+  float view_model[12];  // rows of the 3x4 matrix object -> camera space
+  float campos_local[4];  // camera centre in object space (w unused)
+  float focal[4];         // fx fy cx cy
+  float lim[2];           // 1.3 * tan(half fov) in x and y
+  uint32_t width, height;
+  uint32_t base, count, sh_degree, stride;
+  float znear, zfar;      // the host's depth mapping
+  uint32_t flags, pad;
+};
+static_assert(sizeof(PreprocessPush) == EXG_PREPROCESS_PUSH_BYTES, "push constant layout");
+struct DrawPush {
+  float ndc_scale[2];  // 2 / width, 2 / height
+};
+static_assert(sizeof(DrawPush) == EXG_DRAW_PUSH_BYTES, "push constant layout");
+}  // namespace exg::shader
+#endif
+
+#endif
