@@ -77,6 +77,12 @@ Status VulkanSplatRenderer::Impl::rebuild_layout() {
   return Status::ok_status();
 }
 
+float splat_depth_value(float z, float znear, float zfar, bool reverse_z) {
+  float d = zfar * (z - znear) / (z * (zfar - znear));
+  if (reverse_z) d = 1.0f - d;
+  return std::min(1.0f, std::max(0.0f, d));
+}
+
 VulkanSplatRenderer::VulkanSplatRenderer() = default;
 VulkanSplatRenderer::~VulkanSplatRenderer() { destroy(); }
 bool VulkanSplatRenderer::created() const { return impl_ != nullptr; }

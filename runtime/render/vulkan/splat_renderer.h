@@ -85,6 +85,11 @@ struct SplatFrameStats {
   double sort_ms = 0;      // CPU: depths, sort and copy into the frame's buffer
 };
 
+// The depth value the renderer gives a splat at view-space z (for hosts and
+// tests that fill depth buffers): zfar (z - znear) / (z (zfar - znear)) clamped
+// to [0, 1], or one minus it with reverse_z.
+float splat_depth_value(float z, float znear, float zfar, bool reverse_z);
+
 class VulkanSplatRenderer {
  public:
   VulkanSplatRenderer();

@@ -83,7 +83,9 @@
   X(vkCmdBeginRenderPass)              \
   X(vkCmdEndRenderPass)                \
   X(vkCmdCopyBufferToImage)            \
-  X(vkCmdCopyImageToBuffer)
+  X(vkCmdCopyImageToBuffer)            \
+  X(vkCmdClearColorImage)              \
+  X(vkCmdClearDepthStencilImage)
 
 // Optional device functions (Vulkan 1.3 / VK_KHR_dynamic_rendering): null if absent.
 #define EXG_VK_OPTIONAL_DEVICE_FUNCTIONS(X) \
