@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <vector>
@@ -6,6 +7,7 @@
 #include "cli/args.h"
 #include "cli/bundle_info.h"
 #include "cli/commands.h"
+#include "cli/render_vulkan.h"
 #include "image/png.h"
 #include "io/scene_io.h"
 #include "render/cpu_rasterizer.h"
@@ -16,17 +18,19 @@ namespace exg::cli {
 
 int cmd_render(int argc, char** argv) {
   Args args;
-  Status st = args.parse(argc, argv, {"out", "width", "height", "view", "backend", "threads", "background", "sh-degree"}, {});
+  Status st = args.parse(argc, argv, {"out", "width", "height", "view", "backend", "threads", "background", "sh-degree", "frames"}, {});
   if (!st.ok()) return fail("render", st.message());
   if (args.positional().size() != 1) return fail("render", "expected one FILE argument");
   if (!args.has("out")) return fail("render", "missing --out X.png");
-  long width, height, view, threads, sh_degree;
+  long width, height, view, threads, sh_degree, frames;
   for (const Status& s : {args.get_int("width", 1, 16384, 1280, width), args.get_int("height", 1, 16384, 720, height),
                           args.get_int("view", 0, kOrbitViewCount - 1, 0, view),
-                          args.get_int("threads", 0, 256, 0, threads), args.get_int("sh-degree", 0, 3, 3, sh_degree)})
+                          args.get_int("threads", 0, 256, 0, threads), args.get_int("sh-degree", 0, 3, 3, sh_degree),
+                          args.get_int("frames", 1, 10000, 1, frames)})
     if (!s.ok()) return fail("render", s.message());
   const std::string backend = args.get("backend", "cpu");
-  if (backend != "cpu") return fail("render", "unknown --backend '" + backend + "' (this build has: cpu)");
+  if (backend != "cpu" && backend != "vulkan")
+    return fail("render", "unknown --backend '" + backend + "' (cpu or vulkan)");
   RasterSettings settings;
   std::vector<float> bg;
   st = args.get_floats("background", 3, bg);
@@ -53,22 +57,48 @@ int cmd_render(int argc, char** argv) {
   const Camera cam = orbit_view(robust_bounds(scene), scene.axes, static_cast<int>(view), static_cast<int>(width),
                                 static_cast<int>(height));
   ThreadPool pool(static_cast<int>(threads));
-  Image image;
-  st = render_reference(scene, cam, settings, pool.parallel(), image);
-  if (!st.ok()) return fail("render", st.message());
+  std::vector<uint8_t> rgb(static_cast<size_t>(width) * static_cast<size_t>(height) * 3);
+  VulkanRenderReport vk;
+  std::vector<double> cpu_ms;
+  if (backend == "vulkan") {
+    std::vector<uint8_t> rgba;
+    st = render_vulkan(scene, cam, settings, static_cast<int>(frames), pool.parallel(), rgba, vk);
+    if (!st.ok()) return fail("render", st.message());
+    for (size_t p = 0; p < rgb.size() / 3; ++p)
+      for (int c = 0; c < 3; ++c) rgb[3 * p + c] = rgba[4 * p + c];
+  } else {
+    Image image;
+    for (long f = 0; f < frames; ++f) {
+      const auto f0 = std::chrono::steady_clock::now();
+      st = render_reference(scene, cam, settings, pool.parallel(), image);
+      if (!st.ok()) return fail("render", st.message());
+      cpu_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f0).count());
+    }
+    for (size_t p = 0; p < rgb.size() / 3; ++p)
+      for (int c = 0; c < 3; ++c) rgb[3 * p + c] = to_unorm8(image.rgba[4 * p + c]);
+  }
   const auto t2 = std::chrono::steady_clock::now();
 
-  std::vector<uint8_t> rgb(static_cast<size_t>(image.width) * static_cast<size_t>(image.height) * 3);
-  for (size_t p = 0; p < rgb.size() / 3; ++p)
-    for (int c = 0; c < 3; ++c) rgb[3 * p + c] = to_unorm8(image.rgba[4 * p + c]);
   const std::string out = args.get("out");
-  st = write_png(out, image.width, image.height, 3, rgb.data());
+  st = write_png(out, static_cast<int>(width), static_cast<int>(height), 3, rgb.data());
   if (!st.ok()) return fail("render", st.message());
 
   auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
   std::printf("view: %ld (%s)\n", view, orbit_view_name(static_cast<int>(view)));
   std::printf("load_ms: %.1f\n", ms(t0, t1));
-  std::printf("render_ms: %.1f (cpu reference, %d threads)\n", ms(t1, t2), pool.threads());
+  if (backend == "vulkan") {
+    std::printf("device: %s\n", vk.device.c_str());
+    std::printf("render_ms: %.1f (vulkan, %ld frames, including device setup)\n", ms(t1, t2), frames);
+    std::printf("frame_ms: %.2f (median)\n", vk.frame_ms);
+    std::printf("preprocess_ms: %.2f%s\n", vk.preprocess_ms, vk.gpu_timestamps ? "" : " (no timestamps)");
+    std::printf("sort_ms: %.2f (cpu, %d threads)\n", vk.sort_ms, pool.threads());
+    std::printf("draw_ms: %.2f%s\n", vk.draw_ms, vk.gpu_timestamps ? "" : " (no timestamps)");
+    std::printf("sorted: %u\n", vk.sorted);
+  } else {
+    std::sort(cpu_ms.begin(), cpu_ms.end());
+    std::printf("render_ms: %.1f (cpu reference, %d threads)\n", ms(t1, t2), pool.threads());
+    if (frames > 1) std::printf("frame_ms: %.2f (median)\n", cpu_ms[cpu_ms.size() / 2]);
+  }
   std::printf("wrote: %s\n", out.c_str());
   return 0;
 }

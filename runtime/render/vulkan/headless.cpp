@@ -358,7 +358,8 @@ Status VulkanHeadless::create(const HeadlessDesc& desc) {
     rd.render_pass = m.render_pass;
     rd.frames_in_flight = 1;  // render() waits for every frame
     rd.reverse_z = desc.reverse_z;
-    rd.max_buffer_bytes = desc.max_buffer_bytes;
+    rd.max_chunk_bytes = desc.max_chunk_bytes;
+    rd.max_splats = desc.max_splats;
     rd.parallel = desc.parallel;
     st = m.renderer.create(rd);
   }

@@ -23,7 +23,8 @@ struct HeadlessDesc {
   VkFormat color_format = VK_FORMAT_R8G8B8A8_UNORM;
   VkFormat depth_format = VK_FORMAT_D32_SFLOAT;  // the only format `HeadlessFrame::depth` can initialise
   bool reverse_z = false;
-  uint64_t max_buffer_bytes = 0;  // passed to the renderer
+  uint64_t max_chunk_bytes = 0;  // passed to the renderer
+  uint64_t max_splats = 0;
   Parallel parallel;
 };
 

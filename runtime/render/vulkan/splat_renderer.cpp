@@ -19,13 +19,13 @@ Status invalid(const std::string& m) { return make_error(StatusCode::invalid_arg
 }  // namespace
 
 uint64_t VulkanSplatRenderer::Impl::chunk_limit(uint32_t stride_floats) const {
-  const uint64_t by_bytes = max_buffer_bytes / (static_cast<uint64_t>(stride_floats) * sizeof(float));
+  const uint64_t by_bytes = max_chunk_bytes / (static_cast<uint64_t>(stride_floats) * sizeof(float));
   const uint64_t by_groups = static_cast<uint64_t>(limits.maxComputeWorkGroupCount[0]) * EXG_PREPROCESS_LOCAL_SIZE;
   return std::max<uint64_t>(1, std::min(by_bytes, by_groups));
 }
 
 uint64_t VulkanSplatRenderer::Impl::max_total_splats_limit() const {
-  return std::min<uint64_t>(max_buffer_bytes / EXG_PROJECTED_BYTES, 0xffffffffull);
+  return max_splats;
 }
 
 void VulkanSplatRenderer::Impl::retire(GpuBuffer& b, VkDescriptorPool pool) {
@@ -136,8 +136,13 @@ Status VulkanSplatRenderer::create(const VulkanRendererDesc& d) {
   m.ctx.allocator = d.allocator;
   vk.vkGetPhysicalDeviceMemoryProperties(d.physical_device, &m.ctx.memory);
   m.max_buffer_bytes = props.limits.maxStorageBufferRange;
-  if (d.max_buffer_bytes != 0) m.max_buffer_bytes = std::min<uint64_t>(m.max_buffer_bytes, d.max_buffer_bytes);
-  m.max_buffer_bytes = std::max<uint64_t>(m.max_buffer_bytes, static_cast<uint64_t>(kMinCapacity) * EXG_PROJECTED_BYTES);
+  if (m.max_buffer_bytes < static_cast<uint64_t>(kMinCapacity) * EXG_PROJECTED_BYTES)
+    return make_error(StatusCode::unsupported, "vulkan renderer",
+                      "maxStorageBufferRange " + std::to_string(m.max_buffer_bytes) + " is too small");
+  m.max_chunk_bytes = d.max_chunk_bytes != 0 ? std::min<uint64_t>(m.max_buffer_bytes, d.max_chunk_bytes) : m.max_buffer_bytes;
+  m.max_chunk_bytes = std::max<uint64_t>(m.max_chunk_bytes, 64 * sizeof(float));  // one splat at SH3 fits
+  const uint64_t device_splats = std::min<uint64_t>(m.max_buffer_bytes / EXG_PROJECTED_BYTES, 0x7fffffffull);
+  m.max_splats = d.max_splats != 0 ? std::min(device_splats, d.max_splats) : device_splats;
   impl_ = std::move(impl);
   Status st = impl_->create_pipelines();
   if (!st.ok()) {
@@ -222,6 +227,10 @@ Status VulkanSplatRenderer::replace_set(SplatSetId id, const GaussianScene& scen
   *s = std::move(fresh);
   ++impl_->sets_version;
   return Status::ok_status();
+}
+
+void VulkanSplatRenderer::invalidate_order() {
+  if (impl_) impl_->order_sets_version = 0;
 }
 
 uint32_t VulkanSplatRenderer::set_count() const { return impl_ ? static_cast<uint32_t>(impl_->sets.size()) : 0; }

@@ -53,9 +53,13 @@ struct VulkanRendererDesc {
   uint32_t subpass = 0;
   uint32_t frames_in_flight = 2;  // 1..4
   bool reverse_z = false;         // host depth: 1 near, 0 far, compare GREATER_OR_EQUAL
-  // Largest buffer the renderer makes, in bytes; 0: the device's maxStorageBufferRange.
-  // Sets beyond it are split into chunks (tests lower it to force splitting).
-  uint64_t max_buffer_bytes = 0;
+  // Largest input buffer (one chunk of a set), in bytes; 0: the device's
+  // maxStorageBufferRange. Larger sets are split into chunks (tests lower it).
+  uint64_t max_chunk_bytes = 0;
+  // Most splats of all sets together (one sort, one projected buffer of 64 bytes
+  // a splat); 0 or more than maxStorageBufferRange allows: that limit. Beyond it
+  // add_set refuses with an error.
+  uint64_t max_splats = 0;
   Parallel parallel;  // the CPU sort's worker hook
 };
 
@@ -113,6 +117,8 @@ class VulkanSplatRenderer {
   // in the same command buffer. Sets viewport and scissor to the view's size.
   Status record_draw(VkCommandBuffer cmd);
 
+  // The next record_preprocess sorts again even if nothing changed (benchmarks).
+  void invalidate_order();
   const SplatFrameStats& stats() const;
   // Splats one set may hold in one chunk and in all sets together.
   uint64_t max_chunk_splats(int sh_degree) const;

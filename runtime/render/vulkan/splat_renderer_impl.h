@@ -56,7 +56,9 @@ struct VulkanSplatRenderer::Impl {
   VkApi vk;
   VkContext ctx;
   VkPhysicalDeviceLimits limits{};
-  uint64_t max_buffer_bytes = 0;
+  uint64_t max_buffer_bytes = 0;  // maxStorageBufferRange
+  uint64_t max_chunk_bytes = 0;
+  uint64_t max_splats = 0;
 
   VkDescriptorSetLayout compute_layout = VK_NULL_HANDLE, draw_layout = VK_NULL_HANDLE;
   VkPipelineLayout compute_pipeline_layout = VK_NULL_HANDLE, draw_pipeline_layout = VK_NULL_HANDLE;

@@ -65,7 +65,8 @@ Status VulkanSplatRenderer::Impl::upload_set(const GaussianScene& scene, const S
     return make_error(StatusCode::out_of_memory, "vulkan renderer",
                       "set of " + std::to_string(n) + " splats refused: with the " + std::to_string(total) +
                           " already added it exceeds the " + std::to_string(max_total_splats_limit()) +
-                          " splats one sort can hold (the projected buffer is bounded by maxStorageBufferRange)");
+                          " splats all sets may hold together (max_splats, or maxStorageBufferRange / " +
+                          std::to_string(EXG_PROJECTED_BYTES) + " bytes of projected data a splat)");
   set.sh_degree = scene.sh_degree;
   set.stride = static_cast<uint32_t>(EXG_SPLAT_HEADER_FLOATS + 3 * scene.sh_coeffs());
   set.antialiased = d.antialiased;
