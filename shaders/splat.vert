@@ -1,7 +1,11 @@
 #version 450
-// One oriented quad per instance, instances back to front. The quad is built in
-// pixel space (centre-at-integer convention, like the reference) and mapped so
-// that pixel (i, j) is the fragment whose gl_FragCoord is (i + 0.5, j + 0.5).
+// One triangle per instance, instances back to front: the equilateral triangle
+// around the splat's ellipse (an affine image of the one around the unit
+// circle). On lavapipe the cost per primitive dominates: one triangle with 30%
+// more fragments beat a two-triangle quad by about 10%, an octagon (six
+// triangles) lost by 30%. Built in pixel space (centre-at-integer convention,
+// like the reference) and mapped so that pixel (i, j) is the fragment whose
+// gl_FragCoord is (i + 0.5, j + 0.5).
 #extension GL_GOOGLE_include_directive : require
 #include "splat_bindings.h"
 
@@ -9,17 +13,17 @@ struct Projected {
   vec4 geom;
   vec4 conic;
   vec4 color;
-  uvec4 quad;
+  vec4 quad;
 };
 layout(std430, set = 0, binding = EXG_BIND_PROJECTED) readonly buffer Proj { Projected p[]; } proj;
 layout(std430, set = 0, binding = EXG_BIND_ORDER) readonly buffer Order { uint id[]; } order;
 
 layout(push_constant, std430) uniform Push { vec2 ndc_scale; } pc;
 
-layout(location = 0) flat out vec4 v_geom;   // mean, unused, opacity
-layout(location = 1) flat out vec3 v_conic;
-layout(location = 2) flat out vec3 v_color;
-layout(location = 3) flat out uvec2 v_rect;  // packed pixel rectangle [min, max)
+// Packed into three locations: lavapipe's triangle setup costs per location.
+layout(location = 0) flat out vec4 v_a;  // mean.x, mean.y, conic a, conic b
+layout(location = 1) flat out vec4 v_b;  // conic c, opacity, red, green
+layout(location = 2) flat out vec4 v_c;  // blue, log(1 / (255 opacity)), tile rect min, max (x + 2048 y)
 
 void main() {
   Projected g = proj.p[order.id[gl_InstanceIndex]];
@@ -27,13 +31,14 @@ void main() {
     gl_Position = vec4(2.0, 2.0, 2.0, 1.0);  // every corner the same point: no primitive
     return;
   }
-  vec2 corner = vec2(float(gl_VertexIndex & 1), float(gl_VertexIndex >> 1)) * 2.0 - 1.0;
-  vec2 axis1 = vec2(uintBitsToFloat(g.quad.x), uintBitsToFloat(g.quad.y));
+  // Corners of the equilateral triangle around the unit circle.
+  const vec2 kCorner[3] = vec2[](vec2(0.0, 2.0), vec2(-1.7320508, -1.0), vec2(1.7320508, -1.0));
+  vec2 corner = kCorner[gl_VertexIndex];
+  vec2 axis1 = g.quad.xy;
   vec2 e2 = normalize(vec2(-axis1.y, axis1.x));
   vec2 pixel = g.geom.xy + corner.x * axis1 + corner.y * g.conic.w * e2;
   gl_Position = vec4((pixel + 0.5) * pc.ndc_scale - 1.0, g.geom.z, 1.0);
-  v_geom = g.geom;
-  v_conic = g.conic.xyz;
-  v_color = g.color.rgb;
-  v_rect = g.quad.zw;
+  v_a = vec4(g.geom.xy, g.conic.xy);
+  v_b = vec4(g.conic.z, g.geom.w, g.color.rg);
+  v_c = vec4(g.color.b, -log(255.0 * g.geom.w) - 0.01, g.quad.zw);
 }

@@ -15,7 +15,7 @@ struct Projected {
   vec4 geom;   // mean.x, mean.y (pixels, centre-at-integer), depth value, opacity (0: culled)
   vec4 conic;  // a, b, c, minor semi-axis length (pixels)
   vec4 color;  // rgb, unused
-  uvec4 quad;  // major semi-axis vector x, y (float bits), rect min (x | y << 16), rect max
+  vec4 quad;   // major semi-axis vector x, y; tile rectangle min and max as x + 2048 y (exact in a float)
 };
 layout(std430, set = 0, binding = EXG_BIND_PROJECTED) writeonly buffer Out { Projected p[]; } outp;
 
@@ -71,7 +71,7 @@ vec3 sh_color(uint o, uint degree, vec3 d) {
 // Tile bound as the reference computes it: clamp to [0, grid], then truncate.
 int tile_bound(float value, int grid) { return int(min(float(grid), max(0.0, value))); }
 
-void cull(uint i) { outp.p[i] = Projected(vec4(0.0), vec4(0.0), vec4(0.0), uvec4(0u)); }
+void cull(uint i) { outp.p[i] = Projected(vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0)); }
 
 void main() {
   uint i = gl_GlobalInvocationID.x;
@@ -119,16 +119,15 @@ void main() {
   ivec2 tmin = ivec2(tile_bound((mean.x - radius) / 16.0, gx), tile_bound((mean.y - radius) / 16.0, gy));
   ivec2 tmax = ivec2(tile_bound((mean.x + radius + 15.0) / 16.0, gx), tile_bound((mean.y + radius + 15.0) / 16.0, gy));
   if ((tmax.x - tmin.x) * (tmax.y - tmin.y) == 0 || any(isnan(mean)) || any(isinf(mean))) { cull(gi); return; }
-  uvec2 rmin = uvec2(tmin * 16), rmax = uvec2(min(tmax * 16, ivec2(pc.width, pc.height)));
 
-  // Quad: the ellipse where opacity * exp(power) reaches 1/255, along the
-  // eigenvectors of cov2d, plus a quarter pixel against rounding at its edge.
+  // Footprint: the ellipse where opacity * exp(power) reaches 1/255, along the
+  // eigenvectors of cov2d, plus a tenth of a pixel against rounding at its edge.
   float root = sqrt(max(0.0, mid * mid - det));
   float l1 = mid + root, l2 = max(mid - root, 0.0);
   vec2 e1 = abs(cov_b) > 1e-12 ? normalize(vec2(cov_b, l1 - cov_a)) : (cov_a >= cov_c ? vec2(1, 0) : vec2(0, 1));
   float k = sqrt(max(0.0, 2.0 * log(255.0 * opacity)));
-  vec2 axis1 = e1 * (k * sqrt(l1) + 0.25);
-  float axis2 = k * sqrt(l2) + 0.25;
+  vec2 axis1 = e1 * (k * sqrt(l1) + 0.1);
+  float axis2 = k * sqrt(l2) + 0.1;
 
   float depth = pc.zfar * (pv.z - pc.znear) / (pv.z * (pc.zfar - pc.znear));
   if ((pc.flags & EXG_FLAG_REVERSE_Z) != 0u) depth = 1.0 - depth;
@@ -138,6 +137,5 @@ void main() {
   vec3 dir = normalize(p - pc.campos.xyz);
   vec3 color = sh_color(o + EXG_SPLAT_HEADER_FLOATS,  pc.sh_degree, dir);
   outp.p[gi] = Projected(vec4(mean, depth, min(opacity, 1.0)), vec4(conic, axis2), vec4(color, 0.0),
-                         uvec4(floatBitsToUint(axis1.x), floatBitsToUint(axis1.y), rmin.x | (rmin.y << 16),
-                               rmax.x | (rmax.y << 16)));
+                         vec4(axis1, float(tmin.x + 2048 * tmin.y), float(tmax.x + 2048 * tmax.y)));
 }

@@ -219,7 +219,7 @@ Status VulkanSplatRenderer::record_draw(VkCommandBuffer cmd) {
   vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, m.draw_pipeline_layout, 0, 1, &slot.draw_set, 0, nullptr);
   const shader::DrawPush pc{{2.0f / static_cast<float>(cam.width), 2.0f / static_cast<float>(cam.height)}};
   vk.vkCmdPushConstants(cmd, m.draw_pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof pc, &pc);
-  vk.vkCmdDraw(cmd, 4, slot.order_count, 0, 0);
+  vk.vkCmdDraw(cmd, 3, slot.order_count, 0, 0);  // one triangle a splat (splat.vert)
   return Status::ok_status();
 }
 
