@@ -1,11 +1,12 @@
 // Vulkan splat renderer benchmark at 1280x720 (lavapipe unless VK_DRIVER_FILES
-// says otherwise): the plant and a 500k-splat scene (jittered copies of the
-// plant), every frame re-sorted as when the camera moves. Prints a table of
+// says otherwise): the plant and two 500k-splat scenes of jittered plant copies
+// (on a grid, and stacked in place), every frame re-sorted as when the camera moves. Prints a table of
 // medians over the frames: total frame (record + submit + wait), GPU preprocess
 // and draw from timestamps, CPU sort. Not part of the test suite.
 // cpu_ms is the process's CPU time a frame, all threads (lavapipe's too).
 //   build/bin/bench_vulkan [frames=10] [threads=0 (all cores)] [plant: only the plant]
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -22,9 +23,11 @@ using namespace exg;
 
 namespace {
 
-// n splats: copies of `base`, each shifted by up to a tenth of its radius, with
-// every splat jittered a little so copies do not coincide.
-GaussianScene replicate(const GaussianScene& base, size_t n, uint32_t seed) {
+// n splats: copies of `base`, with every splat jittered a little so copies do
+// not coincide. spread 0: copies stacked on the plant, each shifted by up to a
+// tenth of its radius (worst-case overdraw); spread > 0: copies on a grid in the
+// ground plane, `spread` plant diameters apart (a level dressed with plants).
+GaussianScene replicate(const GaussianScene& base, size_t n, float spread, uint32_t seed) {
   GaussianScene out;
   out.sh_degree = base.sh_degree;
   out.axes = out.source_axes = base.axes;
@@ -34,10 +37,15 @@ GaussianScene replicate(const GaussianScene& base, size_t n, uint32_t seed) {
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);  // fine here: timing only, not determinism
   const size_t m = base.size(), k3 = static_cast<size_t>(3 * base.sh_coeffs());
   float shift[3] = {0, 0, 0};
+  const size_t copies = (n + m - 1) / m, side = static_cast<size_t>(std::ceil(std::sqrt(static_cast<double>(copies))));
   for (size_t i = 0; i < n; ++i) {
-    const size_t j = i % m;
-    if (j == 0 && i > 0)
+    const size_t j = i % m, copy = i / m;
+    if (j == 0 && i > 0 && spread == 0.0f)
       for (float& s : shift) s = 0.1f * r * u(rng);
+    if (j == 0 && spread > 0.0f) {
+      shift[0] = spread * 2.0f * r * static_cast<float>(copy % side);
+      shift[2] = spread * 2.0f * r * static_cast<float>(copy / side);
+    }
     for (int c = 0; c < 3; ++c) {
       out.positions[3 * i + c] = base.positions[3 * j + c] + shift[c] + 0.002f * r * u(rng);
       out.log_scales[3 * i + c] = base.log_scales[3 * j + c];
@@ -119,6 +127,9 @@ int main(int argc, char** argv) {
   std::printf("| scene        |   splats |   sorted |  frame_ms | preprocess_ms | sort_ms | draw_ms |  cpu_ms |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   bool ok = run(h, "plant", plant, frames);
-  if (argc <= 3) ok = run(h, "plant x4.4", replicate(plant, 500000, 7), frames) && ok;
+  if (argc <= 3) {
+    ok = run(h, "500k grid", replicate(plant, 500000, 1.0f, 7), frames) && ok;
+    ok = run(h, "500k stacked", replicate(plant, 500000, 0.0f, 7), frames) && ok;
+  }
   return ok ? 0 : 1;
 }
