@@ -1,6 +1,9 @@
 find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 
 file(GLOB EXG_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
+if(NOT EXG_WITH_VULKAN)
+  list(FILTER EXG_UNIT_TESTS EXCLUDE REGEX "test_vulkan_(renderer|api)\\.cpp$")
+endif()
 add_executable(exg_tests ${EXG_UNIT_TESTS})
 target_include_directories(exg_tests SYSTEM PRIVATE ${DOCTEST_INCLUDE_DIR})
 target_include_directories(exg_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -14,6 +17,9 @@ add_test(NAME unit COMMAND exg_tests)
 
 # Benchmarks are built with the tests but never run by ctest.
 file(GLOB EXG_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+if(NOT EXG_WITH_VULKAN)
+  list(FILTER EXG_BENCH_SOURCES EXCLUDE REGEX "bench_vulkan\\.cpp$")
+endif()
 foreach(src ${EXG_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})

@@ -15,6 +15,8 @@ packages=(
   libflatbuffers-dev flatbuffers-compiler  # bundle schema
   libtinygltf-dev nlohmann-json3-dev       # glTF meshes (eval volumes, sample levels)
   doctest-dev              # tests
+  libvulkan-dev glslang-tools mesa-vulkan-drivers vulkan-validationlayers  # Vulkan renderer, lavapipe for tests
+  libglfw3-dev xvfb xauth  # sample host (window, headless X for CI)
 )
 
 missing=()
