@@ -21,9 +21,12 @@ exg::Camera front_camera(int w, int h) {
   return c;
 }
 
-// random_scene with bigger, more opaque splats so the pictures have content.
+// random_scene with bigger, more opaque splats so the pictures have content,
+// and colours mostly within [0, 1]: an RGBA8 target clamps every blend step,
+// the reference only its final sum, so over-bright colours differ by design.
 exg::GaussianScene content_scene(size_t n, int sh, uint32_t seed) {
   exg::GaussianScene s = exg::test::random_scene(n, sh, 0, seed);
+  for (float& v : s.sh) v *= 0.4f;
   for (float& v : s.log_scales) v = v * 0.5f - 1.5f;
   for (float& v : s.opacity_logits) v = std::fabs(v);
   return s;
@@ -249,4 +252,18 @@ TEST_CASE("vulkan: host-owned frames in flight across remove_set and destroy") {
   r.destroy();  // frame 2 may still run: destroy waits
   r.destroy();
   vkDestroyCommandPool(hh.device, pool, nullptr);
+}
+
+TEST_CASE("vulkan: dynamic rendering host path matches the reference") {
+  exg::HeadlessDesc d;
+  d.dynamic_rendering = true;
+  exg::VulkanHeadless h;
+  if (!make(h, d)) return;
+  CHECK(h.handles().render_pass == VK_NULL_HANDLE);
+  const exg::GaussianScene s = content_scene(800, 2, 8);
+  REQUIRE(h.renderer().add_set(s, exg::SplatSetDesc{}, nullptr).ok());
+  const exg::Camera cam = front_camera(80, 60);
+  const double p = psnr_rgba8(gpu(h, cam), cpu(s, cam));
+  MESSAGE("dynamic rendering: " << p << " dB");
+  CHECK(p >= 40.0);
 }

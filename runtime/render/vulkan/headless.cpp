@@ -74,7 +74,7 @@ Status VulkanHeadless::Impl::create_device() {
     return unsupported(std::string("no Vulkan loader: ") + missing + " missing");
   auto app = vk_struct<VkApplicationInfo>(VK_STRUCTURE_TYPE_APPLICATION_INFO);
   app.pApplicationName = "excellgen";
-  app.apiVersion = VK_API_VERSION_1_0;
+  app.apiVersion = desc.dynamic_rendering ? VK_API_VERSION_1_3 : VK_API_VERSION_1_0;
   auto info = vk_struct<VkInstanceCreateInfo>(VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO);
   info.pApplicationInfo = &app;
   VkResult r = vk.vkCreateInstance(&info, nullptr, &instance);
@@ -92,6 +92,7 @@ Status VulkanHeadless::Impl::create_device() {
     vk.vkGetPhysicalDeviceQueueFamilyProperties(pd, &nf, nullptr);
     std::vector<VkQueueFamilyProperties> fams(nf);
     vk.vkGetPhysicalDeviceQueueFamilyProperties(pd, &nf, fams.data());
+    if (desc.dynamic_rendering && props.apiVersion < VK_API_VERSION_1_3) continue;
     for (uint32_t f = 0; f < nf; ++f) {
       const VkQueueFlags need = VK_QUEUE_GRAPHICS_BIT | VK_QUEUE_COMPUTE_BIT;
       if ((fams[f].queueFlags & need) != need || device_rank(props.deviceType) >= best_rank) continue;
@@ -103,7 +104,9 @@ Status VulkanHeadless::Impl::create_device() {
       break;
     }
   }
-  if (physical == VK_NULL_HANDLE) return unsupported("no Vulkan device with a graphics and compute queue");
+  if (physical == VK_NULL_HANDLE)
+    return unsupported(desc.dynamic_rendering ? "no Vulkan 1.3 device with a graphics and compute queue"
+                                              : "no Vulkan device with a graphics and compute queue");
   const float priority = 1.0f;
   auto qinfo = vk_struct<VkDeviceQueueCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO);
   qinfo.queueFamilyIndex = family;
@@ -112,6 +115,9 @@ Status VulkanHeadless::Impl::create_device() {
   auto dinfo = vk_struct<VkDeviceCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO);
   dinfo.queueCreateInfoCount = 1;
   dinfo.pQueueCreateInfos = &qinfo;
+  auto features13 = vk_struct<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES);
+  features13.dynamicRendering = VK_TRUE;
+  if (desc.dynamic_rendering) dinfo.pNext = &features13;
   r = vk.vkCreateDevice(physical, &dinfo, nullptr, &device);
   if (r != VK_SUCCESS) return unsupported(std::string("no Vulkan device: vkCreateDevice gave ") + vk_result_name(r));
   if (const char* missing = vk.load_device(device)) return unsupported(std::string("no Vulkan device function ") + missing);
@@ -228,6 +234,7 @@ void VulkanHeadless::Impl::destroy_target() {
 
 Status VulkanHeadless::Impl::ensure_target(int w, int h) {
   if (w == width && h == height) return Status::ok_status();
+  const bool dynamic = desc.dynamic_rendering;
   vk.vkDeviceWaitIdle(device);
   destroy_target();
   width = w;
@@ -239,14 +246,16 @@ Status VulkanHeadless::Impl::ensure_target(int w, int h) {
   EXG_RETURN_IF_ERROR(create_image(desc.depth_format, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
                                    VK_IMAGE_ASPECT_DEPTH_BIT, depth));
   const VkImageView views[2] = {color.view, depth.view};
-  auto fb = vk_struct<VkFramebufferCreateInfo>(VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO);
-  fb.renderPass = render_pass;
-  fb.attachmentCount = 2;
-  fb.pAttachments = views;
-  fb.width = static_cast<uint32_t>(w);
-  fb.height = static_cast<uint32_t>(h);
-  fb.layers = 1;
-  EXG_VK_CHECK(vk.vkCreateFramebuffer(device, &fb, nullptr, &framebuffer));
+  if (!dynamic) {
+    auto fb = vk_struct<VkFramebufferCreateInfo>(VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO);
+    fb.renderPass = render_pass;
+    fb.attachmentCount = 2;
+    fb.pAttachments = views;
+    fb.width = static_cast<uint32_t>(w);
+    fb.height = static_cast<uint32_t>(h);
+    fb.layers = 1;
+    EXG_VK_CHECK(vk.vkCreateFramebuffer(device, &fb, nullptr, &framebuffer));
+  }
   // Colour (4 bytes a pixel) then depth (4 bytes a pixel) uploads; a separate readback.
   EXG_RETURN_IF_ERROR(create_buffer(ctx, pixels * 8, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUse::upload, staging));
   EXG_RETURN_IF_ERROR(create_buffer(ctx, pixels * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryUse::upload, readback));
@@ -315,14 +324,40 @@ Status VulkanHeadless::Impl::record_frame(const SplatView& view, const HeadlessF
   }
   EXG_RETURN_IF_ERROR(renderer.record_preprocess(cmd, view));
   if (queries != VK_NULL_HANDLE) vk.vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries, 1);
-  auto rp = vk_struct<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
-  rp.renderPass = render_pass;
-  rp.framebuffer = framebuffer;
-  rp.renderArea = {{0, 0}, {extent.width, extent.height}};
-  vk.vkCmdBeginRenderPass(cmd, &rp, VK_SUBPASS_CONTENTS_INLINE);
-  if (frame.opaque != nullptr) frame.opaque(frame.opaque_user, cmd);
-  const Status st = renderer.record_draw(cmd);
-  vk.vkCmdEndRenderPass(cmd);
+  const VkRect2D area{{0, 0}, {extent.width, extent.height}};
+  Status st;
+  if (render_pass != VK_NULL_HANDLE) {
+    auto rp = vk_struct<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
+    rp.renderPass = render_pass;
+    rp.framebuffer = framebuffer;
+    rp.renderArea = area;
+    vk.vkCmdBeginRenderPass(cmd, &rp, VK_SUBPASS_CONTENTS_INLINE);
+    if (frame.opaque != nullptr) frame.opaque(frame.opaque_user, cmd);
+    st = renderer.record_draw(cmd);
+    vk.vkCmdEndRenderPass(cmd);  // leaves the colour in TRANSFER_SRC_OPTIMAL
+  } else {
+    auto color_att = vk_struct<VkRenderingAttachmentInfo>(VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO);
+    color_att.imageView = color.view;
+    color_att.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    color_att.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+    color_att.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    auto depth_att = color_att;
+    depth_att.imageView = depth.view;
+    depth_att.imageLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
+    auto info = vk_struct<VkRenderingInfo>(VK_STRUCTURE_TYPE_RENDERING_INFO);
+    info.renderArea = area;
+    info.layerCount = 1;
+    info.colorAttachmentCount = 1;
+    info.pColorAttachments = &color_att;
+    info.pDepthAttachment = &depth_att;
+    vk.vkCmdBeginRendering(cmd, &info);
+    if (frame.opaque != nullptr) frame.opaque(frame.opaque_user, cmd);
+    st = renderer.record_draw(cmd);
+    vk.vkCmdEndRendering(cmd);
+    image_barrier(vk, cmd, color.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                  VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, VK_ACCESS_TRANSFER_READ_BIT,
+                  VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT);
+  }
   if (!st.ok()) return st;
   if (queries != VK_NULL_HANDLE) vk.vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries, 2);
   if (frame.read_back) {
@@ -345,7 +380,7 @@ Status VulkanHeadless::create(const HeadlessDesc& desc) {
   Impl& m = *impl_;
   m.desc = desc;
   Status st = m.create_device();
-  if (st.ok()) st = m.create_render_pass();
+  if (st.ok() && !desc.dynamic_rendering) st = m.create_render_pass();
   if (st.ok()) {
     VulkanRendererDesc rd;
     rd.instance = m.instance;

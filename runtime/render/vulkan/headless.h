@@ -23,6 +23,9 @@ struct HeadlessDesc {
   VkFormat color_format = VK_FORMAT_R8G8B8A8_UNORM;
   VkFormat depth_format = VK_FORMAT_D32_SFLOAT;  // the only format `HeadlessFrame::depth` can initialise
   bool reverse_z = false;
+  // Vulkan 1.3 device with dynamic rendering instead of a render pass (the
+  // renderer's other host path); unsupported where the device lacks it.
+  bool dynamic_rendering = false;
   uint64_t max_chunk_bytes = 0;  // passed to the renderer
   uint64_t max_splats = 0;
   Parallel parallel;
@@ -34,7 +37,7 @@ struct HeadlessHandles {
   VkPhysicalDevice physical_device = VK_NULL_HANDLE;
   VkDevice device = VK_NULL_HANDLE;
   uint32_t queue_family = 0;
-  VkRenderPass render_pass = VK_NULL_HANDLE;  // colour + depth, subpass 0
+  VkRenderPass render_pass = VK_NULL_HANDLE;  // colour + depth, subpass 0; null with dynamic rendering
 };
 
 using OpaquePassFn = void (*)(void* user, VkCommandBuffer cmd);
