@@ -3,6 +3,7 @@
 // compares its RGBA8 output with the CPU reference.
 #pragma once
 
+#include <dlfcn.h>
 #include <vulkan/vulkan.h>
 
 #include <cmath>
@@ -20,6 +21,11 @@ namespace exg::test {
 inline void prefer_lavapipe() {
   // Tests must give the same pictures on every machine: the software driver.
   setenv("VK_DRIVER_FILES", "/usr/share/vulkan/icd.d/lvp_icd.x86_64.json", 0);
+  // Keep the driver mapped after vkDestroyInstance unloads it: Mesa/LLVM keep
+  // process-lifetime allocations reachable only from the driver's globals, which
+  // LeakSanitizer reports as leaks from an "<unknown module>" once it is gone.
+  static void* const pinned = dlopen("libvulkan_lvp.so", RTLD_NOW | RTLD_NODELETE);
+  (void)pinned;
 }
 
 // Creates the helper; false (and a reason) only when no Vulkan device exists at all.

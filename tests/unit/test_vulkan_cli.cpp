@@ -13,9 +13,17 @@ const std::string kPlant = std::string(EXG_SHARED_DATA) + "/exemplars/plant/plan
 
 TEST_CASE("cli: render --backend vulkan --frames prints the frame time split") {
   setenv("VK_DRIVER_FILES", "/usr/share/vulkan/icd.d/lvp_icd.x86_64.json", 0);  // as the other Vulkan tests
+  // Under ASan the tool would report Mesa's process-lifetime allocations, left
+  // unreachable when the loader unloads the driver, as leaks (the unit tests pin
+  // the driver instead, see support/vulkan_fixture.h): no leak check for this run.
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  const std::string saved = asan != nullptr ? asan : "";
+  setenv("ASAN_OPTIONS", (saved.empty() ? std::string("detect_leaks=0") : saved + ":detect_leaks=0").c_str(), 1);
   const exg::test::RunResult r = exg::test::run_cli("render " + kPlant +
                                                     " --out /tmp/exg_vk_cli.png --width 160 --height 90 --view 2 "
                                                     "--backend vulkan --frames 3");
+  if (asan != nullptr) setenv("ASAN_OPTIONS", saved.c_str(), 1);
+  else unsetenv("ASAN_OPTIONS");
   if (r.exit_code != 0 && r.out.find("no Vulkan") != std::string::npos) {
     MESSAGE("skipped: " << r.out);
     return;
