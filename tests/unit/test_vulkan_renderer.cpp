@@ -298,4 +298,28 @@ TEST_CASE("vulkan: splats behind an opaque quad in the depth buffer") {
   CHECK(p_out >= 40.0);
   // And the hidden splats would have changed the quad's pixels.
   CHECK(psnr_rgba8(exg::test::to_rgba8(all_img), ref_front, 0x7, &in_quad) < 30.0);
+
+  // The same quad drawn by a host's opaque pass inside the frame (here a clear
+  // of the left half's colour and depth) gives the same picture.
+  struct Quad {
+    float rgb[3];
+    float depth;
+  } quad{{static_cast<float>(color[0]) / 255.0f, static_cast<float>(color[1]) / 255.0f,
+          static_cast<float>(color[2]) / 255.0f}, quad_depth};
+  exg::HeadlessFrame by_pass;
+  by_pass.opaque_user = &quad;
+  by_pass.opaque = [](void* user, VkCommandBuffer cmd) {
+    const Quad& q = *static_cast<const Quad*>(user);
+    VkClearAttachment clears[2] = {};
+    clears[0].aspectMask = VK_IMAGE_ASPECT_COLOR_BIT;
+    clears[0].colorAttachment = 0;
+    clears[0].clearValue.color = {{q.rgb[0], q.rgb[1], q.rgb[2], 1.0f}};
+    clears[1].aspectMask = VK_IMAGE_ASPECT_DEPTH_BIT;
+    clears[1].clearValue.depthStencil = {q.depth, 0};
+    const VkClearRect rect{{{0, 0}, {60, 90}}, 0, 1};
+    vkCmdClearAttachments(cmd, 2, clears, 1, &rect);
+  };
+  std::vector<uint8_t> gpu_pass;
+  REQUIRE(f.h.render(v, by_pass, &gpu_pass).ok());
+  CHECK(psnr_rgba8(gpu_pass, gpu) >= 50.0);
 }
