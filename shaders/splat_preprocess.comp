@@ -110,6 +110,7 @@ void main() {
   if (!(opacity >= 1.0 / 255.0)) { cull(gi); return; }
   float det_inv = 1.0 / det;
   vec3 conic = vec3(cov_c * det_inv, -cov_b * det_inv, cov_a * det_inv);
+  if (any(isinf(conic)) || any(isnan(conic))) { cull(gi); return; }
 
   // The reference's tile rectangle of radius ceil(3 sqrt(lambda_max)).
   float mid = 0.5 * (cov_a + cov_c);

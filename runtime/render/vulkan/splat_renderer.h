@@ -24,6 +24,14 @@
 // per-frame fence) before calling it again. Removed sets are freed only after
 // that many frames; destroy() waits for the device to go idle.
 // All commands must go to queues of the family given at create.
+//
+// Memory: set data (58 floats a splat at SH3: position, opacity, 3D covariance,
+// SH) and the per-frame index buffers live in host-visible coherent memory,
+// device-local too where the device has such a type (lavapipe's only type;
+// ReBAR GPUs), written in place at add_set; the projected records (64 bytes a
+// splat) are device-local. A staging upload for discrete GPUs without
+// device-local host-visible memory is not done yet: there the preprocess reads
+// the sets over the bus, correct but slower.
 #pragma once
 
 #include <vulkan/vulkan_core.h>
