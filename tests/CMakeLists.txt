@@ -1,6 +1,9 @@
 find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 
 file(GLOB EXG_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
+if(NOT EXG_WITH_VULKAN)
+  list(FILTER EXG_UNIT_TESTS EXCLUDE REGEX "test_vulkan_(renderer|api|depth_sort)\\.cpp$")
+endif()
 # The public header must compile as C99: a C translation unit uses the API.
 add_library(exg_c99_api_user OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/unit/c99_api_user.c)
 set_target_properties(exg_c99_api_user PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
@@ -19,6 +22,9 @@ add_test(NAME unit COMMAND exg_tests)
 
 # Benchmarks are built with the tests but never run by ctest.
 file(GLOB EXG_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+if(NOT EXG_WITH_VULKAN)
+  list(FILTER EXG_BENCH_SOURCES EXCLUDE REGEX "bench_vulkan\\.cpp$")
+endif()
 foreach(src ${EXG_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
