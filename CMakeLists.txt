@@ -47,7 +47,9 @@ endif()
 if(EXG_SANITIZE)
   # vptr checks need RTTI everywhere; the runtime is built without it (as games
   # build it), so that one UBSan check is off.
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  # -O1: the sanitizer suite runs the same searches and trainings as Release; at
+  # -O0 they take ten times longer for no extra checking.
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -185,8 +185,8 @@ int cmd_bake(int argc, char** argv) {
       std::vector<float> total(report.kl.size());
       for (size_t i = 0; i < total.size(); ++i) total[i] = report.kl[i] + report.feature[i];
       const uint32_t window = static_cast<uint32_t>(std::max<size_t>(1, total.size() / 50));
-      (void)write_line_plot(plot, {{total, {20, 20, 20}, window}, {report.kl, {200, 60, 40}, window},
-                                   {report.feature, {40, 90, 200}, window}}, 800, 400);
+      (void)write_line_plot(plot, {{total, {20, 20, 20}, window, {}}, {report.kl, {200, 60, 40}, window, {}},
+                                   {report.feature, {40, 90, 200}, window, {}}}, 800, 400);
     }
     if (!st.ok()) return fail("bake", st.message());
     std::printf("trained: %u iterations in %s; validation loss %.4f -> %.4f; loss log %s, curve %s\n",

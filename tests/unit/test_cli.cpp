@@ -82,7 +82,7 @@ TEST_CASE("cli: eval names a bad volume; a trained bundle generates inside the c
   r = run("eval " + bundle + " --volume mesh:/nonexistent.glb --seeds 1");
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("/nonexistent.glb") != std::string::npos);
-  r = run("eval " + bundle + " --volume box:-0.5,-0.5,-0.5,0.5,0.5,0.5 --seeds 1,2 --threads 2");
+  r = run("eval " + bundle + " --volume box:-0.3,-0.3,-0.3,0.3,0.3,0.3 --seeds 1,2 --threads 2 --fast");
   REQUIRE(r.exit_code == 0);
   for (const char* line : {"coverage: ", "spill: ", "iou_seeds: ", "feature_mean_distance: ", "ms: ", "coherence: ", "completeness: "})
     CHECK(r.out.find(line) != std::string::npos);

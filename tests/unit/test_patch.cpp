@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <array>
 #include <map>
 
 #include "bake/bundle_writer.h"
@@ -24,22 +25,27 @@ namespace {
 // both patches, cells looked up in std::map, the sum in ascending cell order.
 struct Oracle {
   const VoxelSet& set;
-  std::map<std::array<int, 3>, size_t> where;
-  explicit Oracle(const VoxelSet& s) : set(s) {
+  // Per voxel, per patch cell: the neighbour's features or null, looked up once in a std::map.
+  std::vector<std::array<const float*, kPatchCells>> cells;
+  explicit Oracle(const VoxelSet& s) : set(s), cells(s.size()) {
+    std::map<std::array<int, 3>, size_t> where;
     for (size_t i = 0; i < s.size(); ++i) {
       uint32_t c[3];
       VoxelSet::coords_of(s.keys[i], s.resolution, c);
       where[{static_cast<int>(c[0]), static_cast<int>(c[1]), static_cast<int>(c[2])}] = i;
     }
+    for (size_t i = 0; i < s.size(); ++i) {
+      uint32_t c[3];
+      VoxelSet::coords_of(s.keys[i], s.resolution, c);
+      for (int cell = 0; cell < kPatchCells; ++cell) {
+        int u[3];
+        patch_offset(cell, u);
+        auto it = where.find({static_cast<int>(c[0]) + u[0], static_cast<int>(c[1]) + u[1], static_cast<int>(c[2]) + u[2]});
+        cells[i][static_cast<size_t>(cell)] = it == where.end() ? nullptr : &s.features[8 * it->second];
+      }
+    }
   }
-  const float* at(size_t i, int cell) const {
-    uint32_t c[3];
-    VoxelSet::coords_of(set.keys[i], set.resolution, c);
-    int u[3];
-    patch_offset(cell, u);
-    auto it = where.find({static_cast<int>(c[0]) + u[0], static_cast<int>(c[1]) + u[1], static_cast<int>(c[2]) + u[2]});
-    return it == where.end() ? nullptr : &set.features[8 * it->second];
-  }
+  const float* at(size_t i, int cell) const { return cells[i][static_cast<size_t>(cell)]; }
 };
 
 float oracle_distance(const Oracle& e, size_t ie, const Oracle& g, size_t ig, float w) {
