@@ -53,7 +53,8 @@ if(EXG_WITH_VULKAN)
             -P ${EXG_SHADER_DIR}/embed_spirv.cmake
     DEPENDS ${EXG_SPIRV_FILES} ${EXG_SHADER_DIR}/embed_spirv.cmake
     COMMENT "embedding SPIR-V" VERBATIM)
-  file(GLOB EXG_VULKAN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/vulkan/*.cpp)
+  file(GLOB EXG_VULKAN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/vulkan/*.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/api/vulkan/*.cpp)
   target_sources(exg_runtime PRIVATE ${EXG_VULKAN_SOURCES} ${EXG_SPIRV_DIR}/spirv_embedded.cpp)
   target_include_directories(exg_runtime SYSTEM PUBLIC ${EXG_VULKAN_INCLUDE_DIR})
   target_include_directories(exg_runtime PRIVATE ${EXG_SHADER_DIR})

@@ -2,7 +2,7 @@ find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 
 file(GLOB EXG_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 if(NOT EXG_WITH_VULKAN)
-  list(FILTER EXG_UNIT_TESTS EXCLUDE REGEX "test_vulkan_(renderer|api|depth_sort)\\.cpp$")
+  list(FILTER EXG_UNIT_TESTS EXCLUDE REGEX "test_vulkan_(renderer|api|c_api|cli|depth_sort)\\.cpp$")
 endif()
 # The public header must compile as C99: a C translation unit uses the API.
 add_library(exg_c99_api_user OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/unit/c99_api_user.c)

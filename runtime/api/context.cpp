@@ -71,6 +71,7 @@ const char* exg_result_string(exg_result r) {
     case EXG_ERROR_OVER_BUDGET: return "the result would exceed the memory budget";
     case EXG_ERROR_OUT_OF_MEMORY: return "out of memory";
     case EXG_ERROR_INTERNAL: return "internal error";
+    case EXG_ERROR_NO_DEVICE: return "no suitable Vulkan device, queue or format";
   }
   return "unknown exg_result";
 }

@@ -41,7 +41,8 @@ typedef enum exg_result {
   EXG_ERROR_OUTSIDE_GRID = 10,       /* the volume lies outside the bundle's grid */
   EXG_ERROR_OVER_BUDGET = 11,        /* the result would exceed the memory budget */
   EXG_ERROR_OUT_OF_MEMORY = 12,      /* the host allocator returned NULL */
-  EXG_ERROR_INTERNAL = 13
+  EXG_ERROR_INTERNAL = 13,
+  EXG_ERROR_NO_DEVICE = 14           /* no suitable Vulkan device, queue or format */
 } exg_result;
 
 const char* exg_result_string(exg_result result);
@@ -61,7 +62,8 @@ typedef enum exg_message_id {
   EXG_MSG_GENERATED = 1300,
   EXG_MSG_OVER_BUDGET = 1301,
   EXG_MSG_GENERATION_FAILED = 1302,
-  EXG_MSG_ALLOCATION_FAILED = 1401
+  EXG_MSG_ALLOCATION_FAILED = 1401,
+  EXG_MSG_RENDERER_FAILED = 1501
 } exg_message_id;
 
 typedef enum exg_log_level { EXG_LOG_DEBUG = 0, EXG_LOG_INFO = 1, EXG_LOG_WARNING = 2, EXG_LOG_ERROR = 3 } exg_log_level;

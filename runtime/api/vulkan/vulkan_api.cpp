@@ -1,0 +1,228 @@
+// The Vulkan renderer and headless host through the C API (EXG_WITH_VULKAN).
+#include <excellgen/excellgen_vulkan.h>
+
+#include <cstring>
+#include <string>
+
+#include "api/api_internal.h"
+#include "render/vulkan/headless.h"
+#include "render/vulkan/splat_renderer.h"
+
+struct exg_renderer {
+  const exg_context* ctx = nullptr;
+  exg::VulkanSplatRenderer own;
+  exg::VulkanSplatRenderer* r = nullptr;  // own, or the headless host's
+};
+
+struct exg_headless {
+  const exg_context* ctx = nullptr;
+  exg::VulkanHeadless host;
+  exg_renderer renderer;
+};
+
+namespace {
+
+exg_result renderer_fail(const exg_context* ctx, const exg::Status& st, const char* fn) {
+  const bool no_device = st.code() == exg::StatusCode::unsupported;
+  return ctx->fail(no_device ? EXG_ERROR_NO_DEVICE : exg::api::result_of(st.code()), EXG_MSG_RENDERER_FAILED,
+                   std::string(fn) + ": " + st.message());
+}
+
+exg::SplatView to_view(const exg_view& v) {
+  exg::SplatView out;
+  out.camera.width = static_cast<int>(v.width);
+  out.camera.height = static_cast<int>(v.height);
+  out.camera.fx = v.fx, out.camera.fy = v.fy, out.camera.cx = v.cx, out.camera.cy = v.cy;
+  std::memcpy(out.camera.R, v.rotation, sizeof out.camera.R);
+  std::memcpy(out.camera.t, v.translation, sizeof out.camera.t);
+  out.znear = v.znear != 0 ? v.znear : 0.2f;
+  out.zfar = v.zfar != 0 ? v.zfar : 1000.0f;
+  out.max_sh_degree = v.max_sh_degree > 3 ? 3 : static_cast<int>(v.max_sh_degree);
+  return out;
+}
+
+exg::GaussianScene scene_of(const exg_splats& s) {
+  exg::GaussianScene g;
+  g.sh_degree = static_cast<int>(s.data.sh_degree);
+  g.resize(s.data.count);
+  const size_t n = s.data.count, k = 3 * static_cast<size_t>(g.sh_coeffs());
+  if (n) {
+    std::memcpy(g.positions.data(), s.data.positions, 3 * n * sizeof(float));
+    std::memcpy(g.log_scales.data(), s.data.log_scales, 3 * n * sizeof(float));
+    std::memcpy(g.rotations.data(), s.data.rotations, 4 * n * sizeof(float));
+    std::memcpy(g.opacity_logits.data(), s.data.opacity_logits, n * sizeof(float));
+    std::memcpy(g.sh.data(), s.data.sh, k * n * sizeof(float));
+  }
+  return g;
+}
+
+}  // namespace
+
+extern "C" {
+
+exg_result exg_renderer_create(exg_context* ctx, const exg_vulkan_desc* desc, exg_renderer** out) {
+  if (!ctx) return EXG_ERROR_NULL_POINTER;
+  if (!desc || !out) return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_renderer_create: NULL argument");
+  *out = nullptr;
+  if (desc->struct_size != sizeof(exg_vulkan_desc))
+    return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE, "exg_renderer_create: desc->struct_size is not sizeof(exg_vulkan_desc)");
+  try {
+    exg_renderer* r = ctx->make<exg_renderer>();
+    if (!r) return ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_renderer_create: allocation failed");
+    r->ctx = ctx;
+    r->r = &r->own;
+    exg::VulkanRendererDesc d;
+    d.instance = desc->instance;
+    d.physical_device = desc->physical_device;
+    d.device = desc->device;
+    d.queue_family = desc->queue_family;
+    d.get_instance_proc_addr = desc->get_instance_proc_addr;
+    d.allocator = desc->allocator;
+    d.color_format = desc->color_format;
+    d.depth_format = desc->depth_format;
+    d.render_pass = desc->render_pass;
+    d.subpass = desc->subpass;
+    d.frames_in_flight = desc->frames_in_flight ? desc->frames_in_flight : 2;
+    d.reverse_z = desc->reverse_z != 0;
+    d.parallel = ctx->parallel;
+    const exg::Status st = r->own.create(d);
+    if (!st.ok()) {
+      ctx->destroy(r);
+      return renderer_fail(ctx, st, "exg_renderer_create");
+    }
+    *out = r;
+    return EXG_OK;
+  } catch (...) {
+    return ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_renderer_create: out of memory");
+  }
+}
+
+void exg_renderer_destroy(exg_renderer* r) {
+  if (!r || r->r != &r->own) return;  // the headless host's renderer goes with the host
+  r->ctx->destroy(r);
+}
+
+exg_result exg_renderer_add_splats(exg_renderer* r, const exg_splats* splats, const float* placement, uint32_t* set_id) {
+  if (!r) return EXG_ERROR_NULL_POINTER;
+  if (!splats || !set_id) return r->ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_renderer_add_splats: NULL argument");
+  try {
+    exg::SplatSetDesc d;
+    d.placement = placement;
+    exg::SplatSetId id = exg::kInvalidSplatSet;
+    const exg::Status st = r->r->add_set(scene_of(*splats), d, &id);
+    if (!st.ok()) return renderer_fail(r->ctx, st, "exg_renderer_add_splats");
+    *set_id = id;
+    return EXG_OK;
+  } catch (...) {
+    return r->ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_renderer_add_splats: out of memory");
+  }
+}
+
+exg_result exg_renderer_remove_set(exg_renderer* r, uint32_t set_id) {
+  if (!r) return EXG_ERROR_NULL_POINTER;
+  const exg::Status st = r->r->remove_set(set_id);
+  return st.ok() ? EXG_OK : renderer_fail(r->ctx, st, "exg_renderer_remove_set");
+}
+
+exg_result exg_renderer_set_placement(exg_renderer* r, uint32_t set_id, const float* placement) {
+  if (!r) return EXG_ERROR_NULL_POINTER;
+  const exg::Status st = r->r->set_placement(set_id, placement);
+  return st.ok() ? EXG_OK : renderer_fail(r->ctx, st, "exg_renderer_set_placement");
+}
+
+exg_result exg_renderer_record_preprocess(exg_renderer* r, VkCommandBuffer cmd, const exg_view* view) {
+  if (!r) return EXG_ERROR_NULL_POINTER;
+  if (!view || !cmd) return r->ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_renderer_record_preprocess: NULL argument");
+  const exg::Status st = r->r->record_preprocess(cmd, to_view(*view));
+  return st.ok() ? EXG_OK : renderer_fail(r->ctx, st, "exg_renderer_record_preprocess");
+}
+
+exg_result exg_renderer_record_draw(exg_renderer* r, VkCommandBuffer cmd) {
+  if (!r) return EXG_ERROR_NULL_POINTER;
+  if (!cmd) return r->ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_renderer_record_draw: NULL command buffer");
+  const exg::Status st = r->r->record_draw(cmd);
+  return st.ok() ? EXG_OK : renderer_fail(r->ctx, st, "exg_renderer_record_draw");
+}
+
+exg_result exg_headless_create(exg_context* ctx, const exg_headless_desc* desc, exg_headless** out) {
+  if (!ctx) return EXG_ERROR_NULL_POINTER;
+  if (!desc || !out) return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_headless_create: NULL argument");
+  *out = nullptr;
+  if (desc->struct_size != sizeof(exg_headless_desc))
+    return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE, "exg_headless_create: desc->struct_size is not sizeof(exg_headless_desc)");
+  if (!desc->get_instance_proc_addr)
+    return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_headless_create: get_instance_proc_addr is NULL");
+  try {
+    exg_headless* h = ctx->make<exg_headless>();
+    if (!h) return ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_headless_create: allocation failed");
+    h->ctx = ctx;
+    exg::HeadlessDesc d;
+    d.get_instance_proc_addr = desc->get_instance_proc_addr;
+    d.parallel = ctx->parallel;
+    const exg::Status st = h->host.create(d);
+    if (!st.ok()) {
+      ctx->destroy(h);
+      return renderer_fail(ctx, st, "exg_headless_create");
+    }
+    h->renderer.ctx = ctx;
+    h->renderer.r = &h->host.renderer();
+    *out = h;
+    return EXG_OK;
+  } catch (...) {
+    return ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_headless_create: out of memory");
+  }
+}
+
+void exg_headless_destroy(exg_headless* h) {
+  if (!h) return;
+  h->host.destroy();
+  h->ctx->destroy(h);
+}
+
+exg_result exg_headless_handles(const exg_headless* h, exg_vulkan_handles* out) {
+  if (!h || !out) return EXG_ERROR_NULL_POINTER;
+  const exg::HeadlessHandles hh = h->host.handles();
+  out->instance = hh.instance;
+  out->physical_device = hh.physical_device;
+  out->device = hh.device;
+  out->queue_family = hh.queue_family;
+  out->render_pass = hh.render_pass;
+  out->color_format = VK_FORMAT_R8G8B8A8_UNORM;
+  out->depth_format = VK_FORMAT_D32_SFLOAT;
+  return EXG_OK;
+}
+
+exg_renderer* exg_headless_renderer(exg_headless* h) { return h ? &h->renderer : nullptr; }
+
+exg_result exg_headless_render(exg_headless* h, const exg_view* view, const exg_headless_frame* frame, uint8_t* rgba,
+                               exg_frame_timings* timings) {
+  if (!h) return EXG_ERROR_NULL_POINTER;
+  if (!view) return h->ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_headless_render: view is NULL");
+  try {
+    exg::HeadlessFrame f;
+    if (frame) {
+      std::memcpy(f.clear_color, frame->clear_color, sizeof f.clear_color);
+      f.opaque = frame->opaque;
+      f.opaque_user = frame->opaque_user;
+    }
+    f.read_back = rgba != nullptr;
+    std::vector<uint8_t> pixels;
+    exg::HeadlessTimings t;
+    const exg::Status st = h->host.render(to_view(*view), f, rgba ? &pixels : nullptr, &t);
+    if (!st.ok()) return renderer_fail(h->ctx, st, "exg_headless_render");
+    if (rgba) std::memcpy(rgba, pixels.data(), pixels.size());
+    if (timings) {
+      timings->frame_ms = t.frame_ms;
+      timings->sort_ms = t.sort_ms;
+      timings->preprocess_ms = t.preprocess_ms;
+      timings->draw_ms = t.draw_ms;
+      timings->splats = t.stats.splats;
+      timings->drawn = t.stats.sorted;
+    }
+    return EXG_OK;
+  } catch (...) {
+    return h->ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_headless_render: out of memory");
+  }
+}
+
+}  // extern "C"
