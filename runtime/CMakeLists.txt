@@ -61,3 +61,12 @@ if(EXG_WITH_VULKAN)
   # Every Vulkan call goes through the renderer's own dispatch table.
   target_compile_definitions(exg_runtime PUBLIC EXG_WITH_VULKAN=1 PRIVATE VK_NO_PROTOTYPES)
 endif()
+
+# What a host links: the library, with only the public SDK headers (sdk/include)
+# on its include path, so hosts cannot reach into the runtime's internals.
+add_library(exg_runtime_c INTERFACE)
+target_link_libraries(exg_runtime_c INTERFACE $<LINK_ONLY:exg_runtime>)
+target_include_directories(exg_runtime_c INTERFACE ${PROJECT_SOURCE_DIR}/sdk/include)
+if(EXG_WITH_VULKAN)
+  target_include_directories(exg_runtime_c SYSTEM INTERFACE ${EXG_VULKAN_INCLUDE_DIR})
+endif()

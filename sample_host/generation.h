@@ -1,0 +1,56 @@
+// Load-time generation of every volume of a level through the C API: bundles
+// loaded once each, conditioning from the volume's box or mesh in its node frame,
+// the node's transform as the placement, all volumes in parallel on the host's
+// threads. A volume that fails is reported with its node's name; the rest load.
+#pragma once
+
+#include <excellgen/excellgen.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "level.h"
+
+namespace host {
+
+struct VolumeResult {
+  std::string name;
+  std::string error;          // empty on success
+  exg_splats* splats = nullptr;
+  size_t count = 0;
+  double ms = 0;
+  double inside = 0;          // fraction of splat centres inside the placed volume (+ one coarse cell)
+  uint32_t conditioning_cells = 0;
+};
+
+struct GenerationOptions {
+  unsigned threads = 2;
+  bool exact = false;         // the sample host's default is the fast search (load time)
+  uint64_t seed_offset = 0;   // added to every volume's seed (regenerate with new seeds)
+};
+
+class Generator {
+ public:
+  explicit Generator(exg_context* ctx) : ctx_(ctx) {}
+  ~Generator();
+  Generator(const Generator&) = delete;
+  Generator& operator=(const Generator&) = delete;
+
+  // Generates every volume; results[i] is level.volumes[i].
+  void generate(const level::Level& level, const GenerationOptions& options, std::vector<VolumeResult>& results);
+  // Coarse cells of a volume's conditioning, in world space (centres), for display.
+  std::vector<float> conditioning_centres(const level::Volume& volume, float& cell_size);
+
+ private:
+  exg_bundle* bundle(const std::string& path, std::string& error);
+  exg_context* ctx_;
+  std::map<std::string, exg_bundle*> bundles_;
+  std::map<std::string, std::string> bundle_errors_;
+};
+
+// The volume's placement (rotation, translation, largest axis scale) and the
+// remaining per-axis scale that the conditioning takes (<= 1).
+void placement_of(const level::Mat4& world, exg_placement& placement, float axis_scale[3], bool& mirrored);
+
+}  // namespace host

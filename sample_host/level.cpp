@@ -1,0 +1,255 @@
+#include "level.h"
+
+#include <cmath>
+#include <cstring>
+
+#define TINYGLTF_IMPLEMENTATION
+
+
+
+#include <tiny_gltf.h>
+
+namespace level {
+
+void Mat4::apply(const float p[3], float out[3]) const {
+  for (int r = 0; r < 3; ++r) out[r] = m[4 * r] * p[0] + m[4 * r + 1] * p[1] + m[4 * r + 2] * p[2] + m[4 * r + 3];
+}
+
+void Mat4::apply_direction(const float v[3], float out[3]) const {
+  for (int r = 0; r < 3; ++r) out[r] = m[4 * r] * v[0] + m[4 * r + 1] * v[1] + m[4 * r + 2] * v[2];
+}
+
+Mat4 multiply(const Mat4& a, const Mat4& b) {
+  Mat4 r;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) {
+      float s = 0;
+      for (int k = 0; k < 4; ++k) s += a.m[4 * i + k] * b.m[4 * k + j];
+      r.m[4 * i + j] = s;
+    }
+  return r;
+}
+
+namespace {
+
+Mat4 node_matrix(const tinygltf::Node& n) {
+  Mat4 out;
+  if (n.matrix.size() == 16) {  // glTF stores column-major
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) out.m[4 * r + c] = static_cast<float>(n.matrix[4 * c + r]);
+    return out;
+  }
+  double t[3] = {0, 0, 0}, q[4] = {0, 0, 0, 1}, s[3] = {1, 1, 1};
+  for (size_t i = 0; i < 3 && i < n.translation.size(); ++i) t[i] = n.translation[i];
+  for (size_t i = 0; i < 4 && i < n.rotation.size(); ++i) q[i] = n.rotation[i];
+  for (size_t i = 0; i < 3 && i < n.scale.size(); ++i) s[i] = n.scale[i];
+  const double x = q[0], y = q[1], z = q[2], w = q[3];
+  const double R[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+                       2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+                       2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)};
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) out.m[4 * r + c] = static_cast<float>(R[3 * r + c] * s[c]);
+    out.m[4 * r + 3] = static_cast<float>(t[r]);
+  }
+  return out;
+}
+
+// Float vec3 accessor -> 3 floats per element; false if the accessor is not that.
+bool read_vec3(const tinygltf::Model& m, int index, std::vector<float>& out) {
+  if (index < 0 || static_cast<size_t>(index) >= m.accessors.size()) return false;
+  const tinygltf::Accessor& a = m.accessors[static_cast<size_t>(index)];
+  if (a.type != TINYGLTF_TYPE_VEC3 || a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT || a.bufferView < 0 ||
+      static_cast<size_t>(a.bufferView) >= m.bufferViews.size())
+    return false;
+  const tinygltf::BufferView& v = m.bufferViews[static_cast<size_t>(a.bufferView)];
+  if (v.buffer < 0 || static_cast<size_t>(v.buffer) >= m.buffers.size()) return false;
+  const std::vector<unsigned char>& data = m.buffers[static_cast<size_t>(v.buffer)].data;
+  const size_t stride = v.byteStride ? v.byteStride : 12;
+  const size_t start = v.byteOffset + a.byteOffset;
+  if (a.count > 0 && (start + (a.count - 1) * stride + 12 > data.size() || start + (a.count - 1) * stride + 12 > v.byteOffset + v.byteLength))
+    return false;
+  out.resize(3 * a.count);
+  for (size_t i = 0; i < a.count; ++i) std::memcpy(&out[3 * i], &data[start + i * stride], 12);
+  return true;
+}
+
+bool read_indices(const tinygltf::Model& m, int index, size_t vertex_count, std::vector<uint32_t>& out) {
+  if (index < 0) {  // non-indexed
+    out.resize(vertex_count);
+    for (size_t i = 0; i < vertex_count; ++i) out[i] = static_cast<uint32_t>(i);
+    return true;
+  }
+  if (static_cast<size_t>(index) >= m.accessors.size()) return false;
+  const tinygltf::Accessor& a = m.accessors[static_cast<size_t>(index)];
+  if (a.type != TINYGLTF_TYPE_SCALAR || a.bufferView < 0 || static_cast<size_t>(a.bufferView) >= m.bufferViews.size())
+    return false;
+  const tinygltf::BufferView& v = m.bufferViews[static_cast<size_t>(a.bufferView)];
+  if (v.buffer < 0 || static_cast<size_t>(v.buffer) >= m.buffers.size()) return false;
+  size_t size = 0;
+  if (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE) size = 1;
+  else if (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT) size = 2;
+  else if (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) size = 4;
+  else return false;
+  const std::vector<unsigned char>& data = m.buffers[static_cast<size_t>(v.buffer)].data;
+  const size_t stride = v.byteStride ? v.byteStride : size;
+  const size_t start = v.byteOffset + a.byteOffset;
+  if (a.count > 0 && start + (a.count - 1) * stride + size > data.size()) return false;
+  out.resize(a.count);
+  for (size_t i = 0; i < a.count; ++i) {
+    uint32_t x = 0;
+    std::memcpy(&x, &data[start + i * stride], size);
+    if (x >= vertex_count) return false;
+    out[i] = x;
+  }
+  return true;
+}
+
+// Triangles of a mesh in node-local space; false with a reason when unreadable.
+bool mesh_triangles(const tinygltf::Model& m, int mesh, std::vector<float>& positions, std::vector<uint32_t>& indices,
+                    std::vector<std::array<float, 3>>* colors, std::string& why) {
+  if (mesh < 0 || static_cast<size_t>(mesh) >= m.meshes.size()) return why = "mesh index out of range", false;
+  for (const tinygltf::Primitive& p : m.meshes[static_cast<size_t>(mesh)].primitives) {
+    if (p.mode != TINYGLTF_MODE_TRIANGLES && p.mode != -1) continue;
+    auto it = p.attributes.find("POSITION");
+    std::vector<float> pos;
+    std::vector<uint32_t> idx;
+    if (it == p.attributes.end() || !read_vec3(m, it->second, pos)) return why = "a primitive has no readable float POSITION", false;
+    if (!read_indices(m, p.indices, pos.size() / 3, idx) || idx.size() % 3 != 0)
+      return why = "a primitive's indices are unreadable or out of range", false;
+    std::array<float, 3> color{0.6f, 0.6f, 0.6f};
+    if (p.material >= 0 && static_cast<size_t>(p.material) < m.materials.size()) {
+      const std::vector<double>& f = m.materials[static_cast<size_t>(p.material)].pbrMetallicRoughness.baseColorFactor;
+      if (f.size() >= 3) color = {static_cast<float>(f[0]), static_cast<float>(f[1]), static_cast<float>(f[2])};
+    }
+    const uint32_t base = static_cast<uint32_t>(positions.size() / 3);
+    positions.insert(positions.end(), pos.begin(), pos.end());
+    for (uint32_t i : idx) indices.push_back(base + i);
+    if (colors)
+      for (size_t t = 0; t < idx.size() / 3; ++t) colors->push_back(color);
+  }
+  return true;
+}
+
+bool parse_volume(const tinygltf::Model& m, const tinygltf::Node& node, const std::string& name, const std::string& folder,
+                  Volume& v, std::string& why) {
+  const tinygltf::Value& e = node.extras.Get("excellgen");
+  if (!e.IsObject()) return why = "extras.excellgen is not an object", false;
+  const tinygltf::Value& bundle = e.Get("bundle");
+  if (!bundle.IsString() || bundle.Get<std::string>().empty()) return why = "extras.excellgen.bundle must be a file path", false;
+  const std::string b = bundle.Get<std::string>();
+  v.bundle = b[0] == '/' ? b : folder + b;
+  const tinygltf::Value& seed = e.Get("seed");
+  if (seed.IsInt()) v.seed = static_cast<uint64_t>(seed.Get<int>());
+  else if (seed.IsNumber()) v.seed = static_cast<uint64_t>(seed.Get<double>());
+  else if (seed.Type() != tinygltf::NULL_TYPE) return why = "extras.excellgen.seed must be a number", false;
+  const tinygltf::Value& kind = e.Get("volume");
+  const std::string k = kind.IsString() ? kind.Get<std::string>() : (node.mesh >= 0 ? "mesh" : "box");
+  if (k != "mesh" && k != "box") return why = "extras.excellgen.volume must be \"mesh\" or \"box\", not \"" + k + "\"", false;
+  v.is_mesh = k == "mesh";
+  v.name = name;
+  if (v.is_mesh) {
+    if (node.mesh < 0) return why = "volume \"mesh\" but the node has no mesh", false;
+    if (!mesh_triangles(m, node.mesh, v.local_positions, v.indices, nullptr, why)) return false;
+    if (v.indices.empty()) return why = "the volume's mesh has no triangles", false;
+  }
+  return true;
+}
+
+void grow(Level& l, const float p[3], bool& first) {
+  for (int a = 0; a < 3; ++a) {
+    l.bounds_min[a] = first ? p[a] : std::fmin(l.bounds_min[a], p[a]);
+    l.bounds_max[a] = first ? p[a] : std::fmax(l.bounds_max[a], p[a]);
+  }
+  first = false;
+}
+
+}  // namespace
+
+bool load_level(const std::string& path, Level& out, std::string& error) {
+  tinygltf::Model m;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  const bool binary = path.size() > 4 && path.compare(path.size() - 4, 4, ".glb") == 0;
+  bool ok = false;
+  try {
+    ok = binary ? loader.LoadBinaryFromFile(&m, &err, &warn, path) : loader.LoadASCIIFromFile(&m, &err, &warn, path);
+  } catch (const std::exception& e) {
+    err = e.what();
+  }
+  if (!ok) {
+    error = path + ": not a readable glTF level" + (err.empty() ? "" : ": " + err);
+    return false;
+  }
+  const size_t slash = path.find_last_of('/');
+  const std::string folder = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+  out = Level();
+  bool first = true;
+  // Depth-first over the default scene (or every root), with world matrices.
+  std::vector<std::pair<int, Mat4>> stack;
+  std::vector<int> roots;
+  if (m.defaultScene >= 0 && static_cast<size_t>(m.defaultScene) < m.scenes.size())
+    roots = m.scenes[static_cast<size_t>(m.defaultScene)].nodes;
+  else if (!m.scenes.empty())
+    roots = m.scenes[0].nodes;
+  for (int r : roots) stack.push_back({r, Mat4()});
+  size_t visited = 0;
+  while (!stack.empty()) {
+    auto [index, parent] = stack.back();
+    stack.pop_back();
+    if (index < 0 || static_cast<size_t>(index) >= m.nodes.size() || ++visited > 100000) continue;
+    const tinygltf::Node& node = m.nodes[static_cast<size_t>(index)];
+    const Mat4 world = multiply(parent, node_matrix(node));
+    for (int c : node.children) stack.push_back({c, world});
+    const std::string name = node.name.empty() ? "node " + std::to_string(index) : node.name;
+    if (node.extras.Has("excellgen")) {
+      Volume v;
+      std::string why;
+      v.world = world;
+      if (!parse_volume(m, node, name, folder, v, why)) {
+        out.warnings.push_back("volume " + name + ": skipped: " + why);
+        continue;
+      }
+      const float corners[2] = {-1, 1};
+      for (float x : corners)
+        for (float y : corners)
+          for (float z : corners) {
+            const float p[3] = {x, y, z};
+            float w[3];
+            world.apply(p, w);
+            grow(out, w, first);
+          }
+      out.volumes.push_back(std::move(v));
+      continue;
+    }
+    if (node.mesh < 0) continue;
+    std::vector<float> pos;
+    std::vector<uint32_t> idx;
+    std::vector<std::array<float, 3>> colors;
+    std::string why;
+    if (!mesh_triangles(m, node.mesh, pos, idx, &colors, why)) {
+      out.warnings.push_back("mesh " + name + ": skipped: " + why);
+      continue;
+    }
+    for (size_t t = 0; t < idx.size() / 3; ++t) {
+      float w[3][3];
+      for (int k = 0; k < 3; ++k) world.apply(&pos[3 * idx[3 * t + static_cast<size_t>(k)]], w[k]);
+      const float e1[3] = {w[1][0] - w[0][0], w[1][1] - w[0][1], w[1][2] - w[0][2]};
+      const float e2[3] = {w[2][0] - w[0][0], w[2][1] - w[0][1], w[2][2] - w[0][2]};
+      float n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+      const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      if (!(len > 0)) continue;
+      for (float& c : n) c /= len;
+      for (int k = 0; k < 3; ++k) {
+        OpaqueVertex v{};
+        std::memcpy(v.position, w[k], sizeof v.position);
+        std::memcpy(v.normal, n, sizeof v.normal);
+        std::memcpy(v.color, colors[t].data(), sizeof v.color);
+        out.opaque.push_back(v);
+        grow(out, w[k], first);
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace level

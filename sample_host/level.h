@@ -1,0 +1,49 @@
+// A level as the sample host sees it: opaque meshes flattened to world space, and
+// generation volumes: nodes with extras.excellgen = {"bundle": PATH, "seed": N,
+// "volume": "mesh" | "box"}. A volume's mesh (or the unit box [-1, 1]^3) is in
+// the node's local frame, which maps to the bundle's canonical cube; the node's
+// world transform is the placement.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace level {
+
+struct Mat4 {
+  std::array<float, 16> m{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  // row-major
+  void apply(const float p[3], float out[3]) const;
+  void apply_direction(const float v[3], float out[3]) const;
+};
+Mat4 multiply(const Mat4& a, const Mat4& b);
+
+struct OpaqueVertex {
+  float position[3];
+  float normal[3];
+  float color[3];
+};
+
+struct Volume {
+  std::string name;        // the node's name (or "node N")
+  std::string bundle;      // resolved against the level file's folder
+  uint64_t seed = 1;
+  bool is_mesh = false;
+  Mat4 world;              // node -> world
+  std::vector<float> local_positions;  // mesh volumes: node-local vertices (3 each)
+  std::vector<uint32_t> indices;
+};
+
+struct Level {
+  std::vector<OpaqueVertex> opaque;  // triangle list, world space
+  std::vector<Volume> volumes;
+  std::vector<std::string> warnings;  // nodes skipped, each naming the node and why
+  float bounds_min[3] = {0, 0, 0}, bounds_max[3] = {0, 0, 0};  // of the opaque meshes and volumes
+};
+
+// Loads a .gltf/.glb level. false with `error` when the file itself cannot be
+// read; problems with single nodes go to level.warnings and the rest loads.
+bool load_level(const std::string& path, Level& out, std::string& error);
+
+}  // namespace level

@@ -1,0 +1,182 @@
+// excellgen sample host: loads a glTF level, generates every excellgen volume at
+// load time through the C API, and draws the splats with the level's meshes,
+// headless (--screenshot) or in a window.
+//   sample_host --level L.gltf --screenshot OUT.png [--width W --height H]
+//               [--camera yaw,pitch,distance] [--no-generate] [--threads T] [--exact]
+//   sample_host --level L.gltf            (interactive window; see README for keys)
+#include <excellgen/excellgen_vulkan.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <thread>
+
+#include "generation.h"
+#include "level.h"
+#include "mesh_pass.h"
+#include "screenshot.h"
+#include "window.h"
+
+namespace {
+
+void log_to_stderr(void*, exg_log_level level, uint32_t id, const char* message) {
+  if (level >= EXG_LOG_WARNING) std::fprintf(stderr, "excellgen [%u]: %s\n", id, message);
+}
+
+int usage() {
+  std::fprintf(stderr,
+               "usage: sample_host --level FILE.gltf|.glb [--screenshot OUT.png] [--width 1280 --height 720]\n"
+               "                   [--camera yaw,pitch,distance] [--no-generate] [--threads T] [--exact]\n");
+  return 2;
+}
+
+struct Frame {
+  host::MeshPass* meshes;
+  float vp[16];
+  uint32_t width, height;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string level_path, screenshot;
+  uint32_t width = 1280, height = 720;
+  bool generate = true, have_camera = false;
+  float camera[3] = {35, 28, 0};
+  host::GenerationOptions options;
+  options.threads = std::max(1u, std::thread::hardware_concurrency());
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](const char* name) -> const char* {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "sample_host: %s needs a value\n", name);
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--level") level_path = value("--level");
+    else if (a == "--screenshot") screenshot = value("--screenshot");
+    else if (a == "--width") width = static_cast<uint32_t>(std::strtoul(value("--width"), nullptr, 10));
+    else if (a == "--height") height = static_cast<uint32_t>(std::strtoul(value("--height"), nullptr, 10));
+    else if (a == "--threads") options.threads = static_cast<unsigned>(std::strtoul(value("--threads"), nullptr, 10));
+    else if (a == "--no-generate") generate = false;
+    else if (a == "--exact") options.exact = true;
+    else if (a == "--camera") {
+      have_camera = std::sscanf(value("--camera"), "%f,%f,%f", &camera[0], &camera[1], &camera[2]) == 3;
+      if (!have_camera) return std::fprintf(stderr, "sample_host: --camera needs yaw,pitch,distance\n"), 2;
+    } else return usage();
+  }
+  if (level_path.empty()) return usage();
+  if (width < 16 || height < 16 || width > 8192 || height > 8192)
+    return std::fprintf(stderr, "sample_host: --width/--height must be in 16..8192\n"), 2;
+  if (options.threads == 0) options.threads = 1;
+
+  exg_context_desc cd;
+  std::memset(&cd, 0, sizeof cd);
+  cd.struct_size = sizeof cd;
+  cd.api_version = EXG_API_VERSION;
+  cd.logger.log = log_to_stderr;
+  exg_context* ctx = nullptr;
+  if (exg_context_create(&cd, &ctx) != EXG_OK) return std::fprintf(stderr, "sample_host: cannot create the context\n"), 1;
+
+  const auto t0 = std::chrono::steady_clock::now();
+  level::Level lvl;
+  std::string error;
+  if (!level::load_level(level_path, lvl, error)) {
+    std::fprintf(stderr, "sample_host: %s\n", error.c_str());
+    exg_context_destroy(ctx);
+    return 1;
+  }
+  for (const std::string& w : lvl.warnings) std::fprintf(stderr, "sample_host: %s\n", w.c_str());
+  std::printf("level: %s (%zu opaque triangles, %zu volumes)\n", level_path.c_str(), lvl.opaque.size() / 3, lvl.volumes.size());
+  host::Generator generator(ctx);
+  std::vector<host::VolumeResult> results;
+  if (generate) {
+    generator.generate(lvl, options, results);
+    for (const host::VolumeResult& r : results) {
+      if (!r.error.empty()) std::printf("volume %s: failed: %s\n", r.name.c_str(), r.error.c_str());
+      else std::printf("volume %s: splats %zu, ms %.1f, cells %u, inside %.3f\n", r.name.c_str(), r.count, r.ms,
+                       r.conditioning_cells, r.inside);
+    }
+  }
+  const double load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("load_ms: %.1f (%s search, %u threads%s)\n", load_ms, options.exact ? "exact" : "fast", options.threads,
+              generate ? "" : ", --no-generate");
+
+  float centre[3], diag = 0;
+  for (int a = 0; a < 3; ++a) {
+    centre[a] = 0.5f * (lvl.bounds_min[a] + lvl.bounds_max[a]);
+    diag += (lvl.bounds_max[a] - lvl.bounds_min[a]) * (lvl.bounds_max[a] - lvl.bounds_min[a]);
+  }
+  if (!have_camera) camera[2] = 0.9f * std::sqrt(diag);
+  // Frame the volumes (what the level is about) when there are any.
+  if (!lvl.volumes.empty()) {
+    float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+    for (const level::Volume& v : lvl.volumes)
+      for (int a = 0; a < 3; ++a) lo[a] = std::fmin(lo[a], v.world.m[4 * a + 3]), hi[a] = std::fmax(hi[a], v.world.m[4 * a + 3]);
+    float spread = 0;
+    for (int a = 0; a < 3; ++a) centre[a] = 0.5f * (lo[a] + hi[a]), spread = std::fmax(spread, hi[a] - lo[a]);
+    if (!have_camera) camera[2] = std::fmax(2.6f * spread, 0.05f * std::sqrt(diag));
+  }
+  int rc = 0;
+  if (!screenshot.empty()) {
+    exg_headless_desc hd;
+    std::memset(&hd, 0, sizeof hd);
+    hd.struct_size = sizeof hd;
+    hd.get_instance_proc_addr = vkGetInstanceProcAddr;
+    exg_headless* headless = nullptr;
+    const exg_result hr = exg_headless_create(ctx, &hd, &headless);
+    if (hr != EXG_OK) {
+      std::fprintf(stderr, "sample_host: no headless Vulkan device: %s\n", exg_result_string(hr));
+      rc = 1;
+    } else {
+      exg_vulkan_handles handles;
+      exg_headless_handles(headless, &handles);
+      host::MeshPass meshes;
+      if (!meshes.create(handles.physical_device, handles.device, handles.render_pass, lvl.opaque, error)) {
+        std::fprintf(stderr, "sample_host: %s\n", error.c_str());
+        rc = 1;
+      }
+      exg_renderer* renderer = exg_headless_renderer(headless);
+      for (const host::VolumeResult& r : results) {
+        uint32_t id = 0;
+        const exg_result ar = r.splats ? exg_renderer_add_splats(renderer, r.splats, nullptr, &id) : EXG_OK;
+        if (ar != EXG_OK) std::printf("volume %s: not drawn: %s\n", r.name.c_str(), exg_result_string(ar));
+      }
+      const exg_view view = host::make_view(host::orbit_pose(centre, camera[0], camera[1], camera[2]), width, height);
+      Frame frame{&meshes, {}, width, height};
+      host::view_projection(view, frame.vp);
+      exg_headless_frame hf;
+      std::memset(&hf, 0, sizeof hf);
+      const float sky[4] = {0.62f, 0.74f, 0.86f, 1.0f};
+      std::memcpy(hf.clear_color, sky, sizeof sky);
+      hf.opaque = [](void* user, VkCommandBuffer cmd) {
+        const Frame& f = *static_cast<Frame*>(user);
+        f.meshes->record(cmd, f.vp, f.width, f.height);
+      };
+      hf.opaque_user = &frame;
+      std::vector<uint8_t> rgba(static_cast<size_t>(width) * height * 4);
+      exg_frame_timings t;
+      std::memset(&t, 0, sizeof t);
+      const exg_result fr = rc == 0 ? exg_headless_render(headless, &view, &hf, rgba.data(), &t) : EXG_ERROR_INTERNAL;
+      if (fr == EXG_OK && host::write_png_atomic(screenshot, width, height, rgba, error)) {
+        std::printf("frame_ms: %.1f (sort %.1f, preprocess %.1f, draw %.1f; %llu splats, %u drawn)\n", t.frame_ms,
+                    t.sort_ms, t.preprocess_ms, t.draw_ms, static_cast<unsigned long long>(t.splats), t.drawn);
+        std::printf("wrote: %s\n", screenshot.c_str());
+      } else {
+        std::fprintf(stderr, "sample_host: rendering failed: %s\n", fr != EXG_OK ? exg_result_string(fr) : error.c_str());
+        rc = 1;
+      }
+      meshes.destroy();
+      exg_headless_destroy(headless);
+    }
+  } else {
+    rc = host::run_window(ctx, lvl, generator, results, options, centre, camera);
+  }
+  for (host::VolumeResult& r : results) exg_splats_destroy(r.splats);
+  exg_context_destroy(ctx);
+  return rc;
+}

@@ -1,0 +1,17 @@
+// Interactive mode: a GLFW window with orbit and fly cameras (see README for
+// keys). Built when GLFW is found; otherwise it reports that it is missing.
+#pragma once
+
+#include <excellgen/excellgen.h>
+
+#include <vector>
+
+#include "generation.h"
+#include "level.h"
+
+namespace host {
+
+int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, std::vector<VolumeResult>& results,
+               GenerationOptions options, const float centre[3], const float camera[3]);
+
+}  // namespace host
