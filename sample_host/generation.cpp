@@ -39,6 +39,7 @@ exg_bundle* Generator::bundle(const std::string& path, std::string& error) {
   const exg_result r = exg_bundle_load_file(ctx_, path.c_str(), &b);
   if (r != EXG_OK) {
     error = "bundle " + path + ": " + exg_result_string(r);
+    if (!last_sdk_message.empty()) error += " (" + last_sdk_message + ")";
     bundle_errors_[path] = error;
     return nullptr;
   }
@@ -56,7 +57,9 @@ struct Job {
   VolumeResult* result;
 };
 
-std::string describe(exg_result r) { return exg_result_string(r); }
+std::string describe(exg_result r) {
+  return std::string(exg_result_string(r)) + (last_sdk_message.empty() ? "" : " (" + last_sdk_message + ")");
+}
 
 void run_job(Job& j) {
   const auto t0 = std::chrono::steady_clock::now();

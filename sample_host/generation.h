@@ -14,6 +14,10 @@
 
 namespace host {
 
+// The last message the SDK logged on this thread (the host's logger records it),
+// so a failure can be reported with its reason next to the volume's name.
+inline thread_local std::string last_sdk_message;
+
 struct VolumeResult {
   std::string name;
   std::string error;          // empty on success

@@ -24,6 +24,7 @@ namespace {
 
 void log_to_stderr(void*, exg_log_level level, uint32_t id, const char* message) {
   if (level >= EXG_LOG_WARNING) std::fprintf(stderr, "excellgen [%u]: %s\n", id, message);
+  if (level >= EXG_LOG_ERROR) host::last_sdk_message = message;
 }
 
 int usage() {

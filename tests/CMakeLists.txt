@@ -4,6 +4,9 @@ file(GLOB EXG_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cp
 if(NOT EXG_WITH_VULKAN)
   list(FILTER EXG_UNIT_TESTS EXCLUDE REGEX "test_vulkan_(renderer|api|c_api|cli|depth_sort)\\.cpp$")
 endif()
+if(NOT TARGET sample_host)
+  list(FILTER EXG_UNIT_TESTS EXCLUDE REGEX "test_sample_host\\.cpp$")
+endif()
 # The public header must compile as C99: a C translation unit uses the API.
 add_library(exg_c99_api_user OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/unit/c99_api_user.c)
 set_target_properties(exg_c99_api_user PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
@@ -18,6 +21,11 @@ target_compile_definitions(exg_tests PRIVATE
   EXG_CLI_PATH="$<TARGET_FILE:excellgen>")
 exg_target_defaults(exg_tests)
 add_dependencies(exg_tests excellgen)
+if(TARGET sample_host)
+  add_dependencies(exg_tests sample_host make_sample_level)
+  target_compile_definitions(exg_tests PRIVATE EXG_SAMPLE_HOST_PATH="$<TARGET_FILE:sample_host>"
+                                               EXG_MAKE_LEVEL_PATH="$<TARGET_FILE:make_sample_level>")
+endif()
 add_test(NAME unit COMMAND exg_tests)
 
 # Benchmarks are built with the tests but never run by ctest.
