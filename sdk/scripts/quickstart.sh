@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The main job: set up, render the shared plant capture, bake it into a bundle
 # (GCA training with the default preset: a few minutes on 2 cores), generate a
-# new plant from the bundle and render a picture of it. Prints the paths.
+# new plant from the bundle, then load the sample level headless (its volumes
+# generate at load time over the shared terrain) and write its screenshot.
+# Prints the paths and the load timings.
 #   EXG_PRESET=tiny sdk/scripts/quickstart.sh   for a fast smoke run (poor quality)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -19,8 +21,13 @@ $exg info out/plant.exgb
 $exg generate out/plant.exgb --volume exemplar --seed 1 --out out/plant_generated.ply --stats \
   --render out/plant_generated.png
 $exg eval out/plant.exgb --volume exemplar --seeds 1,2 --fast
+./build/bin/make_sample_level --terrain "$root/../shared/data/meshes/terrain.glb" --bundle plant.exgb \
+  --out out/sample_level.gltf
+VK_DRIVER_FILES="${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json}" \
+  ./build/bin/sample_host --level out/sample_level.gltf --screenshot out/sample_level.png
 echo "capture render:   $root/out/plant_front.png"
 echo "cluster preview:  $root/out/plant_clusters.png"
 echo "training curve:   $root/out/plant.exgb.loss.png"
 echo "bundle:           $root/out/plant.exgb"
 echo "generated plant:  $root/out/plant_generated.png ($root/out/plant_generated.ply)"
+echo "sample level:     $root/out/sample_level.png (load timings above: volume lines and load_ms)"
