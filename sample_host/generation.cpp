@@ -129,10 +129,12 @@ void run_job(Job& j) {
 }  // namespace
 
 void Generator::generate(const level::Level& level, const GenerationOptions& options, std::vector<VolumeResult>& results) {
-  for (VolumeResult& r : results) exg_splats_destroy(r.splats);
-  results.assign(level.volumes.size(), VolumeResult());
+  if (results.size() != level.volumes.size()) results.resize(level.volumes.size());
   std::vector<Job> jobs;
   for (size_t i = 0; i < level.volumes.size(); ++i) {
+    if (options.only >= 0 && static_cast<size_t>(options.only) != i) continue;
+    exg_splats_destroy(results[i].splats);
+    results[i] = VolumeResult();
     results[i].name = level.volumes[i].name;
     std::string error;
     exg_bundle* b = bundle(level.volumes[i].bundle, error);

@@ -32,6 +32,7 @@ struct GenerationOptions {
   unsigned threads = 2;
   bool exact = false;         // the sample host's default is the fast search (load time)
   uint64_t seed_offset = 0;   // added to every volume's seed (regenerate with new seeds)
+  int only = -1;              // >= 0: regenerate just that volume, keep the other results
 };
 
 class Generator {

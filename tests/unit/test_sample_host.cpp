@@ -5,6 +5,7 @@
 #include <doctest/doctest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -70,6 +71,15 @@ TEST_CASE("sample host: the sample level generates at load, composites, and surv
   REQUIRE(a.size() > 1000);
   REQUIRE(b.size() > 1000);
   CHECK(a != b);
+  // Interactive mode, two frames in a virtual X display (where xvfb-run exists).
+  if (std::system("command -v xvfb-run > /dev/null 2>&1") == 0) {
+    r = run_program("EXG_HOST_FRAMES=2 xvfb-run -a -s '-screen 0 1280x720x24'",
+                    std::string(EXG_SAMPLE_HOST_PATH) + " --level " + level + " --no-generate");
+    CHECK_MESSAGE(r.exit_code == 0, r.out);
+    CHECK(r.out.find("window: 2 frames") != std::string::npos);
+  } else {
+    MESSAGE("xvfb-run not installed: the window smoke test is skipped");
+  }
   r = run_program(EXG_SAMPLE_HOST_PATH, "--level /nonexistent/level.gltf --screenshot " + plain);
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("/nonexistent/level.gltf") != std::string::npos);

@@ -1,0 +1,485 @@
+// Interactive mode: GLFW window + swapchain owned by the host; the SDK's renderer
+// records into the host's command buffers inside the host's render pass.
+// Mouse drag orbits, wheel zooms, F toggles a fly camera (WASD + QE, drag looks),
+// R regenerates every volume with new seeds, 1..9 regenerate one volume, V shows
+// the conditioning voxels, Esc quits. The title bar shows the timings.
+// EXG_HOST_FRAMES=N renders N frames and exits (smoke tests under Xvfb).
+#define GLFW_INCLUDE_VULKAN
+#include <GLFW/glfw3.h>
+
+#include <excellgen/excellgen_vulkan.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "mesh_pass.h"
+#include "screenshot.h"
+#include "window.h"
+
+namespace host {
+namespace {
+
+constexpr uint32_t kFrames = 2;
+
+struct Vk {
+  VkInstance instance = VK_NULL_HANDLE;
+  VkSurfaceKHR surface = VK_NULL_HANDLE;
+  VkPhysicalDevice physical = VK_NULL_HANDLE;
+  VkDevice device = VK_NULL_HANDLE;
+  uint32_t family = 0;
+  VkQueue queue = VK_NULL_HANDLE;
+  VkSwapchainKHR swapchain = VK_NULL_HANDLE;
+  VkFormat format = VK_FORMAT_B8G8R8A8_UNORM;
+  VkExtent2D extent{};
+  std::vector<VkImage> images;
+  std::vector<VkImageView> views;
+  std::vector<VkFramebuffer> framebuffers;
+  VkImage depth = VK_NULL_HANDLE;
+  VkDeviceMemory depth_memory = VK_NULL_HANDLE;
+  VkImageView depth_view = VK_NULL_HANDLE;
+  VkRenderPass pass = VK_NULL_HANDLE;
+  VkCommandPool pool = VK_NULL_HANDLE;
+  VkCommandBuffer cmd[kFrames]{};
+  VkFence fence[kFrames]{};
+  VkSemaphore acquired[kFrames]{}, rendered[kFrames]{};
+};
+
+bool fail(const char* what) {
+  std::fprintf(stderr, "sample_host: window: %s\n", what);
+  return false;
+}
+
+bool create_device(GLFWwindow* window, Vk& vk) {
+  uint32_t n = 0;
+  const char** ext = glfwGetRequiredInstanceExtensions(&n);
+  if (!ext) return fail("GLFW finds no Vulkan surface support");
+  VkApplicationInfo app{};
+  app.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO;
+  app.pApplicationName = "excellgen sample host";
+  app.apiVersion = VK_API_VERSION_1_1;
+  VkInstanceCreateInfo ici{};
+  ici.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO;
+  ici.pApplicationInfo = &app;
+  ici.enabledExtensionCount = n;
+  ici.ppEnabledExtensionNames = ext;
+  if (vkCreateInstance(&ici, nullptr, &vk.instance) != VK_SUCCESS) return fail("vkCreateInstance");
+  if (glfwCreateWindowSurface(vk.instance, window, nullptr, &vk.surface) != VK_SUCCESS) return fail("window surface");
+  uint32_t count = 0;
+  vkEnumeratePhysicalDevices(vk.instance, &count, nullptr);
+  std::vector<VkPhysicalDevice> devices(count);
+  vkEnumeratePhysicalDevices(vk.instance, &count, devices.data());
+  for (VkPhysicalDevice d : devices) {
+    uint32_t qn = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(d, &qn, nullptr);
+    std::vector<VkQueueFamilyProperties> q(qn);
+    vkGetPhysicalDeviceQueueFamilyProperties(d, &qn, q.data());
+    for (uint32_t i = 0; i < qn; ++i) {
+      VkBool32 present = VK_FALSE;
+      vkGetPhysicalDeviceSurfaceSupportKHR(d, i, vk.surface, &present);
+      if (present && (q[i].queueFlags & VK_QUEUE_GRAPHICS_BIT) && (q[i].queueFlags & VK_QUEUE_COMPUTE_BIT)) {
+        vk.physical = d, vk.family = i;
+        break;
+      }
+    }
+    if (vk.physical) break;
+  }
+  if (!vk.physical) return fail("no device can present to the window with a graphics + compute queue");
+  const float priority = 1.0f;
+  VkDeviceQueueCreateInfo qci{};
+  qci.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO;
+  qci.queueFamilyIndex = vk.family;
+  qci.queueCount = 1;
+  qci.pQueuePriorities = &priority;
+  const char* dext[] = {VK_KHR_SWAPCHAIN_EXTENSION_NAME};
+  VkDeviceCreateInfo dci{};
+  dci.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
+  dci.queueCreateInfoCount = 1;
+  dci.pQueueCreateInfos = &qci;
+  dci.enabledExtensionCount = 1;
+  dci.ppEnabledExtensionNames = dext;
+  if (vkCreateDevice(vk.physical, &dci, nullptr, &vk.device) != VK_SUCCESS) return fail("vkCreateDevice");
+  vkGetDeviceQueue(vk.device, vk.family, 0, &vk.queue);
+  return true;
+}
+
+bool create_targets(GLFWwindow* window, Vk& vk) {
+  VkSurfaceCapabilitiesKHR caps;
+  vkGetPhysicalDeviceSurfaceCapabilitiesKHR(vk.physical, vk.surface, &caps);
+  int w = 0, h = 0;
+  glfwGetFramebufferSize(window, &w, &h);
+  vk.extent = caps.currentExtent.width != UINT32_MAX ? caps.currentExtent
+                                                      : VkExtent2D{static_cast<uint32_t>(w), static_cast<uint32_t>(h)};
+  uint32_t fn = 0;
+  vkGetPhysicalDeviceSurfaceFormatsKHR(vk.physical, vk.surface, &fn, nullptr);
+  std::vector<VkSurfaceFormatKHR> formats(fn);
+  vkGetPhysicalDeviceSurfaceFormatsKHR(vk.physical, vk.surface, &fn, formats.data());
+  if (formats.empty()) return fail("the surface has no formats");
+  vk.format = formats[0].format;
+  VkColorSpaceKHR space = formats[0].colorSpace;
+  for (const VkSurfaceFormatKHR& f : formats)
+    if (f.format == VK_FORMAT_B8G8R8A8_UNORM || f.format == VK_FORMAT_R8G8B8A8_UNORM) vk.format = f.format, space = f.colorSpace;
+  VkSwapchainCreateInfoKHR sci{};
+  sci.sType = VK_STRUCTURE_TYPE_SWAPCHAIN_CREATE_INFO_KHR;
+  sci.surface = vk.surface;
+  sci.minImageCount = std::max(caps.minImageCount, 2u);
+  if (caps.maxImageCount && sci.minImageCount > caps.maxImageCount) sci.minImageCount = caps.maxImageCount;
+  sci.imageFormat = vk.format;
+  sci.imageColorSpace = space;
+  sci.imageExtent = vk.extent;
+  sci.imageArrayLayers = 1;
+  sci.imageUsage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT;
+  sci.preTransform = caps.currentTransform;
+  sci.compositeAlpha = VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR;
+  sci.presentMode = VK_PRESENT_MODE_FIFO_KHR;
+  sci.clipped = VK_TRUE;
+  if (vkCreateSwapchainKHR(vk.device, &sci, nullptr, &vk.swapchain) != VK_SUCCESS) return fail("swapchain");
+  uint32_t n = 0;
+  vkGetSwapchainImagesKHR(vk.device, vk.swapchain, &n, nullptr);
+  vk.images.resize(n);
+  vkGetSwapchainImagesKHR(vk.device, vk.swapchain, &n, vk.images.data());
+
+  VkImageCreateInfo di{};
+  di.sType = VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO;
+  di.imageType = VK_IMAGE_TYPE_2D;
+  di.format = VK_FORMAT_D32_SFLOAT;
+  di.extent = {vk.extent.width, vk.extent.height, 1};
+  di.mipLevels = 1;
+  di.arrayLayers = 1;
+  di.samples = VK_SAMPLE_COUNT_1_BIT;
+  di.usage = VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT;
+  if (vkCreateImage(vk.device, &di, nullptr, &vk.depth) != VK_SUCCESS) return fail("depth image");
+  VkMemoryRequirements req;
+  vkGetImageMemoryRequirements(vk.device, vk.depth, &req);
+  VkPhysicalDeviceMemoryProperties props;
+  vkGetPhysicalDeviceMemoryProperties(vk.physical, &props);
+  VkMemoryAllocateInfo ai{};
+  ai.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO;
+  ai.allocationSize = req.size;
+  ai.memoryTypeIndex = UINT32_MAX;
+  for (uint32_t i = 0; i < props.memoryTypeCount && ai.memoryTypeIndex == UINT32_MAX; ++i)
+    if (req.memoryTypeBits & (1u << i)) ai.memoryTypeIndex = i;
+  if (vkAllocateMemory(vk.device, &ai, nullptr, &vk.depth_memory) != VK_SUCCESS) return fail("depth memory");
+  vkBindImageMemory(vk.device, vk.depth, vk.depth_memory, 0);
+
+  VkAttachmentDescription att[2]{};
+  att[0].format = vk.format;
+  att[0].samples = VK_SAMPLE_COUNT_1_BIT;
+  att[0].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+  att[0].storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+  att[0].stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+  att[0].stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+  att[0].finalLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
+  att[1] = att[0];
+  att[1].format = VK_FORMAT_D32_SFLOAT;
+  att[1].storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+  att[1].finalLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
+  VkAttachmentReference cref{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL}, dref{1, VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
+  VkSubpassDescription sub{};
+  sub.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+  sub.colorAttachmentCount = 1;
+  sub.pColorAttachments = &cref;
+  sub.pDepthStencilAttachment = &dref;
+  VkSubpassDependency dep{};
+  dep.srcSubpass = VK_SUBPASS_EXTERNAL;
+  dep.srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT |
+                     VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
+  dep.dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT |
+                     VK_PIPELINE_STAGE_VERTEX_SHADER_BIT;
+  dep.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+  dep.dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_SHADER_READ_BIT;
+  VkRenderPassCreateInfo rpi{};
+  rpi.sType = VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO;
+  rpi.attachmentCount = 2;
+  rpi.pAttachments = att;
+  rpi.subpassCount = 1;
+  rpi.pSubpasses = &sub;
+  rpi.dependencyCount = 1;
+  rpi.pDependencies = &dep;
+  if (vkCreateRenderPass(vk.device, &rpi, nullptr, &vk.pass) != VK_SUCCESS) return fail("render pass");
+
+  auto view_of = [&](VkImage image, VkFormat format, VkImageAspectFlags aspect, VkImageView& out) {
+    VkImageViewCreateInfo vi{};
+    vi.sType = VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO;
+    vi.image = image;
+    vi.viewType = VK_IMAGE_VIEW_TYPE_2D;
+    vi.format = format;
+    vi.subresourceRange = {aspect, 0, 1, 0, 1};
+    return vkCreateImageView(vk.device, &vi, nullptr, &out) == VK_SUCCESS;
+  };
+  if (!view_of(vk.depth, VK_FORMAT_D32_SFLOAT, VK_IMAGE_ASPECT_DEPTH_BIT, vk.depth_view)) return fail("depth view");
+  vk.views.resize(n);
+  vk.framebuffers.resize(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    if (!view_of(vk.images[i], vk.format, VK_IMAGE_ASPECT_COLOR_BIT, vk.views[i])) return fail("image view");
+    VkImageView both[2] = {vk.views[i], vk.depth_view};
+    VkFramebufferCreateInfo fi{};
+    fi.sType = VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO;
+    fi.renderPass = vk.pass;
+    fi.attachmentCount = 2;
+    fi.pAttachments = both;
+    fi.width = vk.extent.width;
+    fi.height = vk.extent.height;
+    fi.layers = 1;
+    if (vkCreateFramebuffer(vk.device, &fi, nullptr, &vk.framebuffers[i]) != VK_SUCCESS) return fail("framebuffer");
+  }
+  VkCommandPoolCreateInfo pci{};
+  pci.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
+  pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+  pci.queueFamilyIndex = vk.family;
+  if (vkCreateCommandPool(vk.device, &pci, nullptr, &vk.pool) != VK_SUCCESS) return fail("command pool");
+  VkCommandBufferAllocateInfo cai{};
+  cai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
+  cai.commandPool = vk.pool;
+  cai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  cai.commandBufferCount = kFrames;
+  if (vkAllocateCommandBuffers(vk.device, &cai, vk.cmd) != VK_SUCCESS) return fail("command buffers");
+  for (uint32_t i = 0; i < kFrames; ++i) {
+    VkFenceCreateInfo f{};
+    f.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
+    f.flags = VK_FENCE_CREATE_SIGNALED_BIT;
+    VkSemaphoreCreateInfo s{};
+    s.sType = VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO;
+    if (vkCreateFence(vk.device, &f, nullptr, &vk.fence[i]) != VK_SUCCESS ||
+        vkCreateSemaphore(vk.device, &s, nullptr, &vk.acquired[i]) != VK_SUCCESS ||
+        vkCreateSemaphore(vk.device, &s, nullptr, &vk.rendered[i]) != VK_SUCCESS)
+      return fail("sync objects");
+  }
+  return true;
+}
+
+void destroy(Vk& vk) {
+  if (vk.device) {
+    vkDeviceWaitIdle(vk.device);
+    for (uint32_t i = 0; i < kFrames; ++i) {
+      if (vk.fence[i]) vkDestroyFence(vk.device, vk.fence[i], nullptr);
+      if (vk.acquired[i]) vkDestroySemaphore(vk.device, vk.acquired[i], nullptr);
+      if (vk.rendered[i]) vkDestroySemaphore(vk.device, vk.rendered[i], nullptr);
+    }
+    if (vk.pool) vkDestroyCommandPool(vk.device, vk.pool, nullptr);
+    for (VkFramebuffer f : vk.framebuffers) vkDestroyFramebuffer(vk.device, f, nullptr);
+    for (VkImageView v : vk.views) vkDestroyImageView(vk.device, v, nullptr);
+    if (vk.depth_view) vkDestroyImageView(vk.device, vk.depth_view, nullptr);
+    if (vk.depth) vkDestroyImage(vk.device, vk.depth, nullptr);
+    if (vk.depth_memory) vkFreeMemory(vk.device, vk.depth_memory, nullptr);
+    if (vk.pass) vkDestroyRenderPass(vk.device, vk.pass, nullptr);
+    if (vk.swapchain) vkDestroySwapchainKHR(vk.device, vk.swapchain, nullptr);
+    vkDestroyDevice(vk.device, nullptr);
+  }
+  if (vk.surface) vkDestroySurfaceKHR(vk.instance, vk.surface, nullptr);
+  if (vk.instance) vkDestroyInstance(vk.instance, nullptr);
+}
+
+// Small cubes at the conditioning cells, for the V key.
+std::vector<level::OpaqueVertex> voxel_cubes(Generator& g, const level::Level& lvl) {
+  std::vector<level::OpaqueVertex> out;
+  for (const level::Volume& v : lvl.volumes) {
+    float size = 0;
+    const std::vector<float> c = g.conditioning_centres(v, size);
+    const float h = 0.35f * size;
+    static const int faces[6][4][3] = {{{-1, -1, 1}, {1, -1, 1}, {1, 1, 1}, {-1, 1, 1}},   {{-1, -1, -1}, {-1, 1, -1}, {1, 1, -1}, {1, -1, -1}},
+                                       {{-1, 1, -1}, {-1, 1, 1}, {1, 1, 1}, {1, 1, -1}},   {{-1, -1, -1}, {1, -1, -1}, {1, -1, 1}, {-1, -1, 1}},
+                                       {{1, -1, -1}, {1, 1, -1}, {1, 1, 1}, {1, -1, 1}},   {{-1, -1, -1}, {-1, -1, 1}, {-1, 1, 1}, {-1, 1, -1}}};
+    static const float normals[6][3] = {{0, 0, 1}, {0, 0, -1}, {0, 1, 0}, {0, -1, 0}, {1, 0, 0}, {-1, 0, 0}};
+    for (size_t i = 0; i + 2 < c.size(); i += 3)
+      for (int f = 0; f < 6; ++f)
+        for (int k : {0, 1, 2, 0, 2, 3}) {
+          level::OpaqueVertex vx{};
+          for (int a = 0; a < 3; ++a) {
+            vx.position[a] = c[i + static_cast<size_t>(a)] + h * static_cast<float>(faces[f][k][a]);
+            vx.normal[a] = normals[f][a];
+          }
+          vx.color[0] = 0.95f, vx.color[1] = 0.55f, vx.color[2] = 0.1f;
+          out.push_back(vx);
+        }
+  }
+  return out;
+}
+
+struct Input {
+  bool dragging = false, fly = false, show_voxels = false;
+  double x = 0, y = 0;
+  float yaw = 35, pitch = 28, distance = 10;
+  float eye[3] = {0, 0, 0}, look_yaw = 0, look_pitch = 0;
+  int regenerate = -2;  // -2 none, -1 all, >= 0 one volume
+  float wheel = 0;
+};
+
+void key_callback(GLFWwindow* w, int key, int, int action, int) {
+  if (action != GLFW_PRESS) return;
+  Input& in = *static_cast<Input*>(glfwGetWindowUserPointer(w));
+  if (key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(w, 1);
+  else if (key == GLFW_KEY_R) in.regenerate = -1;
+  else if (key >= GLFW_KEY_1 && key <= GLFW_KEY_9) in.regenerate = key - GLFW_KEY_1;
+  else if (key == GLFW_KEY_V) in.show_voxels = !in.show_voxels;
+  else if (key == GLFW_KEY_F) in.fly = !in.fly;
+}
+
+void scroll_callback(GLFWwindow* w, double, double dy) { static_cast<Input*>(glfwGetWindowUserPointer(w))->wheel += static_cast<float>(dy); }
+
+}  // namespace
+
+int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, std::vector<VolumeResult>& results,
+               GenerationOptions options, const float centre[3], const float camera[3]) {
+  if (!glfwInit()) return std::fprintf(stderr, "sample_host: no display (GLFW init failed); use --screenshot OUT.png\n"), 1;
+  glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
+  glfwWindowHint(GLFW_RESIZABLE, GLFW_FALSE);
+  GLFWwindow* window = glfwCreateWindow(1280, 720, "excellgen sample host", nullptr, nullptr);
+  if (!window) {
+    glfwTerminate();
+    return std::fprintf(stderr, "sample_host: cannot open a window; use --screenshot OUT.png\n"), 1;
+  }
+  Input in;
+  in.yaw = camera[0], in.pitch = camera[1], in.distance = camera[2];
+  glfwSetWindowUserPointer(window, &in);
+  glfwSetKeyCallback(window, key_callback);
+  glfwSetScrollCallback(window, scroll_callback);
+  Vk vk;
+  int rc = 0;
+  exg_renderer* renderer = nullptr;
+  MeshPass meshes, voxels;
+  std::string error;
+  std::vector<uint32_t> sets(results.size(), 0);
+  if (!create_device(window, vk) || !create_targets(window, vk)) rc = 1;
+  if (rc == 0) {
+    exg_vulkan_desc d;
+    std::memset(&d, 0, sizeof d);
+    d.struct_size = sizeof d;
+    d.instance = vk.instance, d.physical_device = vk.physical, d.device = vk.device, d.queue_family = vk.family;
+    d.get_instance_proc_addr = vkGetInstanceProcAddr;
+    d.color_format = vk.format, d.depth_format = VK_FORMAT_D32_SFLOAT, d.render_pass = vk.pass;
+    d.frames_in_flight = kFrames;
+    if (exg_renderer_create(ctx, &d, &renderer) != EXG_OK) rc = 1;
+  }
+  if (rc == 0 && (!meshes.create(vk.physical, vk.device, vk.pass, lvl.opaque, error) ||
+                  !voxels.create(vk.physical, vk.device, vk.pass, voxel_cubes(generator, lvl), error))) {
+    std::fprintf(stderr, "sample_host: %s\n", error.c_str());
+    rc = 1;
+  }
+  auto upload = [&](size_t i) {
+    if (sets[i]) exg_renderer_remove_set(renderer, sets[i]);
+    sets[i] = 0;
+    if (results[i].splats) exg_renderer_add_splats(renderer, results[i].splats, nullptr, &sets[i]);
+  };
+  for (size_t i = 0; rc == 0 && i < results.size(); ++i) upload(i);
+  const char* frames_env = std::getenv("EXG_HOST_FRAMES");
+  const long max_frames = frames_env ? std::strtol(frames_env, nullptr, 10) : -1;
+  double last_generation_ms = 0, frame_ms = 0;
+  uint64_t seed_round = 0;
+  for (uint32_t frame = 0; rc == 0 && !glfwWindowShouldClose(window) && (max_frames < 0 || frame < max_frames); ++frame) {
+    const auto t0 = std::chrono::steady_clock::now();
+    glfwPollEvents();
+    double x, y;
+    glfwGetCursorPos(window, &x, &y);
+    const bool down = glfwGetMouseButton(window, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
+    if (down && in.dragging) {
+      const float dx = static_cast<float>(x - in.x), dy = static_cast<float>(y - in.y);
+      if (in.fly) in.look_yaw -= 0.3f * dx, in.look_pitch = std::fmax(-89.f, std::fmin(89.f, in.look_pitch - 0.3f * dy));
+      else in.yaw -= 0.3f * dx, in.pitch = std::fmax(-5.f, std::fmin(89.f, in.pitch + 0.3f * dy));
+    }
+    in.dragging = down, in.x = x, in.y = y;
+    in.distance *= std::pow(0.9f, in.wheel);
+    in.wheel = 0;
+    if (in.regenerate != -2) {
+      GenerationOptions o = options;
+      o.seed_offset = options.seed_offset + (++seed_round) * 1000;
+      o.only = in.regenerate;
+      if (in.regenerate < static_cast<int>(results.size())) {
+        const auto g0 = std::chrono::steady_clock::now();
+        vkDeviceWaitIdle(vk.device);
+        generator.generate(lvl, o, results);
+        for (size_t i = 0; i < results.size(); ++i)
+          if (in.regenerate < 0 || static_cast<size_t>(in.regenerate) == i) upload(i);
+        last_generation_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
+      }
+      in.regenerate = -2;
+    }
+    CameraPose pose = orbit_pose(centre, in.yaw, in.pitch, in.distance);
+    if (in.fly) {
+      const float step = 0.01f * in.distance;
+      const float ya = in.look_yaw * 3.14159265f / 180, pa = in.look_pitch * 3.14159265f / 180;
+      const float f[3] = {std::cos(pa) * std::sin(ya), std::sin(pa), std::cos(pa) * std::cos(ya)};
+      const float r[3] = {std::cos(ya), 0, -std::sin(ya)};
+      if (frame == 0 || (in.eye[0] == 0 && in.eye[1] == 0 && in.eye[2] == 0)) std::memcpy(in.eye, pose.eye, sizeof in.eye);
+      auto held = [&](int k) { return glfwGetKey(window, k) == GLFW_PRESS; };
+      for (int a = 0; a < 3; ++a) {
+        in.eye[a] += step * ((held(GLFW_KEY_W) - held(GLFW_KEY_S)) * f[a] + (held(GLFW_KEY_A) - held(GLFW_KEY_D)) * r[a]);
+        if (a == 1) in.eye[a] += step * (held(GLFW_KEY_E) - held(GLFW_KEY_Q));
+      }
+      std::memcpy(pose.eye, in.eye, sizeof in.eye);
+      for (int a = 0; a < 3; ++a) pose.target[a] = in.eye[a] + f[a];
+    }
+    const exg_view view = make_view(pose, vk.extent.width, vk.extent.height);
+    float vp[16];
+    view_projection(view, vp);
+
+    const uint32_t slot = frame % kFrames;
+    vkWaitForFences(vk.device, 1, &vk.fence[slot], VK_TRUE, UINT64_MAX);
+    uint32_t image = 0;
+    if (vkAcquireNextImageKHR(vk.device, vk.swapchain, UINT64_MAX, vk.acquired[slot], VK_NULL_HANDLE, &image) != VK_SUCCESS) break;
+    vkResetFences(vk.device, 1, &vk.fence[slot]);
+    VkCommandBuffer cmd = vk.cmd[slot];
+    vkResetCommandBuffer(cmd, 0);
+    VkCommandBufferBeginInfo bi{};
+    bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+    vkBeginCommandBuffer(cmd, &bi);
+    exg_renderer_record_preprocess(renderer, cmd, &view);
+    VkClearValue clear[2];
+    clear[0].color = {{0.62f, 0.74f, 0.86f, 1.0f}};
+    clear[1].depthStencil = {1.0f, 0};
+    VkRenderPassBeginInfo rp{};
+    rp.sType = VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO;
+    rp.renderPass = vk.pass;
+    rp.framebuffer = vk.framebuffers[image];
+    rp.renderArea = {{0, 0}, vk.extent};
+    rp.clearValueCount = 2;
+    rp.pClearValues = clear;
+    vkCmdBeginRenderPass(cmd, &rp, VK_SUBPASS_CONTENTS_INLINE);
+    meshes.record(cmd, vp, vk.extent.width, vk.extent.height);
+    if (in.show_voxels) voxels.record(cmd, vp, vk.extent.width, vk.extent.height);
+    exg_renderer_record_draw(renderer, cmd);
+    vkCmdEndRenderPass(cmd);
+    vkEndCommandBuffer(cmd);
+    const VkPipelineStageFlags wait = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+    VkSubmitInfo si{};
+    si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
+    si.waitSemaphoreCount = 1;
+    si.pWaitSemaphores = &vk.acquired[slot];
+    si.pWaitDstStageMask = &wait;
+    si.commandBufferCount = 1;
+    si.pCommandBuffers = &cmd;
+    si.signalSemaphoreCount = 1;
+    si.pSignalSemaphores = &vk.rendered[slot];
+    vkQueueSubmit(vk.queue, 1, &si, vk.fence[slot]);
+    VkPresentInfoKHR pi{};
+    pi.sType = VK_STRUCTURE_TYPE_PRESENT_INFO_KHR;
+    pi.waitSemaphoreCount = 1;
+    pi.pWaitSemaphores = &vk.rendered[slot];
+    pi.swapchainCount = 1;
+    pi.pSwapchains = &vk.swapchain;
+    pi.pImageIndices = &image;
+    vkQueuePresentKHR(vk.queue, &pi);
+    frame_ms = 0.9 * frame_ms + 0.1 * std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    size_t splats = 0;
+    for (const VolumeResult& r : results) splats += r.count;
+    char title[256];
+    std::snprintf(title, sizeof title, "excellgen sample host | %zu volumes, %zu splats | frame %.0f ms | last generation %.0f ms | %s | R/1-9 regenerate, V voxels, F fly",
+                  results.size(), splats, frame_ms, last_generation_ms, in.fly ? "fly" : "orbit");
+    glfwSetWindowTitle(window, title);
+    if (max_frames > 0 && frame + 1 == static_cast<uint32_t>(max_frames)) std::printf("window: %u frames, frame_ms %.1f\n", frame + 1, frame_ms);
+  }
+  if (vk.device) vkDeviceWaitIdle(vk.device);
+  meshes.destroy();
+  voxels.destroy();
+  exg_renderer_destroy(renderer);
+  destroy(vk);
+  glfwDestroyWindow(window);
+  glfwTerminate();
+  return rc;
+}
+
+}  // namespace host
