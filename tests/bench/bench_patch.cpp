@@ -44,6 +44,10 @@ void run(const char* name, const VoxelSet& exemplar, const VoxelSet& generated, 
       p.compare_fast_to_exact = true;
       (void)patch::patch_consistency(ex, generated, p, pool.parallel(), out, source, &cmp, &ws);
     }
+    if (mode == patch::SearchMode::exact)
+      std::printf("(exact: %llu patches reused their match across iterations; voxels per iteration", static_cast<unsigned long long>(st.patches_reused));
+    for (uint32_t v : st.voxels_per_iteration) if (mode == patch::SearchMode::exact) std::printf(" %u", v);
+    if (mode == patch::SearchMode::exact) std::printf(")\n");
     std::printf("| %s | %.1f | %s | %.2f%% | %.4f | %s | %s |\n", mode == patch::SearchMode::exact ? "exact" : "fast", ms,
                 per.c_str(), 100.0 * static_cast<double>(st.search.pairs_scored) / static_cast<double>(st.search.pairs_bounded),
                 st.mean_distance, mode == patch::SearchMode::fast ? std::to_string(cmp.exact_share).c_str() : "1",
