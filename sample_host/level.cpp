@@ -165,6 +165,12 @@ void grow(Level& l, const float p[3], bool& first) {
 
 }  // namespace
 
+namespace {
+
+bool build_level(const tinygltf::Model& m, const std::string& folder, Level& out);
+
+}  // namespace
+
 bool load_level(const std::string& path, Level& out, std::string& error) {
   tinygltf::Model m;
   tinygltf::TinyGLTF loader;
@@ -181,7 +187,32 @@ bool load_level(const std::string& path, Level& out, std::string& error) {
     return false;
   }
   const size_t slash = path.find_last_of('/');
-  const std::string folder = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+  return build_level(m, slash == std::string::npos ? "" : path.substr(0, slash + 1), out);
+}
+
+bool load_level_memory(const uint8_t* bytes, size_t size, const std::string& folder, Level& out, std::string& error) {
+  tinygltf::Model m;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  const bool binary = size >= 4 && std::memcmp(bytes, "glTF", 4) == 0;
+  bool ok = false;
+  try {
+    ok = binary ? loader.LoadBinaryFromMemory(&m, &err, &warn, bytes, static_cast<unsigned int>(size), folder)
+                : loader.LoadASCIIFromString(&m, &err, &warn, reinterpret_cast<const char*>(bytes),
+                                             static_cast<unsigned int>(size), folder);
+  } catch (const std::exception& e) {
+    err = e.what();
+  }
+  if (!ok) {
+    error = "not a readable glTF level" + (err.empty() ? "" : ": " + err);
+    return false;
+  }
+  return build_level(m, folder, out);
+}
+
+namespace {
+
+bool build_level(const tinygltf::Model& m, const std::string& folder, Level& out) {
   out = Level();
   bool first = true;
   // Depth-first over the default scene (or every root), with world matrices.
@@ -230,6 +261,10 @@ bool load_level(const std::string& path, Level& out, std::string& error) {
       out.warnings.push_back("mesh " + name + ": skipped: " + why);
       continue;
     }
+    if (out.opaque.size() + idx.size() > (size_t(1) << 26)) {
+      out.warnings.push_back("mesh " + name + ": skipped: the level exceeds 64M opaque vertices");
+      continue;
+    }
     for (size_t t = 0; t < idx.size() / 3; ++t) {
       float w[3][3];
       for (int k = 0; k < 3; ++k) world.apply(&pos[3 * idx[3 * t + static_cast<size_t>(k)]], w[k]);
@@ -251,5 +286,7 @@ bool load_level(const std::string& path, Level& out, std::string& error) {
   }
   return true;
 }
+
+}  // namespace
 
 }  // namespace level

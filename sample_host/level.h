@@ -45,5 +45,7 @@ struct Level {
 // Loads a .gltf/.glb level. false with `error` when the file itself cannot be
 // read; problems with single nodes go to level.warnings and the rest loads.
 bool load_level(const std::string& path, Level& out, std::string& error);
+// The same from bytes (.glb or .gltf JSON); external buffers resolve against `folder`.
+bool load_level_memory(const uint8_t* bytes, size_t size, const std::string& folder, Level& out, std::string& error);
 
 }  // namespace level
