@@ -299,3 +299,34 @@ TEST_CASE("patch: exact mode is identical with 1 and 2 threads; bad parameters a
   ExemplarPatches empty;
   CHECK(!patch_consistency(empty, gen, PatchParams(), Parallel{}, a, sa).ok());
 }
+
+TEST_CASE("patch: golden hash of a fixed case (exact and fast), the same in every build") {
+  // Any change of these hashes changes generated content for every user: it must
+  // be deliberate (then update them and say why in the commit).
+  const VoxelSet ex = random_voxels(14, 0.3f, 41, false);
+  const VoxelSet gen = random_voxels(14, 0.25f, 42, false);
+  ExemplarPatches patches;
+  REQUIRE(patches.build(ex, Parallel{}).ok());
+  auto hash = [](const VoxelSet& v, const std::vector<uint32_t>& s) {
+    uint64_t h = 1469598103934665603ull;
+    auto eat = [&h](const void* p, size_t n) {
+      const uint8_t* b = static_cast<const uint8_t*>(p);
+      for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+    };
+    eat(v.keys.data(), v.keys.size() * 4);
+    eat(v.features.data(), v.features.size() * 4);
+    eat(s.data(), s.size() * 4);
+    return h;
+  };
+  ThreadPool pool(2);
+  for (SearchMode mode : {SearchMode::exact, SearchMode::fast}) {
+    PatchParams p;
+    p.mode = mode;
+    VoxelSet out;
+    std::vector<uint32_t> source;
+    REQUIRE(patch_consistency(patches, gen, p, pool.parallel(), out, source).ok());
+    const uint64_t h = hash(out, source);
+    CHECK_MESSAGE(h == (mode == SearchMode::exact ? 11137352240017953709ull : 7119625868820470848ull),
+                  (mode == SearchMode::exact ? "exact" : "fast"), " hash ", h);
+  }
+}
