@@ -2,8 +2,9 @@
 // One triangle per instance, instances back to front: the equilateral triangle
 // around the splat's ellipse (an affine image of the one around the unit
 // circle). On lavapipe the cost per primitive dominates: one triangle with 30%
-// more fragments beat a two-triangle quad by about 10%, an octagon (six
-// triangles) lost by 30%. Built in pixel space (centre-at-integer convention,
+// more fragments than the bounding quad costs 25-30% less CPU than the quad's
+// two triangles; an octagon (six triangles), or quads only for large splats,
+// cost more. Built in pixel space (centre-at-integer convention,
 // like the reference) and mapped so that pixel (i, j) is the fragment whose
 // gl_FragCoord is (i + 0.5, j + 0.5).
 #extension GL_GOOGLE_include_directive : require
