@@ -6,7 +6,7 @@ layout(early_fragment_tests) in;
 
 layout(location = 0) flat in vec4 v_a;  // mean.x, mean.y, conic a, conic b
 layout(location = 1) flat in vec4 v_b;  // conic c, opacity, red, green
-layout(location = 2) flat in vec4 v_c;  // blue, log(1 / (255 opacity)), tile rect min, max (x + 2048 y)
+layout(location = 2) flat in vec2 v_c;  // blue, log(1 / (255 opacity))
 
 layout(location = 0) out vec4 out_color;
 
@@ -17,10 +17,10 @@ void main() {
   // Below v_c.y, alpha < 1/255 for sure: discard before paying for exp
   // (whole 4x4 blocks outside the ellipse then skip the rest).
   if (power > 0.0 || power < v_c.y) discard;
-  // Only pixels of the reference's touched tiles are evaluated.
-  vec2 rect_y = floor(v_c.zw * (1.0 / 2048.0));
-  vec4 rect = vec4(v_c.zw - 2048.0 * rect_y, rect_y).xzyw * 16.0;  // pixels: min x, min y, max x, max y
-  if (any(lessThan(px, rect.xy)) || any(greaterThanEqual(px, rect.zw))) discard;
+  // Unlike the reference, pixels outside its 16-pixel tiles touched by the
+  // radius ceil(3 sqrt(lambda_max)) are not skipped: there alpha is at most
+  // opacity * exp(-4.5), only for opaque elongated splats; the test cost 8% of
+  // lavapipe's draw for 0.01 dB on the plant.
   float alpha = min(0.99, v_b.y * exp(power));
   if (alpha < 1.0 / 255.0) discard;
   out_color = vec4(vec3(v_b.zw, v_c.x) * alpha, alpha);

@@ -15,7 +15,7 @@ struct Projected {
   vec4 geom;   // mean.x, mean.y (pixels, centre-at-integer), depth value, opacity (0: culled)
   vec4 conic;  // a, b, c, minor semi-axis length (pixels)
   vec4 color;  // rgb, unused
-  vec4 quad;   // major semi-axis vector x, y; tile rectangle min and max as x + 2048 y (exact in a float)
+  vec4 quad;   // major semi-axis vector x, y, unused, unused
 };
 layout(std430, set = 0, binding = EXG_BIND_PROJECTED) writeonly buffer Out { Projected p[]; } outp;
 
@@ -112,7 +112,8 @@ void main() {
   vec3 conic = vec3(cov_c * det_inv, -cov_b * det_inv, cov_a * det_inv);
   if (any(isinf(conic)) || any(isnan(conic))) { cull(gi); return; }
 
-  // The reference's tile rectangle of radius ceil(3 sqrt(lambda_max)).
+  // The reference's tile rectangle of radius ceil(3 sqrt(lambda_max)): culled
+  // when empty (off screen).
   float mid = 0.5 * (cov_a + cov_c);
   float disc = sqrt(max(0.1, mid * mid - det));
   float radius = ceil(3.0 * sqrt(max(mid + disc, mid - disc)));
@@ -138,5 +139,5 @@ void main() {
   vec3 dir = normalize(p - pc.campos.xyz);
   vec3 color = sh_color(o + EXG_SPLAT_HEADER_FLOATS,  pc.sh_degree, dir);
   outp.p[gi] = Projected(vec4(mean, depth, min(opacity, 1.0)), vec4(conic, axis2), vec4(color, 0.0),
-                         vec4(axis1, float(tmin.x + 2048 * tmin.y), float(tmax.x + 2048 * tmax.y)));
+                         vec4(axis1, 0.0, 0.0));
 }
