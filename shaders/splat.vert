@@ -24,7 +24,7 @@ layout(push_constant, std430) uniform Push { vec2 ndc_scale; } pc;
 // Packed into three locations: lavapipe's triangle setup costs per location.
 layout(location = 0) flat out vec4 v_a;  // mean.x, mean.y, conic a, conic b
 layout(location = 1) flat out vec4 v_b;  // conic c, opacity, red, green
-layout(location = 2) flat out vec2 v_c;  // blue, log(1 / (255 opacity))
+layout(location = 2) flat out float v_c;  // blue
 
 void main() {
   Projected g = proj.p[order.id[gl_InstanceIndex]];
@@ -41,5 +41,5 @@ void main() {
   gl_Position = vec4((pixel + 0.5) * pc.ndc_scale - 1.0, g.geom.z, 1.0);
   v_a = vec4(g.geom.xy, g.conic.xy);
   v_b = vec4(g.conic.z, g.geom.w, g.color.rg);
-  v_c = vec2(g.color.b, -log(255.0 * g.geom.w) - 0.01);
+  v_c = g.color.b;
 }
