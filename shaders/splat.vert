@@ -2,8 +2,9 @@
 // One triangle per instance, instances back to front: the equilateral triangle
 // around the splat's ellipse (an affine image of the one around the unit
 // circle). On lavapipe the cost per primitive dominates: one triangle with 30%
-// more fragments beat a two-triangle quad by about 10%, an octagon (six
-// triangles) lost by 30%. Built in pixel space (centre-at-integer convention,
+// more fragments than the bounding quad costs 25-30% less CPU than the quad's
+// two triangles; an octagon (six triangles), or quads only for large splats,
+// cost more. Built in pixel space (centre-at-integer convention,
 // like the reference) and mapped so that pixel (i, j) is the fragment whose
 // gl_FragCoord is (i + 0.5, j + 0.5).
 #extension GL_GOOGLE_include_directive : require
@@ -23,7 +24,7 @@ layout(push_constant, std430) uniform Push { vec2 ndc_scale; } pc;
 // Packed into three locations: lavapipe's triangle setup costs per location.
 layout(location = 0) flat out vec4 v_a;  // mean.x, mean.y, conic a, conic b
 layout(location = 1) flat out vec4 v_b;  // conic c, opacity, red, green
-layout(location = 2) flat out vec4 v_c;  // blue, log(1 / (255 opacity)), tile rect min, max (x + 2048 y)
+layout(location = 2) flat out float v_c;  // blue
 
 void main() {
   Projected g = proj.p[order.id[gl_InstanceIndex]];
@@ -40,5 +41,5 @@ void main() {
   gl_Position = vec4((pixel + 0.5) * pc.ndc_scale - 1.0, g.geom.z, 1.0);
   v_a = vec4(g.geom.xy, g.conic.xy);
   v_b = vec4(g.conic.z, g.geom.w, g.color.rg);
-  v_c = vec4(g.color.b, -log(255.0 * g.geom.w) - 0.01, g.quad.zw);
+  v_c = g.color.b;
 }
