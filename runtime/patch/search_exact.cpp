@@ -38,6 +38,7 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
   std::atomic<uint64_t> scored{0}, bounded{0};
   par.for_each(blocks, [&](uint32_t b) {
     std::vector<uint8_t> co(E);
+    std::vector<uint32_t> order(E);
     uint64_t local_scored = 0, local_bounded = 0;
     const size_t end = std::min(G, static_cast<size_t>(b + 1) * kBlock);
     for (size_t g = static_cast<size_t>(b) * kBlock; g < end; ++g) {
@@ -51,26 +52,27 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
         co[e] = static_cast<uint8_t>(c);
         max_co = std::max(max_co, c);
       }
-      // Pass 1: the best of the highest-co candidates sets a tight first bound.
+      // Candidates in decreasing co-occupancy (counting sort, index order within a
+      // bin): the best match is usually found among the first, which raises the
+      // bound's threshold early and lets the cut-off stop poor candidates soon.
+      uint32_t start[kPatchCells + 2] = {};
+      for (size_t e = 0; e < E; ++e) ++start[kPatchCells - co[e] + 1];
+      for (int c = 1; c <= kPatchCells + 1; ++c) start[c] += start[c - 1];
+      for (size_t e = 0; e < E; ++e) order[start[kPatchCells - co[e]]++] = static_cast<uint32_t>(e);
       float best = 3.0f;
       uint32_t best_e = 0;
-      for (size_t e = 0; e < E; ++e)
-        if (co[e] == max_co) {
-          const float d = patch_distance(ex, e, gen, g, w);
-          ++local_scored;
-          if (better_match(d, static_cast<uint32_t>(e), best, best_e)) best = d, best_e = static_cast<uint32_t>(e);
-        }
-      // Pass 2: every candidate whose bound can still win or tie, in index order.
-      int threshold = min_useful_co(best);
-      for (size_t e = 0; e < E; ++e) {
-        if (co[e] < threshold || co[e] == max_co) continue;
+      int threshold = 1;
+      for (size_t k = 0; k < E; ++k) {
+        const uint32_t e = order[k];
+        if (co[e] < threshold) break;  // every later candidate has smaller co: none can win or tie
         const float d = patch_distance_cutoff(ex, e, gen, g, w, co[e], feature_bound, best);
         ++local_scored;
-        if (better_match(d, static_cast<uint32_t>(e), best, best_e)) {
-          best = d, best_e = static_cast<uint32_t>(e);
+        if (better_match(d, e, best, best_e)) {
+          best = d, best_e = e;
           threshold = min_useful_co(best);
         }
       }
+      (void)max_co;
       match[g] = best_e;
       dist[g] = best;
     }
