@@ -4,6 +4,7 @@
 
 #include <excellgen/excellgen.h>
 
+#include <cstring>
 #include <new>
 #include <string>
 #include <vector>
@@ -61,5 +62,17 @@ struct exg_splats {
 namespace exg::api {
 
 exg_result result_of(StatusCode code);
+
+// The value a host stored in an enum parameter or field, as its bits. C lets a
+// host store any value of the enum's integer type there; C++ makes loading an
+// out-of-range value as the enum undefined (UBSan: "not a valid value for
+// type"), so validation must copy the bits out instead of reading the enum.
+template <class E>
+uint32_t enum_bits(const E& e) {
+  static_assert(sizeof(E) == sizeof(uint32_t), "the C API's enums are 32-bit");
+  uint32_t bits;
+  std::memcpy(&bits, &e, sizeof bits);
+  return bits;
+}
 
 }  // namespace exg::api

@@ -104,7 +104,8 @@ exg_result exg_conditioning_from_mesh(exg_context* ctx, const exg_bundle* bundle
     return ctx->fail(EXG_ERROR_EMPTY_CONDITIONING, EXG_MSG_CONDITIONING_EMPTY, "exg_conditioning_from_mesh: the mesh has no triangles");
   if (!positions || !indices)
     return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_conditioning_from_mesh: positions and indices must not be NULL");
-  if (fill != EXG_MESH_SURFACE && fill != EXG_MESH_SOLID)
+  const uint32_t fill_bits = exg::api::enum_bits(fill);  // any 32-bit value may come from C
+  if (fill_bits != static_cast<uint32_t>(EXG_MESH_SURFACE) && fill_bits != static_cast<uint32_t>(EXG_MESH_SOLID))
     return ctx->fail(EXG_ERROR_INVALID_ARGUMENT, EXG_MSG_CONDITIONING_INVALID, "exg_conditioning_from_mesh: unknown fill mode");
   try {
     float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -115,7 +116,7 @@ exg_result exg_conditioning_from_mesh(exg_context* ctx, const exg_bundle* bundle
     std::vector<float> p(positions, positions + 3 * vertex_count);
     std::vector<uint32_t> idx(indices, indices + index_count);
     exg::VoxelSet v;
-    exg::Status st = exg::conditioning_from_mesh(p, idx, fill == EXG_MESH_SOLID ? exg::MeshFill::solid : exg::MeshFill::surface,
+    exg::Status st = exg::conditioning_from_mesh(p, idx, fill_bits == static_cast<uint32_t>(EXG_MESH_SOLID) ? exg::MeshFill::solid : exg::MeshFill::surface,
                                                  coarse, v);
     if (!st.ok() && st.message().find("covers no cell") != std::string::npos && !touches_grid(lo, hi))
       return ctx->fail(EXG_ERROR_OUTSIDE_GRID, EXG_MSG_CONDITIONING_OUTSIDE_GRID,

@@ -20,8 +20,10 @@ exg_result translate_desc(const exg_context* ctx, const exg_generate_desc& d, ex
   p.patch.iterations = d.patch_iterations ? d.patch_iterations : 7;
   p.patch.vote_iterations = d.patch_vote_iterations ? d.patch_vote_iterations : std::min(5u, p.patch.iterations);
   p.patch.feature_weight = d.patch_feature_weight != 0 ? d.patch_feature_weight : 0.5f;
-  if (d.search != EXG_SEARCH_EXACT && d.search != EXG_SEARCH_FAST) return bad("unknown search mode");
-  p.patch.mode = d.search == EXG_SEARCH_FAST ? exg::patch::SearchMode::fast : exg::patch::SearchMode::exact;
+  const uint32_t search = exg::api::enum_bits(d.search);  // any 32-bit value may come from C
+  if (search != static_cast<uint32_t>(EXG_SEARCH_EXACT) && search != static_cast<uint32_t>(EXG_SEARCH_FAST))
+    return bad("unknown search mode");
+  p.patch.mode = search == static_cast<uint32_t>(EXG_SEARCH_FAST) ? exg::patch::SearchMode::fast : exg::patch::SearchMode::exact;
   p.patch.fast.seed = d.seed;
   const exg::Status pst = exg::patch::validate_patch_params(p.patch);
   if (!pst.ok()) return bad(pst.message());

@@ -3,6 +3,8 @@
 # project builds with, then configures and builds into build/ (Release).
 #   sdk/scripts/setup.sh              install + build Release into build/
 #   sdk/scripts/setup.sh --sanitize   also build the ASan+UBSan Debug tree build-asan/
+#   sdk/scripts/setup.sh --fuzz       also install clang and its libFuzzer runtime
+#                                     (tests/fuzz/run.sh builds build-fuzz/); flags combine
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$root"
@@ -16,6 +18,14 @@ packages=(
   libtinygltf-dev nlohmann-json3-dev       # glTF meshes (eval volumes, sample levels)
   doctest-dev              # tests
 )
+sanitize=0
+for arg in "$@"; do
+  case "$arg" in
+    --sanitize) sanitize=1 ;;
+    --fuzz) packages+=(clang libclang-rt-14-dev) ;;  # libFuzzer + sanitizer runtimes (a Recommends of clang)
+    *) echo "setup: unknown option $arg (--sanitize, --fuzz)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do
@@ -32,7 +42,7 @@ fi
 jobs="$(nproc)"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"$jobs"
-if [[ "${1:-}" == "--sanitize" ]]; then
+if ((sanitize)); then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DEXG_SANITIZE=ON >/dev/null
   cmake --build build-asan -j"$jobs"
 fi

@@ -1,17 +1,18 @@
-// libFuzzer target: bundle loader with checksums off (so mutations reach the
+// libFuzzer target: bundle loader with the section checksums off and the header
+// CRC resealed after mutation (so mutations reach the section table checks, the
 // FlatBuffers verifier and the semantic checks), then everything a host reads
 // from a loaded bundle: the bank decode, the voxel levels and the weights.
-#include <cstring>
 #include <vector>
 
 #include "bundle/bank_decode.h"
 #include "bundle/bundle.h"
 #include "bundle_generated.h"
+#include "fuzz_support.h"
 #include "gca/bundle_weights.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  std::vector<uint64_t> aligned((size + 7) / 8 + 1);
-  if (size) std::memcpy(aligned.data(), data, size);
+  std::vector<uint64_t> aligned = exg::fuzz::aligned_copy(data, size);
+  exg::fuzz::reseal_bundle(reinterpret_cast<uint8_t*>(aligned.data()), size);
   exg::BundleLoadOptions options;
   options.verify_checksums = false;
   exg::Bundle bundle;
