@@ -6,7 +6,8 @@ add_library(exg_c99_api_user OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/unit/c99_api_use
 set_target_properties(exg_c99_api_user PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(exg_c99_api_user PRIVATE -Wall -Wextra -pedantic -Werror)
 target_include_directories(exg_c99_api_user PRIVATE ${PROJECT_SOURCE_DIR}/sdk/include)
-add_executable(exg_tests ${EXG_UNIT_TESTS} $<TARGET_OBJECTS:exg_c99_api_user>)
+# The fuzz targets' C shim (enum arguments as raw bits), for the fuzz regression tests.
+add_executable(exg_tests ${EXG_UNIT_TESTS} $<TARGET_OBJECTS:exg_c99_api_user> ${PROJECT_SOURCE_DIR}/tests/fuzz/c_api_shim.c)
 target_include_directories(exg_tests SYSTEM PRIVATE ${DOCTEST_INCLUDE_DIR})
 target_include_directories(exg_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(exg_tests PRIVATE exg_offline)
