@@ -15,7 +15,8 @@ targets=("$@")
 ((${#targets[@]})) || targets=(ply compressed_ply splat spz bundle conditioning c_api)
 plant="$root/../shared/data/exemplars/plant/plant.splat"
 dicts="$root/tests/fuzz"
-CC=clang CXX=clang++ cmake -S . -B build-fuzz -DEXG_FUZZ=ON -DEXG_BUILD_TESTS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+CC=clang CXX=clang++ cmake -S . -B build-fuzz -DEXG_FUZZ=ON -DEXG_BUILD_TESTS=OFF -DEXG_WITH_VULKAN=OFF \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build build-fuzz -j"$(nproc)"
 exg=build-fuzz/bin/excellgen
 
