@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Determinism: one generation's output must be bit-identical (sha256 of the PLY)
 # for 1, 2 and 4 threads and between the Release (build/) and the Debug
-# ASan + UBSan (build-asan/) builds; the exact search once for 1 and 2 threads.
+# ASan + UBSan (build-asan/) builds; the exact search once for 1 and 2 threads
+# (2 patch iterations: the exact search of the whole exemplar takes a minute a run).
 # The bundle is a small trained one (--preset tiny), baked once per run.
 #   tests/determinism/check.sh        (after sdk/scripts/setup.sh --sanitize)
 set -euo pipefail
@@ -18,10 +19,12 @@ bundle="$out/plant_tiny.exgb"
 "$release" bake "$root/../shared/data/exemplars/plant/plant.splat" --out "$bundle" --preset tiny --threads 2 >/dev/null
 
 declare -A hash
-run() {  # NAME EXE SEARCH THREADS
-  "$2" generate "$bundle" --volume exemplar --seed 3 --out "$out/$1.ply" --threads "$4" "--$3" >/dev/null
-  hash[$1]="$(sha256sum "$out/$1.ply" | cut -d' ' -f1)"
-  printf '  %-20s %s\n' "$1" "${hash[$1]}"
+run() {  # NAME EXE THREADS GENERATE_OPTIONS...
+  local name="$1" exe="$2" threads="$3"
+  shift 3
+  "$exe" generate "$bundle" --volume exemplar --seed 3 --out "$out/$name.ply" --threads "$threads" "$@" >/dev/null
+  hash[$name]="$(sha256sum "$out/$name.ply" | cut -d' ' -f1)"
+  printf '  %-20s %s\n' "$name" "${hash[$name]}"
 }
 status=0
 same() {  # WHAT NAME...
@@ -35,13 +38,14 @@ same() {  # WHAT NAME...
   done
 }
 echo "== determinism (sha256 of generate --seed 3 on a tiny bundle) =="
-run release-fast-t1 "$release" fast 1
-run release-fast-t2 "$release" fast 2
-run release-fast-t4 "$release" fast 4
-run asan-fast-t1 "$asan" fast 1
-run asan-fast-t2 "$asan" fast 2
-run release-exact-t1 "$release" exact 1
-run release-exact-t2 "$release" exact 2
+exact=(--exact --patch-iterations 2 --vote-iterations 1)
+run release-fast-t1 "$release" 1 --fast
+run release-fast-t2 "$release" 2 --fast
+run release-fast-t4 "$release" 4 --fast
+run asan-fast-t1 "$asan" 1 --fast
+run asan-fast-t2 "$asan" 2 --fast
+run release-exact-t1 "$release" 1 "${exact[@]}"
+run release-exact-t2 "$release" 2 "${exact[@]}"
 same "fast search over threads and builds" release-fast-t1 release-fast-t2 release-fast-t4 asan-fast-t1 asan-fast-t2
 same "exact search over threads" release-exact-t1 release-exact-t2
 ((status == 0)) && echo "determinism: all equal"
