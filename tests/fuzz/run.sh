@@ -3,7 +3,8 @@
 # time on a seed corpus made from the shared plant; any finding exits non-zero.
 #   tests/fuzz/run.sh [SECONDS_PER_TARGET [TARGET...]]   (default 30 s, every target)
 # TARGET is ply, compressed_ply, splat, spz, bundle, conditioning or c_api.
-# Corpora grow in build-fuzz/corpus/<target>/; findings are written to
+# Corpora grow in build-fuzz/corpus/<target>/ (the inputs of past findings in
+# tests/fuzz/regressions/<target>/ are replayed first); findings are written to
 # build-fuzz/findings/<target>/ (reproduce: EXG_FUZZ_BUNDLE=build-fuzz/seeds/bundle/plant400.exgb
 # build-fuzz/bin/fuzz_<target> FILE; only fuzz_c_api needs the variable).
 set -euo pipefail
@@ -64,8 +65,11 @@ for target in "${targets[@]}"; do
   corpus="build-fuzz/corpus/$target" findings="build-fuzz/findings/$target" log="build-fuzz/fuzz_$target.log"
   mkdir -p "$corpus" "$findings"
   echo "== fuzz_$target for ${seconds}s"
+  # Inputs earlier findings were (tests/fuzz/regressions/<target>/) run first, under clang's sanitizers.
+  regressions=()
+  [[ -d tests/fuzz/regressions/$target ]] && regressions=("tests/fuzz/regressions/$target")
   # shellcheck disable=SC2046
-  if ! "build-fuzz/bin/fuzz_$target" "$corpus" "$seeds/$target" $(dict_of "$target") -max_total_time="$seconds" \
+  if ! "build-fuzz/bin/fuzz_$target" "$corpus" "$seeds/$target" "${regressions[@]}" $(dict_of "$target") -max_total_time="$seconds" \
        -timeout=20 -rss_limit_mb=4096 -artifact_prefix="$findings/" -print_final_stats=1 2>"$log"; then
     echo "fuzz_$target: FINDING (see $log and $findings/)"
     grep -A25 -E "^==[0-9]+==ERROR|runtime error|deadly signal|timeout after|out-of-memory" "$log" | head -60 || tail -40 "$log"

@@ -43,8 +43,10 @@ void replay_c_api(const uint8_t* input, size_t size) {
 }  // namespace
 
 // exg_conditioning_from_mesh with fill = 0x3f240000 (from C, any 32-bit value):
-// the library compared the enum parameter directly, a load UBSan reports as
-// "not a valid value for type 'exg_mesh_fill'". It now reads the bits.
+// the library compared the enum parameter directly, a load clang's UBSan reports
+// as "not a valid value for type 'exg_mesh_fill'". It now reads the bits. GCC's
+// UBSan does not check enum parameters, so the sanitizer half of this check is
+// the same input in tests/fuzz/regressions/c_api/, replayed by tests/fuzz/run.sh.
 TEST_CASE("fuzz_c_api finding: out-of-range exg_mesh_fill from a C host") {
   static const uint8_t input[] = {0x2c, 0x0c, 0xdd, 0x3f, 0x00, 0x00, 0x24, 0x3f, 0x03,
                                   0xf9, 0x00, 0x00, 0x60, 0x01, 0x00, 0x00, 0x00};
