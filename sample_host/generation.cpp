@@ -150,7 +150,11 @@ void Generator::generate(const level::Level& level, const GenerationOptions& opt
     size_t done = 0;
     std::chrono::steady_clock::time_point start;
   } shared{&jobs, {}, 0, std::chrono::steady_clock::now()};
-  run_parallel(options.threads, static_cast<uint32_t>(jobs.size()),
+  // The loop over volumes goes through the same parallel_for hook the SDK was
+  // given (main registers host::parallel_for_hook); the SDK's own loops inside
+  // each volume then run inline on that worker.
+  const unsigned threads = options.threads;
+  parallel_for_hook(const_cast<unsigned*>(&threads), static_cast<uint32_t>(jobs.size()),
                [](void* data, uint32_t i) {
                  Shared& s = *static_cast<Shared*>(data);
                  run_job((*s.jobs)[i]);

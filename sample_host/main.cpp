@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "generation.h"
+#include "host_pool.h"
 #include "level.h"
 #include "mesh_pass.h"
 #include "screenshot.h"
@@ -80,6 +81,11 @@ int main(int argc, char** argv) {
   cd.struct_size = sizeof cd;
   cd.api_version = EXG_API_VERSION;
   cd.logger.log = log_to_stderr;
+  // The host's threads, for the SDK's parallel loops (a lone volume regenerated
+  // in the window uses them inside its generation).
+  cd.parallel.parallel_for = host::parallel_for_hook;
+  cd.parallel.user = &options.threads;
+  cd.parallel.workers = options.threads;
   exg_context* ctx = nullptr;
   if (exg_context_create(&cd, &ctx) != EXG_OK) return std::fprintf(stderr, "sample_host: cannot create the context\n"), 1;
 
