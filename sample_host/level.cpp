@@ -3,10 +3,6 @@
 #include <cmath>
 #include <cstring>
 
-#define TINYGLTF_IMPLEMENTATION
-
-
-
 #include <tiny_gltf.h>
 
 namespace level {
@@ -223,11 +219,21 @@ bool build_level(const tinygltf::Model& m, const std::string& folder, Level& out
   else if (!m.scenes.empty())
     roots = m.scenes[0].nodes;
   for (int r : roots) stack.push_back({r, Mat4()});
-  size_t visited = 0;
+  // glTF nodes form a forest: a node reached twice (a cycle, or a child shared by
+  // two parents) is visited once and reported, never expanded again.
+  std::vector<char> seen(m.nodes.size(), 0);
   while (!stack.empty()) {
     auto [index, parent] = stack.back();
     stack.pop_back();
-    if (index < 0 || static_cast<size_t>(index) >= m.nodes.size() || ++visited > 100000) continue;
+    if (index < 0 || static_cast<size_t>(index) >= m.nodes.size()) {
+      out.warnings.push_back("node " + std::to_string(index) + ": skipped: no such node");
+      continue;
+    }
+    if (seen[static_cast<size_t>(index)]) {
+      out.warnings.push_back("node " + std::to_string(index) + ": skipped: reached twice (the node graph is not a tree)");
+      continue;
+    }
+    seen[static_cast<size_t>(index)] = 1;
     const tinygltf::Node& node = m.nodes[static_cast<size_t>(index)];
     const Mat4 world = multiply(parent, node_matrix(node));
     for (int c : node.children) stack.push_back({c, world});
