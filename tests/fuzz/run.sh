@@ -23,6 +23,7 @@ exg=build-fuzz/bin/excellgen
 
 seeds=build-fuzz/seeds
 rm -rf "$seeds" && mkdir -p "$seeds"/{ply,compressed_ply,splat,spz,bundle,conditioning,c_api,level}
+cp tests/fuzz/seeds_level/* "$seeds/level/"
 head -c $((32 * 400)) "$plant" > "$seeds/splat/plant400.splat"
 head -c $((32 * 3)) "$plant" > "$seeds/splat/plant3.splat"
 $exg convert "$seeds/splat/plant3.splat" --out "$seeds/ply/plant3.ply" >/dev/null
@@ -51,7 +52,6 @@ done
 { printf '\x04\x00\x00'; cat "$seeds/bundle/plant400.exgb"; } > "$seeds/c_api/bundle"
 { printf '\x04\x00\x01'; cat "$seeds/bundle/plant400.exgb"; } > "$seeds/c_api/bundle_copy"
 export EXG_FUZZ_BUNDLE="$root/$seeds/bundle/plant400.exgb"
-cp tests/fuzz/seeds_level/* "$seeds/level/"
 
 dict_of() {
   case "$1" in
