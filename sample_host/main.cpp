@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -99,7 +100,9 @@ int main(int argc, char** argv) {
   }
   for (const std::string& w : lvl.warnings) std::fprintf(stderr, "sample_host: %s\n", w.c_str());
   std::printf("level: %s (%zu opaque triangles, %zu volumes)\n", level_path.c_str(), lvl.opaque.size() / 3, lvl.volumes.size());
-  host::Generator generator(ctx);
+  // The generator's bundles were made through ctx: they must go before it does.
+  std::optional<host::Generator> generator_storage;
+  host::Generator& generator = generator_storage.emplace(ctx);
   std::vector<host::VolumeResult> results;
   if (generate) {
     generator.generate(lvl, options, results);
@@ -184,6 +187,7 @@ int main(int argc, char** argv) {
     rc = host::run_window(ctx, lvl, generator, results, options, centre, camera);
   }
   for (host::VolumeResult& r : results) exg_splats_destroy(r.splats);
+  generator_storage.reset();
   exg_context_destroy(ctx);
   return rc;
 }
