@@ -17,8 +17,11 @@
 namespace {
 
 exg::test::RunResult run_program(const std::string& program, const std::string& args) {
-  const std::string cmd = "VK_DRIVER_FILES=${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json} " + program +
-                          " " + args + " 2>&1";
+  // Leak checking is off for the child: Mesa's lavapipe keeps allocations reachable
+  // only from its own globals, reported as leaks from an unloaded "<unknown module>"
+  // (the in-process Vulkan tests pin the driver instead; see vulkan_fixture.h).
+  const std::string cmd = "VK_DRIVER_FILES=${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json} "
+                          "ASAN_OPTIONS=${ASAN_OPTIONS:-}:detect_leaks=0 " + program + " " + args + " 2>&1";
   exg::test::RunResult r{-1, ""};
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
