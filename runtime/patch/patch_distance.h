@@ -59,27 +59,6 @@ struct FeatureSum {
   }
 };
 
-// d between exemplar patch ie and generated patch ig (the centres are always
-// occupied, so co >= 1).
-inline float patch_distance(const PatchSet& e, size_t ie, const PatchSet& g, size_t ig, float w) {
-  const uint64_t* a = &e.table.mask[2 * ie];
-  const uint64_t* b = &g.table.mask[2 * ig];
-  const int32_t* ce = e.table.cells(ie);
-  const int32_t* cg = g.table.cells(ig);
-  const float* fe = e.set->features.data();
-  const float* fg = g.set->features.data();
-  FeatureSum sum;
-  for (int word = 0; word < 2; ++word) {
-    uint64_t bits = a[word] & b[word];
-    while (bits) {
-      const int c = word * 64 + __builtin_ctzll(bits);
-      bits &= bits - 1;
-      sum.add(fe + 8 * static_cast<size_t>(ce[c]), fg + 8 * static_cast<size_t>(cg[c]));
-    }
-  }
-  return distance_from_terms(sum.count, sum.total(), w);
-}
-
 // The same d, but gives up (returns a value > cutoff) as soon as the cells
 // still to add cannot bring it down to cutoff: after every 8 cells, S is at
 // most the partial sum + feature_bound * 2 per remaining cell. `co` must be the
@@ -100,13 +79,19 @@ inline float patch_distance_cutoff(const PatchSet& e, size_t ie, const PatchSet&
       const int c = word * 64 + __builtin_ctzll(bits);
       bits &= bits - 1;
       sum.add(fe + 8 * static_cast<size_t>(ce[c]), fg + 8 * static_cast<size_t>(cg[c]));
-      if ((sum.count & 7) == 0 && sum.count < co) {
+      if ((sum.count & 7) == 0 && sum.count < co && cutoff < INFINITY) {
         const float best_s = sum.total() + 2.0f * feature_bound * static_cast<float>(co - sum.count);
         if (first + w * (1.0f - best_s / (2.0f * static_cast<float>(co))) > cutoff + 1e-5f) return 4.0f;
       }
     }
   }
   return distance_from_terms(sum.count, sum.total(), w);
+}
+
+// d between exemplar patch ie and generated patch ig (the centres are always
+// occupied, so co >= 1): the cut-off version with nothing to cut.
+inline float patch_distance(const PatchSet& e, size_t ie, const PatchSet& g, size_t ig, float w) {
+  return patch_distance_cutoff(e, ie, g, ig, w, co_occupied(e, ie, g, ig), 1.0f, INFINITY);
 }
 
 // Better match: smaller distance, ties to the lower exemplar index.

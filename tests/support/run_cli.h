@@ -13,8 +13,9 @@ struct RunResult {
   std::string out;
 };
 
-inline RunResult run_cli(const std::string& args) {
-  const std::string cmd = std::string(EXG_CLI_PATH) + " " + args + " 2>&1";
+// Runs a shell command line, capturing stdout and stderr together.
+inline RunResult run_command(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   RunResult r{-1, ""};
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -25,5 +26,7 @@ inline RunResult run_cli(const std::string& args) {
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }
+
+inline RunResult run_cli(const std::string& args) { return run_command(std::string(EXG_CLI_PATH) + " " + args); }
 
 }  // namespace exg::test

@@ -20,17 +20,8 @@ exg::test::RunResult run_program(const std::string& program, const std::string& 
   // Leak checking is off for the child: Mesa's lavapipe keeps allocations reachable
   // only from its own globals, reported as leaks from an unloaded "<unknown module>"
   // (the in-process Vulkan tests pin the driver instead; see vulkan_fixture.h).
-  const std::string cmd = "VK_DRIVER_FILES=${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json} "
-                          "ASAN_OPTIONS=${ASAN_OPTIONS:-}:detect_leaks=0 " + program + " " + args + " 2>&1";
-  exg::test::RunResult r{-1, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return exg::test::run_command("VK_DRIVER_FILES=${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json} "
+                                 "ASAN_OPTIONS=${ASAN_OPTIONS:-}:detect_leaks=0 " + program + " " + args);
 }
 
 std::vector<char> file_bytes(const std::string& path) {
