@@ -95,16 +95,30 @@ void vote(const ExemplarPatches& ex, const VoxelSet& gen, const DenseIndex& gen_
     }
 }
 
+constexpr uint32_t kNoHint = 0xFFFFFFFFu;
+
+// Hints for an exact search without a previous iteration: a cold PatchMatch
+// (a few percent of the exact search's time) lands on or near the optimum for
+// most patches, which lets the exact search prune from its first candidate.
+Status patchmatch_hints(const ExemplarPatches& ex, const PatchSet& gp, const DenseIndex& gen_index, float w,
+                        const Parallel& par, std::vector<uint32_t>& hint) {
+  hint.clear();
+  std::vector<float> unused;
+  return search_fast(ex.patches(), ex.index(), gp, gen_index, w, FastSearchParams(), 0, par, hint, unused);
+}
+
 // Marks generated patches identical (occupancy and every feature bit) to a patch
 // of the previous iteration and carries that patch's exact match over.
+// Every other voxel still at a previous cell gets that cell's match as its hint.
 uint64_t carry_unchanged(const PatchSet& gp, const VoxelSet& prev, const DenseIndex& prev_index,
                          const PatchTable& prev_table, const std::vector<uint32_t>& prev_match,
                          const std::vector<float>& prev_dist, std::vector<uint8_t>& known,
-                         std::vector<uint32_t>& match, std::vector<float>& dist) {
+                         std::vector<uint32_t>& match, std::vector<float>& dist, std::vector<uint32_t>& hint) {
   const VoxelSet& gen = *gp.set;
   known.assign(gen.size(), 0);
   match.assign(gen.size(), 0);
   dist.assign(gen.size(), 0);
+  hint.assign(gen.size(), kNoHint);
   if (prev.size() == 0 || prev_match.size() != prev.size()) return 0;
   uint64_t reused = 0;
   for (size_t g = 0; g < gen.size(); ++g) {
@@ -113,6 +127,7 @@ uint64_t carry_unchanged(const PatchSet& gp, const VoxelSet& prev, const DenseIn
     const int32_t j = prev_index.find(static_cast<int32_t>(c[0]), static_cast<int32_t>(c[1]), static_cast<int32_t>(c[2]));
     if (j < 0) continue;
     const size_t pj = static_cast<size_t>(j);
+    hint[g] = prev_match[pj];
     if (gp.table.mask[2 * g] != prev_table.mask[2 * pj] || gp.table.mask[2 * g + 1] != prev_table.mask[2 * pj + 1]) continue;
     const int32_t* a = gp.table.cells(g);
     const int32_t* b = prev_table.cells(pj);
@@ -173,6 +188,7 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
   std::vector<uint32_t> match;
   std::vector<float> dist;
   std::vector<uint8_t> known;
+  std::vector<uint32_t> hint;
   ws.prev = VoxelSet();
   bool matched_current = false;
   for (uint32_t it = 0; it < params.iterations; ++it) {
@@ -190,10 +206,12 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
         std::vector<uint32_t> prev_match = std::move(match);
         std::vector<float> prev_dist = std::move(dist);
         st.patches_reused += carry_unchanged(gp, ws.prev, ws.prev_index, ws.prev_table, prev_match, prev_dist, known,
-                                             match, dist);
-        EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search, &known));
+                                             match, dist, hint);
+        EXG_RETURN_IF_ERROR(
+            search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search, &known, &hint));
       } else {
-        EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search));
+        EXG_RETURN_IF_ERROR(patchmatch_hints(ex, gp, ws.gen_index, params.feature_weight, par, hint));
+        EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search, nullptr, &hint));
       }
       // Keep this iteration's patches to recognise unchanged ones next time.
       ws.prev.resolution = gen.resolution;
@@ -255,7 +273,8 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
     gp.set = &gen;
     gp.max_half_norm = max_feature_half_norm(gen);
     build_patch_table(gen, ws.gen_index, par, gp.table);
-    EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search));
+    EXG_RETURN_IF_ERROR(patchmatch_hints(ex, gp, ws.gen_index, params.feature_weight, par, hint));
+    EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search, nullptr, &hint));
   }
   double sum = 0;
   for (float d : dist) sum += d;
@@ -285,9 +304,10 @@ Status mean_nearest_patch_distance(const VoxelSet& queries, const VoxelSet& targ
   tp.max_half_norm = max_feature_half_norm(targets);
   build_patch_table(queries, qi, par, qp.table);
   build_patch_table(targets, ti, par, tp.table);
-  std::vector<uint32_t> match;
+  std::vector<uint32_t> match, hint;
   std::vector<float> dist;
-  EXG_RETURN_IF_ERROR(search_exact(tp, qp, w, par, match, dist));
+  EXG_RETURN_IF_ERROR(search_fast(tp, ti, qp, qi, w, FastSearchParams(), 0, par, hint, dist));
+  EXG_RETURN_IF_ERROR(search_exact(tp, qp, w, par, match, dist, nullptr, nullptr, &hint));
   double sum = 0;
   for (float d : dist) sum += d;
   out = sum / static_cast<double>(dist.size());

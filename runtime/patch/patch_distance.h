@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "patch/patch_table.h"
@@ -44,48 +45,84 @@ inline float distance_lower_bound(int co, float w, float feature_bound) {
 // in ascending cell order, goes to set j % 2), then the 16 partial sums are added
 // in a fixed order: independent lanes vectorise and hide the add latency, and
 // the result is still one well-defined float every search and oracle reproduces.
-struct FeatureSum {
-  float lane[2][8] = {{0, 0, 0, 0, 0, 0, 0, 0}, {0, 0, 0, 0, 0, 0, 0, 0}};
-  int count = 0;
-  void add(const float* a, const float* b) {
-    float* l = lane[count & 1];
-    for (int k = 0; k < 8; ++k) l[k] += a[k] * b[k];
-    ++count;
-  }
+// Eight floats as one value: element-wise IEEE mul and add, the same bits as
+// scalar code, but compiled to two SSE or one AVX instruction.
+typedef float Float8 __attribute__((vector_size(32)));
+
+struct FeatureLanes {
+  Float8 even = {0, 0, 0, 0, 0, 0, 0, 0};
+  Float8 odd = {0, 0, 0, 0, 0, 0, 0, 0};
   float total() const {
     float s = 0;
-    for (int k = 0; k < 8; ++k) s += lane[0][k] + lane[1][k];
+    for (int k = 0; k < 8; ++k) s += even[k] + odd[k];
     return s;
+  }
+  // The partial sum in a shallow tree: it differs from total() by a few ulps,
+  // which the cut-off's slack absorbs, and costs a third of the latency.
+  float estimate() const {
+    const Float8 t = even + odd;
+    return ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]));
   }
 };
 
-// The same d, but gives up (returns a value > cutoff) as soon as the cells
-// still to add cannot bring it down to cutoff: after every 8 cells, S is at
-// most the partial sum + feature_bound * 2 per remaining cell. `co` must be the
-// pair's co-occupancy. A returned d <= cutoff is bit-identical to patch_distance.
+inline void add_products(Float8& lane, const float* a, const float* b) {
+  Float8 x, y;
+  std::memcpy(&x, a, sizeof x);
+  std::memcpy(&y, b, sizeof y);
+  lane += x * y;
+}
+
+// d over the co-occupied cells of masks a & b (co of them), the features of
+// cell c coming from ex_cell(c) and gen_cell(c). Gives up (returns a value >
+// cutoff) as soon as the cells still to add cannot bring d down to cutoff:
+// after every 8 cells S is at most the partial sum + 2 feature_bound per
+// remaining cell. A returned d <= cutoff is bit-identical to patch_distance.
+template <class ExCell, class GenCell>
+inline float distance_cutoff(const uint64_t* a, const uint64_t* b, ExCell ex_cell, GenCell gen_cell, float w, int co,
+                             float feature_bound, float cutoff) {
+  // Cells in ascending order, alternately into the even and odd lanes, with
+  // both lanes in registers (a lane picked by index would live in memory).
+  uint64_t low = a[0] & b[0], high = a[1] & b[1];
+  auto next_cell = [&]() {
+    int c;
+    if (low) {
+      c = __builtin_ctzll(low);
+      low &= low - 1;
+    } else {
+      c = 64 + __builtin_ctzll(high);
+      high &= high - 1;
+    }
+    return c;
+  };
+  const float first = (1.0f - w) * (1.0f - static_cast<float>(co) / static_cast<float>(kPatchCells));
+  const bool can_cut = cutoff < INFINITY;
+  FeatureLanes sum;
+  const int n = co;
+  for (int i = 0; i < n;) {
+    const int c0 = next_cell();
+    add_products(sum.even, ex_cell(c0), gen_cell(c0));
+    if (++i == n) break;
+    const int c1 = next_cell();
+    add_products(sum.odd, ex_cell(c1), gen_cell(c1));
+    ++i;
+    if (can_cut && (i & 7) == 0 && i < n) {
+      const float best_s = sum.estimate() + 2.0f * feature_bound * static_cast<float>(n - i);
+      if (first + w * (1.0f - best_s / (2.0f * static_cast<float>(co))) > cutoff + 1e-5f) return 4.0f;
+    }
+  }
+  return distance_from_terms(n, sum.total(), w);
+}
+
+// The same for exemplar patch ie against generated patch ig.
 inline float patch_distance_cutoff(const PatchSet& e, size_t ie, const PatchSet& g, size_t ig, float w, int co,
                                    float feature_bound, float cutoff) {
-  const uint64_t* a = &e.table.mask[2 * ie];
-  const uint64_t* b = &g.table.mask[2 * ig];
   const int32_t* ce = e.table.cells(ie);
   const int32_t* cg = g.table.cells(ig);
   const float* fe = e.set->features.data();
   const float* fg = g.set->features.data();
-  const float first = (1.0f - w) * (1.0f - static_cast<float>(co) / static_cast<float>(kPatchCells));
-  FeatureSum sum;
-  for (int word = 0; word < 2; ++word) {
-    uint64_t bits = a[word] & b[word];
-    while (bits) {
-      const int c = word * 64 + __builtin_ctzll(bits);
-      bits &= bits - 1;
-      sum.add(fe + 8 * static_cast<size_t>(ce[c]), fg + 8 * static_cast<size_t>(cg[c]));
-      if ((sum.count & 7) == 0 && sum.count < co && cutoff < INFINITY) {
-        const float best_s = sum.total() + 2.0f * feature_bound * static_cast<float>(co - sum.count);
-        if (first + w * (1.0f - best_s / (2.0f * static_cast<float>(co))) > cutoff + 1e-5f) return 4.0f;
-      }
-    }
-  }
-  return distance_from_terms(sum.count, sum.total(), w);
+  return distance_cutoff(&e.table.mask[2 * ie], &g.table.mask[2 * ig],
+                         [&](int c) { return fe + 8 * static_cast<size_t>(ce[c]); },
+                         [&](int c) { return fg + 8 * static_cast<size_t>(cg[c]); }, w, co, feature_bound, cutoff);
 }
 
 // d between exemplar patch ie and generated patch ig (the centres are always

@@ -2,8 +2,9 @@
 //   exact  every generated patch gets its true argmin over ALL exemplar patches
 //          (ties to the lower exemplar index): the contract. Fast because of the
 //          distance's structure: co-occupancy (two popcounts a pair) bounds
-//          d >= (1-w)(1 - co/125) + w (1 - Ke Kg), so after scoring the
-//          highest-co candidates only those whose bound can still win are scored.
+//          d >= (1-w)(1 - co/125) + w (1 - Ke Kg) (Ke, Kg the largest feature
+//          half norms), so once a good candidate is known (a hint) only those
+//          whose bound can still win are scored, each with a partial-sum cut-off.
 //   fast   PatchMatch in 3D: each patch keeps a candidate, improves it from its
 //          face neighbours' matches shifted by the offset (propagation) and from
 //          random cells around it at halving radii and anywhere (random search),
@@ -36,10 +37,13 @@ struct SearchStats {
 
 // Exact search. `match` and `dist` are resized to gen's size. With `known`
 // (gen's size), queries where known[g] != 0 keep the match and distance already
-// in match[g] / dist[g] (a patch unchanged since an earlier exact search).
+// in match[g] / dist[g] (a patch unchanged since an earlier exact search). With
+// `hint` (gen's size; entries >= the exemplar's size mean none), hint[g] is
+// scored first: a near-optimal hint makes the search much faster and never
+// changes its result.
 Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Parallel& par,
                     std::vector<uint32_t>& match, std::vector<float>& dist, SearchStats* stats = nullptr,
-                    const std::vector<uint8_t>* known = nullptr);
+                    const std::vector<uint8_t>* known = nullptr, const std::vector<uint32_t>* hint = nullptr);
 
 // PatchMatch search. `match` holds the warm start on entry (gen's size; entries
 // >= the exemplar's size mean "none"), or is empty for a cold start; `call` keys

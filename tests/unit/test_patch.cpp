@@ -133,15 +133,23 @@ TEST_CASE("patch: the exact search equals brute force on random small cases, tie
     SearchStats stats;
     const float w = seed == 5 ? 0.2f : 0.5f;
     REQUIRE(search_exact(ep, gp, w, Parallel{}, match, dist, &stats).ok());
+    // Hints of any quality (random, "none", out of range) only change the speed.
+    std::vector<uint32_t> hint(gen.size()), hinted_match;
+    std::vector<float> hinted_dist;
+    for (size_t g = 0; g < gen.size(); ++g)
+      hint[g] = g % 5 == 0 ? 0xFFFFFFFFu : static_cast<uint32_t>(splitmix64(seed * 977 + g) % (ex.size() + 3));
+    REQUIRE(search_exact(ep, gp, w, Parallel{}, hinted_match, hinted_dist, nullptr, nullptr, &hint).ok());
     const Oracle eo(ex), go(gen);
-    size_t wrong = 0;
+    size_t wrong = 0, wrong_hinted = 0;
     for (size_t g = 0; g < gen.size(); ++g) {
       uint32_t arg;
       float best;
       oracle_argmin(eo, go, g, w, arg, best);
       wrong += (arg != match[g] || best != dist[g]);
+      wrong_hinted += (arg != hinted_match[g] || best != hinted_dist[g]);
     }
     CHECK(wrong == 0);
+    CHECK(wrong_hinted == 0);
   }
 }
 
@@ -155,9 +163,16 @@ TEST_CASE("patch: the exact search equals brute force on the plant (sampled quer
   std::vector<uint32_t> match;
   std::vector<float> dist;
   SearchStats stats;
-  REQUIRE(search_exact(ep, gp, 0.5f, pool.parallel(), match, dist, &stats).ok());
+  REQUIRE(search_exact(ep, gp, 0.5f, pool.parallel(), match, dist).ok());
+  // As patch consistency runs it: PatchMatch's matches as hints.
+  std::vector<uint32_t> hint, hinted_match;
+  std::vector<float> fast_dist, hinted_dist;
+  REQUIRE(search_fast(ep, ei, gp, gi, 0.5f, FastSearchParams(), 0, pool.parallel(), hint, fast_dist).ok());
+  REQUIRE(search_exact(ep, gp, 0.5f, pool.parallel(), hinted_match, hinted_dist, &stats, nullptr, &hint).ok());
   MESSAGE("plant: " << gen.size() << " queries x " << ex.size() << " patches, scored "
                     << 100.0 * static_cast<double>(stats.pairs_scored) / static_cast<double>(stats.pairs_bounded) << "% of pairs");
+  CHECK(hinted_match == match);
+  CHECK(hinted_dist == dist);
   const Oracle eo(ex), go(gen);
   size_t wrong = 0;
   for (size_t g = 0; g < gen.size(); g += gen.size() / 40) {
