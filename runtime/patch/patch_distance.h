@@ -73,13 +73,14 @@ inline void add_products(Float8& lane, const float* a, const float* b) {
 }
 
 // d over the co-occupied cells of masks a & b (co of them), the features of
-// cell c coming from ex_cell(c) and gen_cell(c). Gives up (returns a value >
-// cutoff) as soon as the cells still to add cannot bring d down to cutoff:
-// after every 8 cells S is at most the partial sum + 2 feature_bound per
-// remaining cell. A returned d <= cutoff is bit-identical to patch_distance.
+// cell c coming from ex_cell(c) and gen_cell(c). Gives up (returns 4, more
+// than any d) once the cells still to add cannot lift S to s_needed: after
+// every 4 cells S is at most the partial sum + cell_bound per remaining cell.
+// s_needed = -inf never gives up. A d it returns is bit-identical to
+// patch_distance.
 template <class ExCell, class GenCell>
 inline float distance_cutoff(const uint64_t* a, const uint64_t* b, ExCell ex_cell, GenCell gen_cell, float w, int co,
-                             float feature_bound, float cutoff) {
+                             float cell_bound, float s_needed) {
   // Cells in ascending order, alternately into the even and odd lanes, with
   // both lanes in registers (a lane picked by index would live in memory).
   uint64_t low = a[0] & b[0], high = a[1] & b[1];
@@ -94,41 +95,30 @@ inline float distance_cutoff(const uint64_t* a, const uint64_t* b, ExCell ex_cel
     }
     return c;
   };
-  const float first = (1.0f - w) * (1.0f - static_cast<float>(co) / static_cast<float>(kPatchCells));
-  const bool can_cut = cutoff < INFINITY;
   FeatureLanes sum;
-  const int n = co;
-  for (int i = 0; i < n;) {
+  for (int i = 0; i < co;) {
     const int c0 = next_cell();
     add_products(sum.even, ex_cell(c0), gen_cell(c0));
-    if (++i == n) break;
+    if (++i == co) break;
     const int c1 = next_cell();
     add_products(sum.odd, ex_cell(c1), gen_cell(c1));
     ++i;
-    if (can_cut && (i & 7) == 0 && i < n) {
-      const float best_s = sum.estimate() + 2.0f * feature_bound * static_cast<float>(n - i);
-      if (first + w * (1.0f - best_s / (2.0f * static_cast<float>(co))) > cutoff + 1e-5f) return 4.0f;
-    }
+    if ((i & 3) == 0 && i < co && sum.estimate() + cell_bound * static_cast<float>(co - i) < s_needed) return 4.0f;
   }
-  return distance_from_terms(n, sum.total(), w);
+  return distance_from_terms(co, sum.total(), w);
 }
 
-// The same for exemplar patch ie against generated patch ig.
-inline float patch_distance_cutoff(const PatchSet& e, size_t ie, const PatchSet& g, size_t ig, float w, int co,
-                                   float feature_bound, float cutoff) {
+// d between exemplar patch ie and generated patch ig (the centres are always
+// occupied, so co >= 1).
+inline float patch_distance(const PatchSet& e, size_t ie, const PatchSet& g, size_t ig, float w) {
   const int32_t* ce = e.table.cells(ie);
   const int32_t* cg = g.table.cells(ig);
   const float* fe = e.set->features.data();
   const float* fg = g.set->features.data();
   return distance_cutoff(&e.table.mask[2 * ie], &g.table.mask[2 * ig],
                          [&](int c) { return fe + 8 * static_cast<size_t>(ce[c]); },
-                         [&](int c) { return fg + 8 * static_cast<size_t>(cg[c]); }, w, co, feature_bound, cutoff);
-}
-
-// d between exemplar patch ie and generated patch ig (the centres are always
-// occupied, so co >= 1): the cut-off version with nothing to cut.
-inline float patch_distance(const PatchSet& e, size_t ie, const PatchSet& g, size_t ig, float w) {
-  return patch_distance_cutoff(e, ie, g, ig, w, co_occupied(e, ie, g, ig), 1.0f, INFINITY);
+                         [&](int c) { return fg + 8 * static_cast<size_t>(cg[c]); }, w, co_occupied(e, ie, g, ig), 0.0f,
+                         -INFINITY);
 }
 
 // Better match: smaller distance, ties to the lower exemplar index.

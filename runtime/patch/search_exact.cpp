@@ -31,14 +31,26 @@ struct Query {
   float feature_bound = 0;  // a cell's dot product is at most 2 feature_bound for this query
   float best = 3.0f;
   uint32_t best_e = 0;
-  int threshold = 1;  // smallest co whose lower bound can still reach best
+  // need[co]: the smallest centre dot with which a candidate of that co can
+  // still reach best (S <= centre dot + 2 feature_bound per other cell); +inf
+  // where the co-occupancy bound alone rules the candidate out.
+  float need[kPatchCells + 1];
+  // s_needed[co]: the S a candidate of that co needs to reach best (the cut-off).
+  float s_needed[kPatchCells + 1];
+  void set_best(float d, uint32_t e, float w) {
+    best = d, best_e = e;
+    for (int co = 1; co <= kPatchCells; ++co) {
+      // d <= best + slack  <=>  S >= 2 co (first(co) + w - best - slack) / w; in double, less a margin for rounding.
+      const double first = (1.0 - w) * (1.0 - co / static_cast<double>(kPatchCells));
+      const double s = w > 0 ? 2.0 * co * (first + w - best - kBoundSlack) / w - 1e-5 * co : -INFINITY;
+      s_needed[co] = static_cast<float>(s);
+      need[co] = distance_lower_bound(co, w, feature_bound) > best + kBoundSlack
+                     ? INFINITY
+                     : static_cast<float>(s - 2.0 * feature_bound * (co - 1));
+    }
+  }
 };
 
-int min_useful_co(float best, float w, float feature_bound) {
-  int co = 1;
-  while (co <= kPatchCells && distance_lower_bound(co, w, feature_bound) > best + kBoundSlack) ++co;
-  return co;
-}
 
 EXG_HOT_KERNEL uint32_t most_co_occupied(const PatchSet& ex, const uint64_t* mask) {
   uint32_t arg = 0;
@@ -51,9 +63,18 @@ EXG_HOT_KERNEL uint32_t most_co_occupied(const PatchSet& ex, const uint64_t* mas
   return arg;
 }
 
-// Every exemplar patch against the block's queries: co-occupancy bound, then
-// the distance with a cut-off at the query's best so far. Returns pairs scored.
+// Every exemplar patch against the block's queries: co-occupancy bound, then a
+// screen on the centre cell alone (always co-occupied: S <= centre dot + 2 Kq
+// per other cell), then the distance with a cut-off at the query's best so far.
+// The centre dots of all the block's queries come from one vector pass per
+// exemplar patch over the queries' centre features laid out channel-major.
+// Returns the pairs scored.
 EXG_HOT_KERNEL uint64_t scan_exemplar(const PatchSet& ex, float w, Query* queries, uint32_t n, const float* dense) {
+  constexpr uint32_t kVectors = kQueryBlock / 8;
+  Float8 centres[8][kVectors];
+  for (int c = 0; c < 8; ++c)
+    for (uint32_t k = 0; k < kQueryBlock; ++k)
+      centres[c][k / 8][k % 8] = k < n ? dense[static_cast<size_t>(k) * kPatchCells * 8 + 8 * kPatchCentre + c] : 0.0f;
   uint64_t scored = 0;
   const size_t E = ex.set->size();
   const uint64_t* em = ex.table.mask.data();
@@ -61,19 +82,22 @@ EXG_HOT_KERNEL uint64_t scan_exemplar(const PatchSet& ex, float w, Query* querie
   for (uint32_t e = 0; e < E; ++e) {
     const uint64_t* a = em + 2 * static_cast<size_t>(e);
     const int32_t* ce = ex.table.cells(e);
+    const float* centre = fe + 8 * static_cast<size_t>(e);
+    Float8 dots[kVectors];
+    for (uint32_t v = 0; v < kVectors; ++v) {
+      dots[v] = centre[0] * centres[0][v];
+      for (int c = 1; c < 8; ++c) dots[v] += centre[c] * centres[c][v];
+    }
     for (uint32_t k = 0; k < n; ++k) {
       Query& q = queries[k];
       const int co = __builtin_popcountll(a[0] & q.mask[0]) + __builtin_popcountll(a[1] & q.mask[1]);
-      if (co < q.threshold) continue;  // the bound says it cannot win or tie
+      if (dots[k / 8][k % 8] < q.need[co]) continue;  // the bounds say it cannot win or tie
       ++scored;
       const float* qf = dense + static_cast<size_t>(k) * kPatchCells * 8;
       const float d = distance_cutoff(
           a, q.mask, [&](int c) { return fe + 8 * static_cast<size_t>(ce[c]); }, [&](int c) { return qf + 8 * c; }, w,
-          co, q.feature_bound, q.best);
-      if (better_match(d, e, q.best, q.best_e)) {
-        q.best = d, q.best_e = e;
-        q.threshold = min_useful_co(q.best, w, q.feature_bound);
-      }
+          co, 2.0f * q.feature_bound, q.s_needed[co]);
+      if (better_match(d, e, q.best, q.best_e)) q.set_best(d, e, w);
     }
   }
   return scored;
@@ -130,9 +154,7 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
       // result, which is the argmin over every exemplar patch either way.
       // Without a hint, the most co-occupied exemplar patch stands in for one.
       uint32_t first = hint != nullptr && (*hint)[g] < E ? (*hint)[g] : most_co_occupied(ex, q.mask);
-      q.best = patch_distance(ex, first, gen, g, w);
-      q.best_e = first;
-      q.threshold = min_useful_co(q.best, w, q.feature_bound);
+      q.set_best(patch_distance(ex, first, gen, g, w), first, w);
       ++n;
     }
     const uint64_t local_scored = scan_exemplar(ex, w, queries, n, dense.get());
