@@ -1,9 +1,11 @@
 // Generation time against exemplar size: subsets of the shared plant and denser
 // "bushes" of several rotated, shifted copies of it (up to about 30k fine
-// voxels), each baked and trained with the tiny preset (the network's quality
-// does not matter for timing), then generated conditioned on its own coarse
-// voxels (2 threads), exact and fast search. Prints a table, plots a PNG.
-//   build/bin/bench_generate [OUT.png]   (default out/bench_generate.png)
+// voxels), each baked and trained with the tiny preset (GCA and assembly time
+// hardly depend on the network's quality; the exact search's does: it prunes
+// better the closer generated patches are to exemplar ones), then generated conditioned on its own coarse
+// voxels (2 threads), exact and fast search; then the quick start's trained
+// plant bundle. Prints a table, plots a PNG.
+//   build/bin/bench_generate [OUT.png [BUNDLE]]   (default out/bench_generate.png, out/plant.exgb)
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -72,6 +74,7 @@ GaussianScene bush(const GaussianScene& s, int copies) {
 
 int main(int argc, char** argv) {
   const std::string png = argc > 1 ? argv[1] : "out/bench_generate.png";
+  const std::string trained_path = argc > 2 ? argv[2] : "out/plant.exgb";
   GaussianScene plant;
   Status st = io::read_scene_file(std::string(EXG_SHARED_DATA) + "/exemplars/plant/plant.splat", plant);
   if (!st.ok()) {
@@ -89,6 +92,28 @@ int main(int argc, char** argv) {
   std::printf("| exemplar | fine voxels | gca voxels | gca ms | patch ms exact | patch ms fast | assemble ms | total exact | total fast | splats |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   PlotSeries total_exact{{}, {200, 60, 40}, 1, {}}, total_fast{{}, {40, 90, 200}, 1, {}}, gca_series{{}, {60, 160, 60}, 1, {}};
+  // Generates from a loaded bundle (exact, then fast) and prints its row.
+  auto measure = [&](const std::string& name, const Bundle& bundle) -> Status {
+    PreparedExemplar ex;
+    EXG_RETURN_IF_ERROR(ex.prepare(bundle, pool.parallel()));
+    VoxelSet cond;
+    EXG_RETURN_IF_ERROR(gca::exemplar_level(bundle, ex.coarse_resolution(), cond));
+    SceneGenerateStats se, sf;
+    GaussianScene out;
+    SceneGenerateParams p;
+    EXG_RETURN_IF_ERROR(generate_scene(ex, cond, p, pool.parallel(), out, &se));
+    p.patch.mode = patch::SearchMode::fast;
+    EXG_RETURN_IF_ERROR(generate_scene(ex, cond, p, pool.parallel(), out, &sf));
+    const size_t fine = ex.patches().voxels().size();
+    std::printf("| %s | %zu | %u | %.0f | %.0f | %.0f | %.1f | %.0f | %.0f | %zu |\n", name.c_str(), fine, se.gca_voxels,
+                se.gca_ms, se.patch_ms, sf.patch_ms, se.assemble_ms, se.total_ms, sf.total_ms, se.splats);
+    std::fflush(stdout);
+    for (PlotSeries* s : {&total_exact, &total_fast, &gca_series}) s->xs.push_back(static_cast<float>(fine));
+    total_exact.values.push_back(static_cast<float>(se.total_ms));
+    total_fast.values.push_back(static_cast<float>(sf.total_ms));
+    gca_series.values.push_back(static_cast<float>(se.gca_ms));
+    return Status();
+  };
   for (Variant& v : variants) {
     BakeOptions o;
     o.source_name = v.name;
@@ -103,28 +128,24 @@ int main(int argc, char** argv) {
     const std::vector<uint8_t> bytes = serialize_bundle(r.contents);
     Bundle bundle;
     if (st.ok()) st = Bundle::load_memory(bytes.data(), bytes.size(), v.name, BundleLoadOptions(), bundle);
-    PreparedExemplar ex;
-    if (st.ok()) st = ex.prepare(bundle, pool.parallel());
-    VoxelSet cond;
-    if (st.ok()) st = gca::exemplar_level(bundle, ex.coarse_resolution(), cond);
-    SceneGenerateStats se, sf;
-    GaussianScene out;
-    SceneGenerateParams p;
-    if (st.ok()) st = generate_scene(ex, cond, p, pool.parallel(), out, &se);
-    p.patch.mode = patch::SearchMode::fast;
-    if (st.ok()) st = generate_scene(ex, cond, p, pool.parallel(), out, &sf);
+    if (st.ok()) st = measure(v.name + " (tiny preset)", bundle);
     if (!st.ok()) {
       std::fprintf(stderr, "bench_generate: %s: %s\n", v.name.c_str(), st.message().c_str());
       return 1;
     }
-    const size_t fine = ex.patches().voxels().size();
-    std::printf("| %s | %zu | %u | %.0f | %.0f | %.0f | %.1f | %.0f | %.0f | %zu |\n", v.name.c_str(), fine, se.gca_voxels,
-                se.gca_ms, se.patch_ms, sf.patch_ms, se.assemble_ms, se.total_ms, sf.total_ms, se.splats);
-    std::fflush(stdout);
-    for (PlotSeries* s : {&total_exact, &total_fast, &gca_series}) s->xs.push_back(static_cast<float>(fine));
-    total_exact.values.push_back(static_cast<float>(se.total_ms));
-    total_fast.values.push_back(static_cast<float>(sf.total_ms));
-    gca_series.values.push_back(static_cast<float>(se.gca_ms));
+  }
+  // The quick start's bundle, trained with the default preset: a network that
+  // imitates the exemplar well gives the exact search much tighter bounds than
+  // the tiny preset's, so this row is the one to read for the plant.
+  Bundle trained;
+  if (Bundle::load_file(trained_path, BundleLoadOptions(), trained).ok()) {
+    st = measure("plant (default preset, " + trained_path + ")", trained);
+    if (!st.ok()) {
+      std::fprintf(stderr, "bench_generate: %s: %s\n", trained_path.c_str(), st.message().c_str());
+      return 1;
+    }
+  } else {
+    std::printf("(no %s: run the quick start for the trained plant's row)\n", trained_path.c_str());
   }
   st = write_line_plot(png, {total_exact, total_fast, gca_series}, 640, 360);
   if (!st.ok()) {
