@@ -3,6 +3,9 @@
 #include <cstdio>
 #include <cstring>
 #include <string>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "cli/commands.h"
 
@@ -44,7 +47,19 @@ static void usage(FILE* to) {
                "                                 k-means of the Gaussians' features, previewed by cluster\n");
 }
 
+// Training and generation free and re-allocate buffers of a few MB every
+// iteration; by default glibc returns them to the kernel (mmap / trim), and
+// faulting the pages back in cost about 7% of a training iteration. The tool
+// keeps freed memory instead (the runtime library leaves this to its host).
+static void keep_freed_memory() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
+}
+
 int main(int argc, char** argv) {
+  keep_freed_memory();
   if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
     usage(argc < 2 ? stderr : stdout);
     return argc < 2 ? 1 : 0;

@@ -88,21 +88,68 @@ Status new_state(const Exemplar& ex, const TrainOptions& o, Rng& rng, TrainState
                                                   std::to_string(o.crop_min_voxels) + " voxels in 2000 tries");
 }
 
-// Index of the candidate nearest (Euclidean) to `c` in sample b, or -1.
-int32_t nearest_candidate(const CoordSet& cand, int32_t b, const Cell& c, int32_t max_radius) {
+// One sample's candidates over a dense box (their bounding box): O(1) lookups
+// for the nearest-candidate search, which probes many cells per truth voxel.
+class CandidateGrid {
+ public:
+  void build(const std::vector<Coord>& cand, size_t begin, size_t end) {
+    empty_ = begin == end;
+    if (empty_) return;
+    for (int a = 0; a < 3; ++a) lo_[a] = INT32_MAX, hi_[a] = INT32_MIN;
+    for (size_t i = begin; i < end; ++i) {
+      const int32_t v[3] = {cand[i].x, cand[i].y, cand[i].z};
+      for (int a = 0; a < 3; ++a) lo_[a] = std::min(lo_[a], v[a]), hi_[a] = std::max(hi_[a], v[a]);
+    }
+    for (int a = 0; a < 3; ++a) n_[a] = static_cast<int64_t>(hi_[a]) - lo_[a] + 1;
+    cells_.assign(static_cast<size_t>(n_[0] * n_[1] * n_[2]), -1);
+    for (size_t i = begin; i < end; ++i) cells_[index(cand[i].x, cand[i].y, cand[i].z)] = static_cast<int32_t>(i);
+  }
+  int32_t at(int32_t x, int32_t y, int32_t z) const {
+    if (x < lo_[0] || y < lo_[1] || z < lo_[2] || x > hi_[0] || y > hi_[1] || z > hi_[2]) return -1;
+    return cells_[index(x, y, z)];
+  }
+  bool empty() const { return empty_; }
+  // Whether the cube of half-side r around c covers the whole box (nothing lies beyond it).
+  bool covered(const Cell& c, int32_t r) const {
+    for (int a = 0; a < 3; ++a)
+      if (c[a] - r > lo_[a] || c[a] + r < hi_[a]) return false;
+    return true;
+  }
+
+ private:
+  size_t index(int32_t x, int32_t y, int32_t z) const {
+    return static_cast<size_t>(((static_cast<int64_t>(z) - lo_[2]) * n_[1] + (y - lo_[1])) * n_[0] + (x - lo_[0]));
+  }
+  int32_t lo_[3] = {0, 0, 0}, hi_[3] = {0, 0, 0};
+  int64_t n_[3] = {0, 0, 0};
+  std::vector<int32_t> cells_;
+  bool empty_ = true;
+};
+
+// Index of the candidate nearest (Euclidean) to `c`, ties to the lower index, or
+// -1: shells of growing Chebyshev radius, visiting only each shell's surface.
+int32_t nearest_candidate(const CandidateGrid& grid, const Cell& c, int32_t max_radius) {
+  if (grid.empty()) return -1;
   int32_t best = -1;
   int64_t best_d2 = INT64_MAX;
+  auto consider = [&](int32_t dx, int32_t dy, int32_t dz) {
+    const int32_t i = grid.at(c[0] + dx, c[1] + dy, c[2] + dz);
+    if (i < 0) return;
+    const int64_t d2 = static_cast<int64_t>(dx) * dx + static_cast<int64_t>(dy) * dy + static_cast<int64_t>(dz) * dz;
+    if (d2 < best_d2 || (d2 == best_d2 && i < best)) best_d2 = d2, best = i;
+  };
   for (int32_t r = 0; r <= max_radius; ++r) {
     if (best >= 0 && static_cast<int64_t>(r) * r > best_d2) break;  // farther shells cannot win
     for (int32_t dz = -r; dz <= r; ++dz)
-      for (int32_t dy = -r; dy <= r; ++dy)
-        for (int32_t dx = -r; dx <= r; ++dx) {
-          if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;
-          const int32_t i = cand.find({b, c[0] + dx, c[1] + dy, c[2] + dz});
-          if (i < 0) continue;
-          const int64_t d2 = static_cast<int64_t>(dx) * dx + static_cast<int64_t>(dy) * dy + static_cast<int64_t>(dz) * dz;
-          if (d2 < best_d2 || (d2 == best_d2 && i < best)) best_d2 = d2, best = i;
+      for (int32_t dy = -r; dy <= r; ++dy) {
+        if (std::abs(dz) == r || std::abs(dy) == r) {
+          for (int32_t dx = -r; dx <= r; ++dx) consider(dx, dy, dz);
+        } else {
+          consider(-r, dy, dz);
+          if (r > 0) consider(r, dy, dz);
         }
+      }
+    if (best < 0 && grid.covered(c, r)) break;  // every candidate was within this cube
   }
   return best;
 }
@@ -129,8 +176,10 @@ BatchLoss loss_and_next(const Exemplar& ex, const TrainOptions& o, const Network
   const float inv_batch = 1.0f / static_cast<float>(B);
   par.for_each(static_cast<uint32_t>(B), [&](uint32_t b) {
     TrainState& st = *batch[b];
+    thread_local CandidateGrid grid;
+    grid.build(in.candidates.coords(), begin[b], begin[b + 1]);
     for (const Cell& g : st.truth) {
-      const int32_t i = nearest_candidate(in.candidates, static_cast<int32_t>(b), g, 64);
+      const int32_t i = nearest_candidate(grid, g, 64);
       if (i >= 0) target[static_cast<size_t>(i)] = 1.0f;
     }
     size_t supervised = 0;

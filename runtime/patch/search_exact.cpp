@@ -51,7 +51,7 @@ struct Query {
   }
 };
 
-
+// The first candidate of a query without a hint: the most co-occupied exemplar patch.
 EXG_HOT_KERNEL uint32_t most_co_occupied(const PatchSet& ex, const uint64_t* mask) {
   uint32_t arg = 0;
   int most = -1;
@@ -152,7 +152,6 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
       // A good first candidate (the previous iteration's or PatchMatch's match)
       // tightens the bound and the cut-off from the start; it cannot change the
       // result, which is the argmin over every exemplar patch either way.
-      // Without a hint, the most co-occupied exemplar patch stands in for one.
       uint32_t first = hint != nullptr && (*hint)[g] < E ? (*hint)[g] : most_co_occupied(ex, q.mask);
       q.set_best(patch_distance(ex, first, gen, g, w), first, w);
       ++n;
