@@ -119,11 +119,11 @@ int cmd_eval(int argc, char** argv) {
   if (args.has("baseline")) {
     const std::string b = args.get("baseline");
     if (b == "all") {
-      baselines = {Method::gca, Method::voxel_nn, Method::patch_nn, Method::patch_only};
+      baselines = {Method::full_strict, Method::gca, Method::voxel_nn, Method::patch_nn, Method::patch_only};
     } else {
       Method m;
       st = parse_method(b, m);
-      if (!st.ok() || m == Method::full) return fail("eval", "--baseline must be voxel-nn, patch-nn, patch-only, gca or all");
+      if (!st.ok() || m == Method::full) return fail("eval", "--baseline must be full-strict, voxel-nn, patch-nn, patch-only, gca or all");
       baselines = {m};
     }
   }

@@ -21,7 +21,7 @@ int cmd_generate(int argc, char** argv) {
   Status st = args.parse(argc, argv,
                          {"volume", "seed", "out", "threads", "render", "steps", "mode-steps", "patch-iterations",
                           "vote-iterations", "translate", "yaw", "scale", "budget-mb"},
-                         {"stats", "exact", "fast"});
+                         {"stats", "exact", "fast", "strict-vote"});
   if (!st.ok()) return fail("generate", st.message());
   if (args.positional().size() != 1) return fail("generate", "expected one BUNDLE argument");
   if (!args.has("out")) return fail("generate", "missing --out scene.ply");
@@ -41,6 +41,7 @@ int cmd_generate(int argc, char** argv) {
   params.patch.vote_iterations = static_cast<uint32_t>(votes);
   params.patch.mode = args.has("fast") ? patch::SearchMode::fast : patch::SearchMode::exact;
   params.patch.fast.seed = static_cast<uint64_t>(seed);
+  params.keep_coverage = !args.has("strict-vote");
   params.memory_budget_bytes = static_cast<size_t>(budget_mb) << 20;
   std::vector<float> translate, yaw, scale;
   for (const Status& s : {args.get_floats("translate", 3, translate), args.get_floats("yaw", 1, yaw),

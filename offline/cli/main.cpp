@@ -33,7 +33,7 @@ static void usage(FILE* to) {
                "  eval BUNDLE --volume exemplar|box:x0,y0,z0,x1,y1,z1|mesh:FILE.glb [--seeds 1,2] [--threads T]\n"
                "       [--steps 7 --mode-steps 1]   generate and print coverage, spill, IoU, feature distances\n"
                "  generate BUNDLE --volume exemplar|box:...|mesh:FILE.glb --seed N --out scene.ply|.spz [--stats]\n"
-               "       [--render G.png] [--threads T] [--exact | --fast] [--steps 7 --mode-steps 1]\n"
+               "       [--render G.png] [--threads T] [--exact | --fast] [--strict-vote] [--steps 7 --mode-steps 1]\n"
                "       [--patch-iterations 7 --vote-iterations 5] [--translate x,y,z --yaw DEG --scale S] [--budget-mb M]\n"
                "                                 generate splats for a volume (GCA, patch consistency, assembly)\n"
                "  convert IN --out OUT [--spz-version 3|4]\n"

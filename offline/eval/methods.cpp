@@ -59,6 +59,7 @@ Status patch_only(const PreparedExemplar& ex, const VoxelSet& cond, uint64_t see
 const char* method_name(Method m) {
   switch (m) {
     case Method::full: return "full";
+    case Method::full_strict: return "full-strict";
     case Method::gca: return "gca";
     case Method::voxel_nn: return "voxel-nn";
     case Method::patch_nn: return "patch-nn";
@@ -68,12 +69,12 @@ const char* method_name(Method m) {
 }
 
 Status parse_method(const std::string& name, Method& out) {
-  for (Method m : {Method::full, Method::gca, Method::voxel_nn, Method::patch_nn, Method::patch_only})
+  for (Method m : {Method::full, Method::full_strict, Method::gca, Method::voxel_nn, Method::patch_nn, Method::patch_only})
     if (name == method_name(m)) {
       out = m;
       return Status();
     }
-  return Status(StatusCode::invalid_argument, "unknown method '" + name + "' (full, gca, voxel-nn, patch-nn, patch-only)");
+  return Status(StatusCode::invalid_argument, "unknown method '" + name + "' (full, full-strict, gca, voxel-nn, patch-nn, patch-only)");
 }
 
 VoxelSet downsample_voxels(const VoxelSet& fine, uint32_t factor) {
@@ -118,6 +119,9 @@ Status run_method(Method m, const PreparedExemplar& ex, const VoxelSet& cond, co
     } else {
       patch::PatchParams p = pp;
       if (m == Method::patch_nn) p.iterations = 1, p.vote_iterations = 0;
+      // full: the product's coverage guard, as generate_scene sets it; full-strict: METHOD's vote alone.
+      if (m == Method::full && p.keep_coverage_cell == 0) p.keep_coverage_cell = ex.fine_resolution() / ex.coarse_resolution();
+      if (m == Method::full_strict) p.keep_coverage_cell = 0;
       EXG_RETURN_IF_ERROR(patch::patch_consistency(ex.patches(), gca_out, p, par, out.voxels, out.source));
     }
   }

@@ -14,7 +14,7 @@
 
 namespace exg {
 
-enum class Method { full, gca, voxel_nn, patch_nn, patch_only };
+enum class Method { full, full_strict, gca, voxel_nn, patch_nn, patch_only };
 
 const char* method_name(Method m);
 Status parse_method(const std::string& name, Method& out);

@@ -71,7 +71,9 @@ Status generate_scene(const PreparedExemplar& ex, const VoxelSet& cond, const Sc
   VoxelSet voxels;
   std::vector<uint32_t> source;
   patch::PatchStats ps;
-  EXG_RETURN_IF_ERROR(patch::patch_consistency(ex.patches(), gca_out, p.patch, par, voxels, source, &ps, &ws.patch));
+  patch::PatchParams pp = p.patch;
+  if (p.keep_coverage && pp.keep_coverage_cell == 0) pp.keep_coverage_cell = ex.fine_resolution() / ex.coarse_resolution();
+  EXG_RETURN_IF_ERROR(patch::patch_consistency(ex.patches(), gca_out, pp, par, voxels, source, &ps, &ws.patch));
   const auto t2 = std::chrono::steady_clock::now();
   st.voxels = static_cast<uint32_t>(voxels.size());
   st.coherence = ps.mean_distance;

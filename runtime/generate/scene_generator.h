@@ -36,6 +36,10 @@ class PreparedExemplar {
 struct SceneGenerateParams {
   gca::GenerateParams gca;
   patch::PatchParams patch;
+  // Voting never empties a conditioning-sized cell the GCA filled (sets
+  // patch.keep_coverage_cell to the fine/coarse ratio); false: METHOD's strict
+  // majority alone, as in the paper.
+  bool keep_coverage = true;
   Similarity placement;             // canonical -> world
   float max_scale_voxels = 2.0f;    // exported Gaussian scales are clamped to this many fine voxels
   size_t memory_budget_bytes = 0;   // 0: no limit; else refuse (out_of_memory) a result larger than this

@@ -48,15 +48,45 @@ std::vector<uint32_t> dilate(const VoxelSet& base, float limit_sq) {
   return keys;
 }
 
+// The coverage guard (PatchParams::keep_coverage_cell): for every coarse cell
+// that held voxels of `gen` and would hold none after the vote, keeps the
+// allowed cell with the largest occupied share of its votes (ties: lower key).
+void keep_coverage(const VoxelSet& gen, const std::vector<uint32_t>& allowed, const std::vector<uint16_t>& votes,
+                   const std::vector<uint16_t>& occupied, uint32_t side, std::vector<uint8_t>& keep) {
+  const uint32_t C = (gen.resolution + side - 1) / side;
+  auto coarse_of = [&](uint32_t key) {
+    uint32_t c[3];
+    VoxelSet::coords_of(key, gen.resolution, c);
+    return (c[0] / side) + C * ((c[1] / side) + C * (c[2] / side));
+  };
+  const size_t cells = static_cast<size_t>(C) * C * C;
+  std::vector<uint8_t> had(cells, 0), kept(cells, 0);
+  std::vector<int64_t> best(cells, -1);
+  for (uint32_t k : gen.keys) had[coarse_of(k)] = 1;
+  for (size_t i = 0; i < allowed.size(); ++i) {
+    const uint32_t cc = coarse_of(allowed[i]);
+    if (keep[i]) kept[cc] = 1;
+    if (!had[cc] || kept[cc] || occupied[i] == 0) continue;
+    const int64_t b = best[cc];
+    // occupied / votes larger, compared without division.
+    if (b < 0 || static_cast<uint32_t>(occupied[i]) * votes[static_cast<size_t>(b)] >
+                     static_cast<uint32_t>(occupied[static_cast<size_t>(b)]) * votes[i])
+      best[cc] = static_cast<int64_t>(i);
+  }
+  for (size_t cc = 0; cc < cells; ++cc)
+    if (had[cc] && !kept[cc] && best[cc] >= 0) keep[static_cast<size_t>(best[cc])] = 1;
+}
+
 // One voting step: gathers, for every allowed cell, the votes of the matched
 // exemplar patches of the generated voxels whose patch covers it (fixed order
 // over the 125 offsets, so the sums are the same on any thread count).
 void vote(const ExemplarPatches& ex, const VoxelSet& gen, const DenseIndex& gen_index,
-          const std::vector<uint32_t>& match, const std::vector<uint32_t>& allowed, const Parallel& par,
-          VoxelSet& out) {
+          const std::vector<uint32_t>& match, const std::vector<uint32_t>& allowed, uint32_t keep_coverage_cell,
+          const Parallel& par, VoxelSet& out) {
   const size_t n = allowed.size();
   std::vector<float> feat(8 * n);
   std::vector<uint8_t> keep(n, 0);
+  std::vector<uint16_t> votes_at(n, 0), occupied_at(n, 0);
   int offsets[kPatchCells][3];
   for (int c = 0; c < kPatchCells; ++c) patch_offset(c, offsets[c]);
   const float* ef = ex.voxels().features.data();
@@ -79,12 +109,14 @@ void vote(const ExemplarPatches& ex, const VoxelSet& gen, const DenseIndex& gen_
         ++occupied;
         for (int k = 0; k < 8; ++k) sum[k] += ef[8 * static_cast<size_t>(q) + k];
       }
-      if (2 * occupied > votes) {
-        keep[i] = 1;
+      votes_at[i] = static_cast<uint16_t>(votes);
+      occupied_at[i] = static_cast<uint16_t>(occupied);
+      keep[i] = 2 * occupied > votes;
+      if (votes > 0)
         for (int k = 0; k < 8; ++k) feat[8 * i + k] = sum[k] / static_cast<float>(votes);
-      }
     }
   });
+  if (keep_coverage_cell > 0) keep_coverage(gen, allowed, votes_at, occupied_at, keep_coverage_cell, keep);
   out.resolution = gen.resolution;
   out.keys.clear();
   out.features.clear();
@@ -164,6 +196,8 @@ Status validate_patch_params(const PatchParams& p) {
   if (p.vote_iterations > p.iterations) return bad("vote_iterations must not exceed iterations");
   if (!(p.feature_weight >= 0 && p.feature_weight <= 1)) return bad("feature_weight must be in [0, 1]");
   if (!(p.geometry_limit_sq >= 1 && p.geometry_limit_sq <= 27)) return bad("geometry_limit_sq must be in [1, 27]");
+  if (p.keep_coverage_cell > static_cast<uint32_t>(kMaxResolution))
+    return bad("keep_coverage_cell must be at most " + std::to_string(kMaxResolution));
   if (p.mode == SearchMode::fast && (p.fast.rounds == 0 || p.fast.rounds > 64 || p.fast.cold_rounds == 0 ||
                                      p.fast.cold_rounds > 64 || p.fast.random_global > 64))
     return bad("fast search rounds must be in 1..64 and random_global in 0..64");
@@ -240,7 +274,7 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
     }
     matched_current = true;
     if (it < params.vote_iterations) {
-      vote(ex, gen, ws.gen_index, match, allowed, par, voted);
+      vote(ex, gen, ws.gen_index, match, allowed, params.keep_coverage_cell, par, voted);
       if (voted.size() > 0) {
         if (params.mode == SearchMode::fast) {
           // Warm start for the new geometry: a voxel that stays keeps its match.

@@ -5,7 +5,8 @@
 //     patch; every cell r near the GCA output (squared distance < geometry_limit_sq
 //     to one of its voxels) takes the votes of the matched patches covering it:
 //     feature = mean of their features at r (zeros included), occupied iff a
-//     strict majority of them is occupied there;
+//     strict majority of them is occupied there (optionally never emptying a
+//     coarse cell, see keep_coverage_cell);
 //   remaining iterations: geometry frozen, each voxel takes its match's centre feature.
 // The last matching is the result's source table.
 #pragma once
@@ -27,6 +28,11 @@ struct PatchParams {
   SearchMode mode = SearchMode::exact;
   FastSearchParams fast;
   bool compare_fast_to_exact = false;  // fast mode: also run exact each iteration and report the gap
+  // Beyond METHOD: when > 0, a vote never empties a cube of this many voxels a
+  // side (the coarse cell) that held generated voxels: where the strict majority
+  // would drop them all, the cell with the largest occupied share of its votes
+  // (at least one) stays. Keeps thin parts a level designer painted; 0 = off.
+  uint32_t keep_coverage_cell = 0;
 };
 
 struct PatchStats {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <map>
+#include <set>
 
 #include "bake/bundle_writer.h"
 #include "core/random.h"
@@ -313,6 +314,41 @@ TEST_CASE("patch: exact mode is identical with 1 and 2 threads; bad parameters a
   CHECK(!patch_consistency(patches, other, PatchParams(), Parallel{}, a, sa).ok());
   ExemplarPatches empty;
   CHECK(!patch_consistency(empty, gen, PatchParams(), Parallel{}, a, sa).ok());
+}
+
+TEST_CASE("patch: the coverage guard keeps every coarse cell the input filled; the strict vote alone does not") {
+  const VoxelSet ex = random_voxels(16, 0.3f, 51, false);
+  const VoxelSet gen = random_voxels(16, 0.08f, 52, false);  // sparse: the strict majority drops thin parts
+  ExemplarPatches patches;
+  REQUIRE(patches.build(ex, Parallel{}).ok());
+  auto coarse_cells = [](const VoxelSet& v) {
+    std::set<uint32_t> cells;
+    for (uint32_t k : v.keys) {
+      uint32_t c[3];
+      VoxelSet::coords_of(k, v.resolution, c);
+      cells.insert(VoxelSet::key_of(c[0] / 4, c[1] / 4, c[2] / 4, v.resolution / 4));
+    }
+    return cells;
+  };
+  const std::set<uint32_t> before = coarse_cells(gen);
+  size_t lost_strict = 0, lost_guarded = 0;
+  for (uint32_t side : {0u, 4u}) {
+    PatchParams p;
+    p.keep_coverage_cell = side;
+    VoxelSet out;
+    std::vector<uint32_t> source;
+    REQUIRE(patch_consistency(patches, gen, p, Parallel{}, out, source).ok());
+    const std::set<uint32_t> after = coarse_cells(out);
+    size_t lost = 0;
+    for (uint32_t c : before) lost += after.count(c) == 0;
+    (side == 0 ? lost_strict : lost_guarded) = lost;
+  }
+  MESSAGE("coarse cells " << before.size() << ", lost by the strict vote " << lost_strict);
+  CHECK(lost_strict > 0);
+  CHECK(lost_guarded == 0);
+  PatchParams bad;
+  bad.keep_coverage_cell = 1000;
+  CHECK(validate_patch_params(bad).code() == StatusCode::invalid_argument);
 }
 
 TEST_CASE("patch: golden hash of a fixed case (exact and fast), the same in every build") {
