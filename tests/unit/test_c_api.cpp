@@ -242,6 +242,16 @@ TEST_CASE("c api: generation is bit-identical with 1, 2 and 4 threads; budgets a
   g.placement.rotation[0] = 2;
   CHECK(exg_generate(serial, b, &g, &s3) == EXG_ERROR_INVALID_ARGUMENT);
   CHECK(host.messages.back().find("orthonormal") != std::string::npos);
+  g.placement.rotation[0] = 0;
+  g.flags = 0x80;
+  CHECK(exg_generate(serial, b, &g, &s3) == EXG_ERROR_INVALID_ARGUMENT);
+  CHECK(host.messages.back().find("flag") != std::string::npos);
+  g.flags = EXG_GENERATE_STRICT_VOTE;
+  g.seed = 7;
+  REQUIRE(exg_generate(serial, b, &g, &s3) == EXG_OK);
+  CHECK(hash_splats(s3) != h1);  // on this box the coverage guard keeps cells the strict vote drops
+  exg_splats_destroy(s3);
+  g.flags = 0;
   exg_splats_destroy(s1);
   exg_conditioning_destroy(c);
   exg_bundle_destroy(b);

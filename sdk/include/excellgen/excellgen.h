@@ -169,7 +169,12 @@ typedef struct exg_generate_desc {
   float patch_feature_weight;   /* w of the patch distance; 0: 0.5 */
   exg_search_mode search;       /* 0: exact */
   size_t memory_budget_bytes;   /* 0: no limit; else EXG_ERROR_OVER_BUDGET beyond it */
+  uint32_t flags;               /* EXG_GENERATE_* bits; 0: defaults */
 } exg_generate_desc;
+
+/* Voting keeps only strict majorities, as in the paper, and may empty coarse
+ * cells of the conditioning; by default such a cell keeps its best-supported voxel. */
+#define EXG_GENERATE_STRICT_VOTE 0x1u
 
 typedef struct exg_generate_stats {
   uint32_t struct_size;
