@@ -146,13 +146,14 @@ void conv_weight_grad(const KernelMap& map, const float* x, uint32_t cin, uint32
     if (dW == nullptr) return;
     uint32_t po[kDwRows], pi[kDwRows];
     for (uint32_t k = 0; k < kk; ++k) {
+      // Branch-free: about half the entries are -1, in no predictable pattern.
       uint32_t np = 0;
-      for (uint32_t o = o0; o < o1; ++o) {
-        const int32_t i = map.idx[size_t{o} * kk + k];
-        if (i < 0) continue;
+      const int32_t* col = map.idx.data() + size_t{o0} * kk + k;
+      for (uint32_t o = o0; o < o1; ++o, col += kk) {
+        const int32_t i = *col;
         po[np] = o;
-        pi[np] = static_cast<uint32_t>(i);
-        ++np;
+        pi[np] = static_cast<uint32_t>(std::max(i, 0));
+        np += i >= 0 ? 1u : 0u;
       }
       fn(a, po, pi, np, partial.data() + blk * per_block + k * tile);
     }
