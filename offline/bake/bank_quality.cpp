@@ -30,6 +30,13 @@ Status render_view_rgb8(const GaussianScene& scene, const GaussianScene& framing
   return Status();
 }
 
+Status render_view_png(const GaussianScene& scene, int view, int width, int height, const Parallel& par,
+                       const std::string& path) {
+  std::vector<uint8_t> rgb;
+  EXG_RETURN_IF_ERROR(render_view_rgb8(scene, scene, view, width, height, par, rgb));
+  return write_png(path, width, height, 3, rgb.data());
+}
+
 Status bank_psnr_per_view(const GaussianScene& decoded, const GaussianScene& reference, int width, int height,
                           const Parallel& par, std::vector<double>& psnr) {
   psnr.clear();

@@ -7,7 +7,6 @@
 #include "assemble/voxel_nn.h"
 #include "bake/bank_quality.h"
 #include "bundle_generated.h"
-#include "image/png.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/volume_spec.h"
@@ -62,6 +61,8 @@ struct Row {
 Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, const std::vector<uint32_t>& seeds,
                 gca::GenerateParams gp, const patch::PatchParams& pp, const Parallel& par, bool print_seeds, Row& row) {
   const VoxelSet& exemplar = ex.patches().voxels();
+  patch::IndexedPatches exemplar_patches;
+  EXG_RETURN_IF_ERROR(exemplar_patches.build(exemplar, par));
   std::vector<VoxelSet> results;
   for (uint32_t seed : seeds) {
     gp.seed = seed;
@@ -76,8 +77,10 @@ Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, cons
     row.mean_r += mean_distance(rnd, exemplar);
     row.cov_r += cov_distance(rnd, exemplar);
     double coh = 0, comp = 0;
-    EXG_RETURN_IF_ERROR(patch::mean_nearest_patch_distance(r.voxels, exemplar, pp.feature_weight, par, coh));
-    EXG_RETURN_IF_ERROR(patch::mean_nearest_patch_distance(exemplar, r.voxels, pp.feature_weight, par, comp));
+    patch::IndexedPatches result_patches;
+    EXG_RETURN_IF_ERROR(result_patches.build(r.voxels, par));
+    EXG_RETURN_IF_ERROR(patch::mean_nearest_patch_distance(result_patches, exemplar_patches, pp.feature_weight, par, coh));
+    EXG_RETURN_IF_ERROR(patch::mean_nearest_patch_distance(exemplar_patches, result_patches, pp.feature_weight, par, comp));
     row.coherence += coh;
     row.completeness += comp;
     row.ms += r.ms;
@@ -194,9 +197,7 @@ int cmd_eval(int argc, char** argv) {
     GaussianScene scene;
     st = source.empty() ? match_voxels_nn(ex.patches().voxels(), r.voxels, pool.parallel(), source) : Status();
     if (st.ok()) st = assemble_gaussians(bundle, r.voxels, source, 2.0f, scene);
-    std::vector<uint8_t> rgb;
-    if (st.ok()) st = render_view_rgb8(scene, scene, 1, 1280, 720, pool.parallel(), rgb);
-    if (st.ok()) st = write_png(args.get("render"), 1280, 720, 3, rgb.data());
+    if (st.ok()) st = render_view_png(scene, 1, 1280, 720, pool.parallel(), args.get("render"));
     if (!st.ok()) return fail("eval", st.message());
     std::printf("splats: %zu (%s, seed %u)\n", scene.size(), method_name(method), seeds[0]);
     std::printf("wrote: %s\n", args.get("render").c_str());

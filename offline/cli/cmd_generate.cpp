@@ -10,7 +10,6 @@
 #include "cli/commands.h"
 #include "cli/volume_spec.h"
 #include "generate/scene_generator.h"
-#include "image/png.h"
 #include "io/scene_io.h"
 #include "util/thread_pool.h"
 
@@ -92,9 +91,7 @@ int cmd_generate(int argc, char** argv) {
     std::printf("total_ms: %.1f\n", stats.total_ms);
   }
   if (args.has("render")) {
-    std::vector<uint8_t> rgb;
-    st = render_view_rgb8(scene, scene, 1, 1280, 720, pool.parallel(), rgb);
-    if (st.ok()) st = write_png(args.get("render"), 1280, 720, 3, rgb.data());
+    st = render_view_png(scene, 1, 1280, 720, pool.parallel(), args.get("render"));
     if (!st.ok()) return fail("generate", st.message());
     std::printf("wrote: %s\n", args.get("render").c_str());
   }

@@ -320,32 +320,41 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
   return Status();
 }
 
-Status mean_nearest_patch_distance(const VoxelSet& queries, const VoxelSet& targets, float w, const Parallel& par,
-                                   double& out) {
-  EXG_RETURN_IF_ERROR(check_set(queries, "the query set's"));
-  EXG_RETURN_IF_ERROR(check_set(targets, "the target set's"));
-  if (queries.resolution != targets.resolution)
+Status IndexedPatches::build(const VoxelSet& set, const Parallel& par) {
+  EXG_RETURN_IF_ERROR(check_set(set, "the indexed set's"));
+  index.build(set);
+  patches = PatchSet();
+  patches.set = &set;
+  patches.max_half_norm = max_feature_half_norm(set);
+  build_patch_table(set, index, par, patches.table);
+  return Status();
+}
+
+Status mean_nearest_patch_distance(const IndexedPatches& queries, const IndexedPatches& targets, float w,
+                                   const Parallel& par, double& out) {
+  const PatchSet& qp = queries.patches;
+  const PatchSet& tp = targets.patches;
+  if (qp.set == nullptr || tp.set == nullptr) return Status(StatusCode::invalid_argument, "patch distance: sets not built");
+  if (qp.set->resolution != tp.set->resolution)
     return Status(StatusCode::invalid_argument, "patch distance: sets of different resolutions");
   out = 0;
-  if (queries.size() == 0) return Status();
-  DenseIndex qi, ti;
-  qi.build(queries);
-  ti.build(targets);
-  PatchSet qp, tp;
-  qp.set = &queries;
-  tp.set = &targets;
-  qp.max_half_norm = max_feature_half_norm(queries);
-  tp.max_half_norm = max_feature_half_norm(targets);
-  build_patch_table(queries, qi, par, qp.table);
-  build_patch_table(targets, ti, par, tp.table);
+  if (qp.set->size() == 0) return Status();
   std::vector<uint32_t> match, hint;
   std::vector<float> dist;
-  EXG_RETURN_IF_ERROR(search_fast(tp, ti, qp, qi, w, FastSearchParams(), 0, par, hint, dist));
+  EXG_RETURN_IF_ERROR(search_fast(tp, targets.index, qp, queries.index, w, FastSearchParams(), 0, par, hint, dist));
   EXG_RETURN_IF_ERROR(search_exact(tp, qp, w, par, match, dist, nullptr, nullptr, &hint));
   double sum = 0;
   for (float d : dist) sum += d;
   out = sum / static_cast<double>(dist.size());
   return Status();
+}
+
+Status mean_nearest_patch_distance(const VoxelSet& queries, const VoxelSet& targets, float w, const Parallel& par,
+                                   double& out) {
+  IndexedPatches q, t;
+  EXG_RETURN_IF_ERROR(q.build(queries, par));
+  EXG_RETURN_IF_ERROR(t.build(targets, par));
+  return mean_nearest_patch_distance(q, t, w, par, out);
 }
 
 }  // namespace exg::patch

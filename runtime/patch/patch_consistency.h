@@ -80,8 +80,18 @@ Status patch_consistency(const ExemplarPatches& exemplar, const VoxelSet& gca_ou
                          const Parallel& par, VoxelSet& out, std::vector<uint32_t>& source,
                          PatchStats* stats = nullptr, PatchWorkspace* workspace = nullptr);
 
+// A voxel set with its index and patches, built once and searched from either
+// side (eval measures both directions against the same exemplar).
+struct IndexedPatches {
+  DenseIndex index;
+  PatchSet patches;
+  Status build(const VoxelSet& set, const Parallel& par);  // `set` must outlive this
+};
+
 // Mean distance from every patch of `queries` to its nearest patch of `targets`
 // (exact search): coherence (generated -> exemplar) and completeness (exemplar -> generated).
+Status mean_nearest_patch_distance(const IndexedPatches& queries, const IndexedPatches& targets, float w,
+                                   const Parallel& par, double& out);
 Status mean_nearest_patch_distance(const VoxelSet& queries, const VoxelSet& targets, float w, const Parallel& par,
                                    double& out);
 
