@@ -1,31 +1,12 @@
 // libFuzzer target: the conditioning builders (box, oriented box, mesh surface
 // and solid, height field, cell list) on floats and indices taken from the input.
-#include <cstring>
 #include <vector>
 
+#include "fuzz_support.h"
 #include "grid/conditioning.h"
 
-namespace {
-
-struct Input {
-  const uint8_t* p;
-  size_t n;
-  template <class T>
-  T take() {
-    T v{};
-    if (n >= sizeof(T)) {
-      std::memcpy(&v, p, sizeof(T));
-      p += sizeof(T);
-      n -= sizeof(T);
-    }
-    return v;
-  }
-};
-
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  Input in{data, size};
+  exg::fuzz::Input in{data, size};
   const uint32_t resolution = 1 + in.take<uint8_t>() % 64;
   const uint8_t which = in.take<uint8_t>() % 5;
   exg::VoxelSet out;
