@@ -74,8 +74,9 @@ inline void add_products(Float8& lane, const float* a, const float* b) {
 
 // d over the co-occupied cells of masks a & b (co of them), the features of
 // cell c coming from ex_cell(c) and gen_cell(c). Gives up (returns 4, more
-// than any d) once the cells still to add cannot lift S to s_needed: after
-// every 4 cells S is at most the partial sum + cell_bound per remaining cell.
+// than any d) once the cells still to add cannot lift S to s_needed: S is at
+// most the partial sum + cell_bound per remaining cell, checked every 4 cells
+// up to 16 (most losers go there) and every 8 beyond (dense patches).
 // s_needed = -inf never gives up. A d it returns is bit-identical to
 // patch_distance.
 template <class ExCell, class GenCell>
@@ -103,7 +104,7 @@ inline float distance_cutoff(const uint64_t* a, const uint64_t* b, ExCell ex_cel
     const int c1 = next_cell();
     add_products(sum.odd, ex_cell(c1), gen_cell(c1));
     ++i;
-    if ((i & 3) == 0 && i < co && sum.estimate() + cell_bound * static_cast<float>(co - i) < s_needed) return 4.0f;
+    if ((i & 3) == 0 && (i < 16 || (i & 7) == 0) && i < co && sum.estimate() + cell_bound * static_cast<float>(co - i) < s_needed) return 4.0f;
   }
   return distance_from_terms(co, sum.total(), w);
 }
