@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   PlotSeries total_exact{{}, {200, 60, 40}, 1, {}}, total_fast{{}, {40, 90, 200}, 1, {}}, gca_series{{}, {60, 160, 60}, 1, {}};
   // Generates from a loaded bundle (exact, then fast) and prints its row.
-  auto measure = [&](const std::string& name, const Bundle& bundle) -> Status {
+  auto measure = [&](const std::string& name, const Bundle& bundle, bool plot) -> Status {
     PreparedExemplar ex;
     EXG_RETURN_IF_ERROR(ex.prepare(bundle, pool.parallel()));
     VoxelSet cond;
@@ -108,6 +108,7 @@ int main(int argc, char** argv) {
     std::printf("| %s | %zu | %u | %.0f | %.0f | %.0f | %.1f | %.0f | %.0f | %zu |\n", name.c_str(), fine, se.gca_voxels,
                 se.gca_ms, se.patch_ms, sf.patch_ms, se.assemble_ms, se.total_ms, sf.total_ms, se.splats);
     std::fflush(stdout);
+    if (!plot) return Status();
     for (PlotSeries* s : {&total_exact, &total_fast, &gca_series}) s->xs.push_back(static_cast<float>(fine));
     total_exact.values.push_back(static_cast<float>(se.total_ms));
     total_fast.values.push_back(static_cast<float>(sf.total_ms));
@@ -128,7 +129,7 @@ int main(int argc, char** argv) {
     const std::vector<uint8_t> bytes = serialize_bundle(r.contents);
     Bundle bundle;
     if (st.ok()) st = Bundle::load_memory(bytes.data(), bytes.size(), v.name, BundleLoadOptions(), bundle);
-    if (st.ok()) st = measure(v.name + " (tiny preset)", bundle);
+    if (st.ok()) st = measure(v.name + " (tiny preset)", bundle, true);
     if (!st.ok()) {
       std::fprintf(stderr, "bench_generate: %s: %s\n", v.name.c_str(), st.message().c_str());
       return 1;
@@ -139,7 +140,7 @@ int main(int argc, char** argv) {
   // the tiny preset's, so this row is the one to read for the plant.
   Bundle trained;
   if (Bundle::load_file(trained_path, BundleLoadOptions(), trained).ok()) {
-    st = measure("plant (default preset, " + trained_path + ")", trained);
+    st = measure("plant (default preset, " + trained_path + ")", trained, false);  // table only: the plot is one network
     if (!st.ok()) {
       std::fprintf(stderr, "bench_generate: %s: %s\n", trained_path.c_str(), st.message().c_str());
       return 1;
@@ -152,6 +153,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_generate: %s\n", st.message().c_str());
     return 1;
   }
-  std::printf("plot: %s (x: exemplar fine voxels; y: ms, log; red total exact, blue total fast, green GCA)\n", png.c_str());
+  std::printf("plot: %s (x: exemplar fine voxels; y: ms, log; red total exact, blue total fast, green GCA; tiny-preset rows)\n", png.c_str());
   return 0;
 }
