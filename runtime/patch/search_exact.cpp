@@ -51,6 +51,12 @@ struct Query {
   }
 };
 
+// A block's working set: its queries and their dense patch features.
+struct BlockScratch {
+  float dense[kQueryBlock * kPatchCells * 8];
+  Query queries[kQueryBlock];
+};
+
 // The first candidate of a query without a hint: the most co-occupied exemplar patch.
 EXG_HOT_KERNEL uint32_t most_co_occupied(const PatchSet& ex, const uint64_t* mask) {
   uint32_t arg = 0;
@@ -127,14 +133,19 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
   std::atomic<uint64_t> scored{0}, bounded{0};
   par.for_each(blocks, [&](uint32_t b) {
     // Dense copies of the block's query patches: cell c's features at 8 c (zeros where empty).
-    std::unique_ptr<float[]> dense(new float[kQueryBlock * kPatchCells * 8]);
-    Query queries[kQueryBlock];
+    // About 160 KB a block: kept per thread (host job systems may run tasks on
+    // small stacks, and a fresh allocation this size would fault its pages in
+    // again for every block).
+    thread_local std::unique_ptr<BlockScratch> scratch;
+    if (!scratch) scratch.reset(new BlockScratch);
+    float* dense = scratch->dense;
+    Query* queries = scratch->queries;
     uint32_t n = 0;
     const size_t end = std::min(G, static_cast<size_t>(b + 1) * kQueryBlock);
     for (size_t g = static_cast<size_t>(b) * kQueryBlock; g < end; ++g) {
       if (known != nullptr && (*known)[g]) continue;
       Query& q = queries[n];
-      float* qf = &dense[static_cast<size_t>(n) * kPatchCells * 8];
+      float* qf = dense + static_cast<size_t>(n) * kPatchCells * 8;
       std::fill(qf, qf + kPatchCells * 8, 0.0f);
       const int32_t* cg = gen.table.cells(g);
       HalfNorms norms;
@@ -156,7 +167,7 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
       q.set_best(patch_distance(ex, first, gen, g, w), first, w);
       ++n;
     }
-    const uint64_t local_scored = scan_exemplar(ex, w, queries, n, dense.get());
+    const uint64_t local_scored = scan_exemplar(ex, w, queries, n, dense);
     for (uint32_t k = 0; k < n; ++k) {
       match[queries[k].g] = queries[k].best_e;
       dist[queries[k].g] = queries[k].best;
