@@ -75,13 +75,13 @@ inline void add_products(Float8& lane, const float* a, const float* b) {
 // d over the co-occupied cells of masks a & b (co of them), the features of
 // cell c coming from ex_cell(c) and gen_cell(c). Gives up (returns 4, more
 // than any d) once the cells still to add cannot lift S to s_needed: S is at
-// most the partial sum + cell_bound per remaining cell, checked every 4 cells
-// up to 16 (most losers go there) and every 8 beyond (dense patches).
+// most the partial sum + remaining_bound[cells still to add], checked every 4
+// cells up to 16 (most losers go there) and every 8 beyond (dense patches).
 // s_needed = -inf never gives up. A d it returns is bit-identical to
 // patch_distance.
 template <class ExCell, class GenCell>
 inline float distance_cutoff(const uint64_t* a, const uint64_t* b, ExCell ex_cell, GenCell gen_cell, float w, int co,
-                             float cell_bound, float s_needed) {
+                             const float* remaining_bound, float s_needed) {
   // Cells in ascending order, alternately into the even and odd lanes, with
   // both lanes in registers (a lane picked by index would live in memory).
   uint64_t low = a[0] & b[0], high = a[1] & b[1];
@@ -104,10 +104,12 @@ inline float distance_cutoff(const uint64_t* a, const uint64_t* b, ExCell ex_cel
     const int c1 = next_cell();
     add_products(sum.odd, ex_cell(c1), gen_cell(c1));
     ++i;
-    if ((i & 3) == 0 && (i < 16 || (i & 7) == 0) && i < co && sum.estimate() + cell_bound * static_cast<float>(co - i) < s_needed) return 4.0f;
+    if ((i & 3) == 0 && (i < 16 || (i & 7) == 0) && i < co && sum.estimate() + remaining_bound[co - i] < s_needed) return 4.0f;
   }
   return distance_from_terms(co, sum.total(), w);
 }
+
+inline constexpr float kNoRemainingBound[kPatchCells + 1] = {};  // with s_needed = -inf: never read as a bound
 
 // d between exemplar patch ie and generated patch ig (the centres are always
 // occupied, so co >= 1).
@@ -118,8 +120,8 @@ inline float patch_distance(const PatchSet& e, size_t ie, const PatchSet& g, siz
   const float* fg = g.set->features.data();
   return distance_cutoff(&e.table.mask[2 * ie], &g.table.mask[2 * ig],
                          [&](int c) { return fe + 8 * static_cast<size_t>(ce[c]); },
-                         [&](int c) { return fg + 8 * static_cast<size_t>(cg[c]); }, w, co_occupied(e, ie, g, ig), 0.0f,
-                         -INFINITY);
+                         [&](int c) { return fg + 8 * static_cast<size_t>(cg[c]); }, w, co_occupied(e, ie, g, ig),
+                         kNoRemainingBound, -INFINITY);
 }
 
 // Better match: smaller distance, ties to the lower exemplar index.

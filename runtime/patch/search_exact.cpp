@@ -31,12 +31,35 @@ struct Query {
   float feature_bound = 0;  // a cell's dot product is at most 2 feature_bound for this query
   float best = 3.0f;
   uint32_t best_e = 0;
+  // top[m]: the sum of the m largest per-cell dot bounds over the query's
+  // cells (any m co-occupied cells add at most this to S); top_other[m]: the
+  // same without the centre cell.
+  float top[kPatchCells + 1];
+  float top_other[kPatchCells + 1];
   // need[co]: the smallest centre dot with which a candidate of that co can
-  // still reach best (S <= centre dot + 2 feature_bound per other cell); +inf
-  // where the co-occupancy bound alone rules the candidate out.
+  // still reach best (S <= centre dot + top_other[co - 1]); +inf where the
+  // co-occupancy bound alone rules the candidate out.
   float need[kPatchCells + 1];
   // s_needed[co]: the S a candidate of that co needs to reach best (the cut-off).
   float s_needed[kPatchCells + 1];
+
+  // cell_bound[c]: an upper bound of cell c's dot product with any exemplar feature (0 where empty).
+  void set_cell_bounds(const float* cell_bound) {
+    float sorted[kPatchCells];
+    for (int pass = 0; pass < 2; ++pass) {
+      int n = 0;
+      for (int c = 0; c < kPatchCells; ++c)
+        if (cell_bound[c] > 0 && (pass == 0 || c != kPatchCentre)) sorted[n++] = cell_bound[c];
+      std::sort(sorted, sorted + n, [](float x, float y) { return x > y; });
+      float* t = pass == 0 ? top : top_other;
+      double sum = 0;
+      t[0] = 0;
+      for (int m = 1; m <= kPatchCells; ++m) {
+        if (m <= n) sum += sorted[m - 1];
+        t[m] = static_cast<float>(sum);
+      }
+    }
+  }
   void set_best(float d, uint32_t e, float w) {
     best = d, best_e = e;
     for (int co = 1; co <= kPatchCells; ++co) {
@@ -44,9 +67,8 @@ struct Query {
       const double first = (1.0 - w) * (1.0 - co / static_cast<double>(kPatchCells));
       const double s = w > 0 ? 2.0 * co * (first + w - best - kBoundSlack) / w - 1e-5 * co : -INFINITY;
       s_needed[co] = static_cast<float>(s);
-      need[co] = distance_lower_bound(co, w, feature_bound) > best + kBoundSlack
-                     ? INFINITY
-                     : static_cast<float>(s - 2.0 * feature_bound * (co - 1));
+      const bool ruled_out = distance_lower_bound(co, w, feature_bound) > best + kBoundSlack || s > top[co];
+      need[co] = ruled_out ? INFINITY : static_cast<float>(s - top_other[co - 1]);
     }
   }
 };
@@ -102,7 +124,7 @@ EXG_HOT_KERNEL uint64_t scan_exemplar(const PatchSet& ex, float w, Query* querie
       const float* qf = dense + static_cast<size_t>(k) * kPatchCells * 8;
       const float d = distance_cutoff(
           a, q.mask, [&](int c) { return fe + 8 * static_cast<size_t>(ce[c]); }, [&](int c) { return qf + 8 * c; }, w,
-          co, 2.0f * q.feature_bound, q.s_needed[co]);
+          co, q.top, q.s_needed[co]);
       if (better_match(d, e, q.best, q.best_e)) q.set_best(d, e, w);
     }
   }
@@ -149,13 +171,20 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
       std::fill(qf, qf + kPatchCells * 8, 0.0f);
       const int32_t* cg = gen.table.cells(g);
       HalfNorms norms;
-      for (int c = 0; c < kPatchCells; ++c)
-        if (cg[c] >= 0) {
-          const float* f = &gen.set->features[8 * static_cast<size_t>(cg[c])];
-          std::copy_n(f, 8, qf + 8 * c);
-          norms.include(f);
-        }
+      float cell_bound[kPatchCells];
+      for (int c = 0; c < kPatchCells; ++c) {
+        cell_bound[c] = 0;
+        if (cg[c] < 0) continue;
+        const float* f = &gen.set->features[8 * static_cast<size_t>(cg[c])];
+        std::copy_n(f, 8, qf + 8 * c);
+        HalfNorms cell;
+        cell.include(f);
+        norms.include(f);
+        // Cauchy-Schwarz per half, with a margin for the float sums of S.
+        cell_bound[c] = (ex_norms.colour * cell.colour + ex_norms.semantic * cell.semantic) * (1.0f + 1e-5f) + 1e-30f;
+      }
       q = Query();
+      q.set_cell_bounds(cell_bound);
       q.g = g;
       q.mask[0] = gen.table.mask[2 * g];
       q.mask[1] = gen.table.mask[2 * g + 1];
