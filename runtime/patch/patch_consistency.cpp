@@ -132,11 +132,11 @@ constexpr uint32_t kNoHint = 0xFFFFFFFFu;
 // Hints for an exact search without a previous iteration: a cold PatchMatch
 // (a few percent of the exact search's time) lands on or near the optimum for
 // most patches, which lets the exact search prune from its first candidate.
-Status patchmatch_hints(const ExemplarPatches& ex, const PatchSet& gp, const DenseIndex& gen_index, float w,
-                        const Parallel& par, std::vector<uint32_t>& hint) {
+Status patchmatch_hints(const PatchSet& ex, const DenseIndex& ex_index, const PatchSet& gp, const DenseIndex& gen_index,
+                        float w, const Parallel& par, std::vector<uint32_t>& hint) {
   hint.clear();
   std::vector<float> unused;
-  return search_fast(ex.patches(), ex.index(), gp, gen_index, w, FastSearchParams(), 0, par, hint, unused);
+  return search_fast(ex, ex_index, gp, gen_index, w, FastSearchParams(), 0, par, hint, unused);
 }
 
 // Marks generated patches identical (occupancy and every feature bit) to a patch
@@ -244,7 +244,7 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
         EXG_RETURN_IF_ERROR(
             search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search, &known, &hint));
       } else {
-        EXG_RETURN_IF_ERROR(patchmatch_hints(ex, gp, ws.gen_index, params.feature_weight, par, hint));
+        EXG_RETURN_IF_ERROR(patchmatch_hints(ex.patches(), ex.index(), gp, ws.gen_index, params.feature_weight, par, hint));
         EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search, nullptr, &hint));
       }
       // Keep this iteration's patches to recognise unchanged ones next time.
@@ -307,7 +307,7 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
     gp.set = &gen;
     gp.max_half_norm = max_feature_half_norm(gen);
     build_patch_table(gen, ws.gen_index, par, gp.table);
-    EXG_RETURN_IF_ERROR(patchmatch_hints(ex, gp, ws.gen_index, params.feature_weight, par, hint));
+    EXG_RETURN_IF_ERROR(patchmatch_hints(ex.patches(), ex.index(), gp, ws.gen_index, params.feature_weight, par, hint));
     EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search, nullptr, &hint));
   }
   double sum = 0;
@@ -341,7 +341,7 @@ Status mean_nearest_patch_distance(const IndexedPatches& queries, const IndexedP
   if (qp.set->size() == 0) return Status();
   std::vector<uint32_t> match, hint;
   std::vector<float> dist;
-  EXG_RETURN_IF_ERROR(search_fast(tp, targets.index, qp, queries.index, w, FastSearchParams(), 0, par, hint, dist));
+  EXG_RETURN_IF_ERROR(patchmatch_hints(tp, targets.index, qp, queries.index, w, par, hint));
   EXG_RETURN_IF_ERROR(search_exact(tp, qp, w, par, match, dist, nullptr, nullptr, &hint));
   double sum = 0;
   for (float d : dist) sum += d;
