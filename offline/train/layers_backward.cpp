@@ -4,6 +4,8 @@
 #include <cstring>
 #include <vector>
 
+#include "gca/simd_madd.h"
+
 namespace exg::gca {
 namespace {
 
@@ -24,81 +26,52 @@ struct DwArgs {
   uint32_t b = 0;          // tile rows
 };
 
-using v4f = float __attribute__((vector_size(16)));
-using v8f = float __attribute__((vector_size(32)));
-using v16f = float __attribute__((vector_size(64)));
+using simd::madd;
+using simd::v16f;
+using simd::v4f;
+using simd::v8f;
 
-#define EXG_ALWAYS_INLINE inline __attribute__((always_inline))
-
-template <class V, int NV, int CB>
-EXG_ALWAYS_INLINE void dw_tile(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, uint32_t a0,
-                               uint32_t b0, float* tile) {
-  constexpr uint32_t VW = sizeof(V) / sizeof(float);
-  V acc[CB][NV];
-#pragma GCC unroll 16
-  for (int c = 0; c < CB; ++c)
-#pragma GCC unroll 16
-    for (int v = 0; v < NV; ++v) acc[c][v] = V{};
-  for (uint32_t p = 0; p < np; ++p) {
-    const uint32_t vr = a.vec_is_out ? po[p] : pi[p];
-    const uint32_t br = a.vec_is_out ? pi[p] : po[p];
-    const float* vrow = a.vec + size_t{vr} * a.vld + a0;
-    const float* brow = a.bc + size_t{br} * a.bld + b0;
-    V vv[NV];
-#pragma GCC unroll 16
-    for (int v = 0; v < NV; ++v) std::memcpy(&vv[v], vrow + v * VW, sizeof(V));
-#pragma GCC unroll 16
-    for (int c = 0; c < CB; ++c) {
-      const float s = brow[c];
-#pragma GCC unroll 16
-      for (int v = 0; v < NV; ++v) acc[c][v] += s * vv[v];
-    }
-  }
-#pragma GCC unroll 16
-  for (int c = 0; c < CB; ++c) std::memcpy(tile + size_t{b0 + c} * a.apad + a0, acc[c], sizeof(acc[c]));
-}
-
-// Rows of the tile in chunks of CB, CB/2, ..., 1.
-template <class V, int NV, int CB>
-EXG_ALWAYS_INLINE void dw_rows(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, uint32_t a0,
-                               uint32_t& b0, float* tile) {
-  for (; b0 + CB <= a.b; b0 += CB) dw_tile<V, NV, CB>(a, po, pi, np, a0, b0, tile);
-  if constexpr (CB > 1) dw_rows<V, NV, CB / 2>(a, po, pi, np, a0, b0, tile);
-}
-
-// Column slabs of 32 (or a last one of 16); accumulators <= `budget` registers.
-template <class V, int budget>
-EXG_ALWAYS_INLINE void dw_k(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, float* tile) {
-  constexpr uint32_t VW = sizeof(V) / sizeof(float);
-  constexpr int nv32 = 32 / VW, nv16 = 16 / VW;
-  for (uint32_t a0 = 0; a0 < a.apad; a0 += 32) {
-    uint32_t b0 = 0;
-    if (a.apad - a0 >= 32) {
-      dw_rows<V, nv32, std::max(1, budget / nv32)>(a, po, pi, np, a0, b0, tile);
-    } else {
-      dw_rows<V, nv16, std::max(1, budget / nv16)>(a, po, pi, np, a0, b0, tile);
-    }
-  }
-}
-
+// The kernels, compiled once per target (dw_kernel.inc).
+namespace kernel_sse {
+#include "train/dw_kernel.inc"
+}  // namespace kernel_sse
 void dw_k_sse(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, float* tile) {
-  dw_k<v4f, 8>(a, po, pi, np, tile);
+  kernel_sse::dw_k<v4f, 8>(a, po, pi, np, tile);
 }
-__attribute__((target("avx2"))) void dw_k_avx2(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np,
-                                               float* tile) {
-  dw_k<v8f, 8>(a, po, pi, np, tile);
+#ifdef EXG_GCA_X86
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+namespace kernel_avx2 {
+#include "train/dw_kernel.inc"
+}  // namespace kernel_avx2
+void dw_k_avx2(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, float* tile) {
+  kernel_avx2::dw_k<v8f, 8>(a, po, pi, np, tile);
 }
-__attribute__((target("avx512f"))) void dw_k_avx512(const DwArgs& a, const uint32_t* po, const uint32_t* pi,
-                                                    uint32_t np, float* tile) {
-  dw_k<v16f, 16>(a, po, pi, np, tile);
+#pragma GCC pop_options
+#pragma GCC push_options
+#pragma GCC target("avx512f,fma")
+namespace kernel_avx512 {
+#include "train/dw_kernel.inc"
+}  // namespace kernel_avx512
+void dw_k_avx512(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, float* tile) {
+  kernel_avx512::dw_k<v16f, 16>(a, po, pi, np, tile);
 }
+#pragma GCC pop_options
+#else
+void dw_k_avx2(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, float* tile) {
+  dw_k_sse(a, po, pi, np, tile);
+}
+void dw_k_avx512(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, float* tile) {
+  dw_k_sse(a, po, pi, np, tile);
+}
+#endif
 
-constexpr uint32_t kDwRows = 2048;  // output rows per partial (fixed: thread-independent)
+constexpr uint32_t kDwRows = WeightGradPairs::kBlockRows;  // output rows per partial
 
 uint32_t round16(uint32_t v) { return (v + 15u) & ~15u; }
 
-void conv_weight_grad(const KernelMap& map, const float* x, uint32_t cin, uint32_t cout, const float* dy, float* dW,
-                      float* db, const Parallel& par) {
+void conv_weight_grad(const KernelMap& map, const WeightGradPairs& pairs, const float* x, uint32_t cin,
+                      uint32_t cout, const float* dy, float* dW, float* db, const Parallel& par) {
   const uint32_t kk = map.kernel, n = map.out_count;
   if (n == 0) return;
   DwArgs a;
@@ -144,18 +117,10 @@ void conv_weight_grad(const KernelMap& map, const float* x, uint32_t cin, uint32
         for (uint32_t c = 0; c < cout; ++c) d[c] += dy[size_t{o} * cout + c];
     }
     if (dW == nullptr) return;
-    uint32_t po[kDwRows], pi[kDwRows];
     for (uint32_t k = 0; k < kk; ++k) {
-      // Branch-free: about half the entries are -1, in no predictable pattern.
-      uint32_t np = 0;
-      const int32_t* col = map.idx.data() + size_t{o0} * kk + k;
-      for (uint32_t o = o0; o < o1; ++o, col += kk) {
-        const int32_t i = *col;
-        po[np] = o;
-        pi[np] = static_cast<uint32_t>(std::max(i, 0));
-        np += i >= 0 ? 1u : 0u;
-      }
-      fn(a, po, pi, np, partial.data() + blk * per_block + k * tile);
+      const size_t list = size_t{blk} * kk + k;
+      fn(a, pairs.po.data() + list * kDwRows, pairs.pi.data() + list * kDwRows, pairs.count[list],
+         partial.data() + blk * per_block + k * tile);
     }
   });
   // Merge the blocks in order, in double; one task per kernel offset.
@@ -187,10 +152,43 @@ constexpr uint32_t kNormBlock = 1024;  // rows per float partial (fixed: thread-
 
 }  // namespace
 
+void WeightGradPairs::build(const KernelMap& map, const Parallel& par) {
+  kernel = map.kernel;
+  blocks = (map.out_count + kBlockRows - 1) / kBlockRows;
+  const size_t lists = size_t{blocks} * kernel;
+  count.resize(lists);
+  po.resize(lists * kBlockRows);
+  pi.resize(lists * kBlockRows);
+  par.for_each(blocks, [&](uint32_t blk) {
+    const uint32_t o0 = blk * kBlockRows, o1 = std::min(map.out_count, o0 + kBlockRows);
+    for (uint32_t k = 0; k < kernel; ++k) {
+      const size_t list = size_t{blk} * kernel + k;
+      uint32_t* lo = po.data() + list * kBlockRows;
+      uint32_t* li = pi.data() + list * kBlockRows;
+      // Branch-free: about half the entries are -1, in no predictable pattern.
+      uint32_t np = 0;
+      const int32_t* col = map.idx.data() + size_t{o0} * kernel + k;
+      for (uint32_t o = o0; o < o1; ++o, col += kernel) {
+        const int32_t i = *col;
+        lo[np] = o;
+        li[np] = static_cast<uint32_t>(std::max(i, 0));
+        np += i >= 0 ? 1u : 0u;
+      }
+      count[list] = np;
+    }
+  });
+}
+
 void conv_backward(const KernelMap& map, const float* x, uint32_t cin, const float* W, uint32_t cout, const float* dy,
-                   float* dx, float* dW, float* db, const Parallel& par) {
+                   float* dx, float* dW, float* db, const Parallel& par, const WeightGradPairs* pairs) {
   if (dx != nullptr) conv_transpose_accumulate(map, dy, cout, W, cin, dx, par);
-  if (dW != nullptr || db != nullptr) conv_weight_grad(map, x, cin, cout, dy, dW, db, par);
+  if (dW == nullptr && db == nullptr) return;
+  WeightGradPairs local;
+  if (pairs == nullptr && dW != nullptr) {
+    local.build(map, par);
+    pairs = &local;
+  }
+  conv_weight_grad(map, pairs != nullptr ? *pairs : local, x, cin, cout, dy, dW, db, par);
 }
 
 void group_norm_backward(const float* x, uint32_t n, uint32_t channels, uint32_t groups, const int32_t* sample_of,
@@ -282,19 +280,20 @@ void group_norm_backward(const float* x, uint32_t n, uint32_t channels, uint32_t
   });
 }
 
-void relu_backward(const float* x_forward_input, const float* dy, size_t count, float* dx) {
+void relu_backward(const float* x_forward_input, const float* dy, size_t count, float* dx, const Parallel& par) {
   if (dx == nullptr) return;
-  for (size_t i = 0; i < count; ++i) dx[i] += x_forward_input[i] > 0.0f ? dy[i] : 0.0f;
+  par.for_ranges(count, kElementwiseChunk, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) dx[i] += x_forward_input[i] > 0.0f ? dy[i] : 0.0f;
+  });
 }
 
-void dropout_backward(const float* dy, size_t count, float p, uint64_t seed, float* dx) {
+void dropout_backward(const float* dy, size_t count, float p, uint64_t seed, float* dx, const Parallel& par) {
   if (dx == nullptr) return;
-  if (p <= 0.0f) {
-    for (size_t i = 0; i < count; ++i) dx[i] += dy[i];
-    return;
-  }
-  const float scale = p < 1.0f ? 1.0f / (1.0f - p) : 0.0f;
-  for (size_t i = 0; i < count; ++i) dx[i] += dropout_keep(seed, i, p) ? dy[i] * scale : 0.0f;
+  const float scale = p <= 0.0f ? 1.0f : p < 1.0f ? 1.0f / (1.0f - p) : 0.0f;
+  const uint32_t threshold = dropout_threshold(p);
+  par.for_ranges(count, kElementwiseChunk, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) dx[i] += (dropout_hash(seed, i) >> 8) >= threshold ? dy[i] * scale : 0.0f;
+  });
 }
 
 }  // namespace exg::gca

@@ -369,7 +369,7 @@ Status train(const VoxelSet& fine, uint32_t coarse_resolution, const TrainOption
       acc += std::chrono::duration<double, std::milli>(now - tp).count();
       tp = now;
     };
-    build_network_input(inputs, in);
+    build_network_input(inputs, in, par);
     lap(report.input_ms);
     ForwardOptions fo;
     fo.training = true;

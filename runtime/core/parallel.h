@@ -4,6 +4,8 @@
 // split so that results do not depend on how the hook schedules the indices.
 #pragma once
 
+#include <algorithm>
+#include <cstddef>
 #include <cstdint>
 
 namespace exg {
@@ -24,6 +26,17 @@ struct Parallel {
     } else {
       fn(user, count, trampoline, &f);
     }
+  }
+
+  // f(begin, end) over [0, count) in chunks of `chunk`: for elementwise work,
+  // whose results cannot depend on the split.
+  template <class F>
+  void for_ranges(size_t count, size_t chunk, F&& f) const {
+    const uint32_t tasks = static_cast<uint32_t>((count + chunk - 1) / chunk);
+    for_each(tasks, [&](uint32_t t) {
+      const size_t begin = size_t{t} * chunk;
+      f(begin, std::min(count, begin + chunk));
+    });
   }
 };
 

@@ -6,10 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#if defined(__x86_64__) || defined(__i386__)
-#define EXG_GCA_X86 1
-#include <immintrin.h>
-#endif
+#include "gca/simd_madd.h"
 
 namespace exg::gca {
 namespace {
@@ -323,120 +320,43 @@ struct ConvArgs {
   bool accumulate = false;      // out += sum instead of out = sum
 };
 
-using v4f = float __attribute__((vector_size(16)));
-using v8f = float __attribute__((vector_size(32)));
-using v16f = float __attribute__((vector_size(64)));
+using simd::madd;
+using simd::v16f;
+using simd::v4f;
+using simd::v8f;
 
-#define EXG_ALWAYS_INLINE inline __attribute__((always_inline))
-
-// One column slab [c0, c0 + SW) of a block.
-template <class V, int NV, int INNER>
-EXG_ALWAYS_INLINE void conv_slab(const BlockLists& L, const ConvArgs& a, uint32_t c0, const float* wslab) {
-  constexpr uint32_t VW = sizeof(V) / sizeof(float), SW = NV * VW;
-  constexpr int R = NV >= 8 ? 1 : 8 / NV;
-  const uint32_t inner = INNER > 0 ? uint32_t{INNER} : a.inner;
-  alignas(64) float buf[(kBlockRows + 1) * SW];
-  std::memset(buf + kTrash * SW, 0, SW * sizeof(float));
-  for (uint32_t r = 0; r < L.count; ++r) {
-    if (a.bias != nullptr) {
-      std::memcpy(buf + r * SW, a.bias + c0, SW * sizeof(float));
-    } else {
-      std::memset(buf + r * SW, 0, SW * sizeof(float));
-    }
-  }
-  for (uint32_t k = 0; k < a.kernel; ++k) {
-    const uint32_t n = L.n[k];
-    const float* wk = wslab + size_t{k} * inner * SW;
-    for (uint32_t e0 = 0; e0 < n; e0 += R) {
-      float* dst[R];
-      const float* s[R];
-#pragma GCC unroll 8
-      for (int r = 0; r < R; ++r) {
-        const bool ok = e0 + r < n;
-        dst[r] = buf + (ok ? L.slot[k][e0 + r] : kTrash) * SW;
-        s[r] = a.src + size_t{L.src[k][ok ? e0 + r : 0]} * inner;
-      }
-      V acc[R][NV];
-#pragma GCC unroll 8
-      for (int r = 0; r < R; ++r)
-#pragma GCC unroll 8
-        for (int v = 0; v < NV; ++v) std::memcpy(&acc[r][v], dst[r] + v * VW, sizeof(V));
-      // A compile-time inner width unrolls fully (immediate displacements).
-#pragma GCC unroll 32
-      for (uint32_t ci = 0; ci < inner; ++ci) {
-        V w[NV];
-#pragma GCC unroll 8
-        for (int v = 0; v < NV; ++v) std::memcpy(&w[v], wk + ci * SW + v * VW, sizeof(V));
-#pragma GCC unroll 8
-        for (int r = 0; r < R; ++r) {
-          const float sv = s[r][ci];
-#pragma GCC unroll 8
-          for (int v = 0; v < NV; ++v) acc[r][v] += sv * w[v];
-        }
-      }
-#pragma GCC unroll 8
-      for (int r = 0; r < R; ++r)
-#pragma GCC unroll 8
-        for (int v = 0; v < NV; ++v) std::memcpy(dst[r] + v * VW, &acc[r][v], sizeof(V));
-    }
-  }
-  const uint32_t cols = std::min<uint32_t>(SW, a.width - c0);
-  for (uint32_t r = 0; r < L.count; ++r) {
-    float* out = a.out + size_t{L.row0 + r} * a.width + c0;
-    const float* b = buf + r * SW;
-    if (a.accumulate) {
-      for (uint32_t c = 0; c < cols; ++c) out[c] += b[c];
-    } else if (cols == SW) {
-      std::memcpy(out, b, SW * sizeof(float));
-    } else {
-      for (uint32_t c = 0; c < cols; ++c) out[c] = b[c];
-    }
-  }
-}
-
-template <class V, int INNER>
-EXG_ALWAYS_INLINE void conv_slabs(const BlockLists& L, const ConvArgs& a) {
-  constexpr uint32_t VW = sizeof(V) / sizeof(float);
-  for (uint32_t c0 = 0; c0 < a.ldw; c0 += kSlab) {
-    const float* wslab = a.w + size_t{a.kernel} * a.inner * c0;
-    if (a.ldw - c0 >= 32) {
-      conv_slab<V, 32 / VW, INNER>(L, a, c0, wslab);
-    } else {
-      conv_slab<V, 16 / VW, INNER>(L, a, c0, wslab);
-    }
-  }
-}
-
-template <class V>
-EXG_ALWAYS_INLINE void conv_block_t(const BlockLists& L, const ConvArgs& a) {
-  switch (a.inner) {
-    case 9: conv_slabs<V, 9>(L, a); break;
-    case 10: conv_slabs<V, 10>(L, a); break;
-    case 16: conv_slabs<V, 16>(L, a); break;
-    case 32: conv_slabs<V, 32>(L, a); break;
-    default: conv_slabs<V, 0>(L, a); break;
-  }
-}
-
-void conv_block_sse(const BlockLists& L, const ConvArgs& a) { conv_block_t<v4f>(L, a); }
+// The kernels, compiled once per target (conv_kernel.inc): the FMA intrinsics
+// need the target on every function they inline into.
+namespace kernel_sse {
+#include "gca/conv_kernel.inc"
+}  // namespace kernel_sse
+void conv_block_sse(const BlockLists& L, const ConvArgs& a) { kernel_sse::conv_block_t<v4f>(L, a); }
 #ifdef EXG_GCA_X86
 // Wider paths for the CPU found at run time (the build targets baseline x86-64).
-__attribute__((target("avx2"))) void conv_block_avx2(const BlockLists& L, const ConvArgs& a) {
-  conv_block_t<v8f>(L, a);
-}
-__attribute__((target("avx512f"))) void conv_block_avx512(const BlockLists& L, const ConvArgs& a) {
-  conv_block_t<v16f>(L, a);
-}
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+namespace kernel_avx2 {
+#include "gca/conv_kernel.inc"
+}  // namespace kernel_avx2
+void conv_block_avx2(const BlockLists& L, const ConvArgs& a) { kernel_avx2::conv_block_t<v8f>(L, a); }
+#pragma GCC pop_options
+#pragma GCC push_options
+#pragma GCC target("avx512f,fma")
+namespace kernel_avx512 {
+#include "gca/conv_kernel.inc"
+}  // namespace kernel_avx512
+void conv_block_avx512(const BlockLists& L, const ConvArgs& a) { kernel_avx512::conv_block_t<v16f>(L, a); }
+#pragma GCC pop_options
 #else
-void conv_block_avx2(const BlockLists& L, const ConvArgs& a) { conv_block_t<v4f>(L, a); }
-void conv_block_avx512(const BlockLists& L, const ConvArgs& a) { conv_block_t<v4f>(L, a); }
+void conv_block_avx2(const BlockLists& L, const ConvArgs& a) { kernel_sse::conv_block_t<v4f>(L, a); }
+void conv_block_avx512(const BlockLists& L, const ConvArgs& a) { kernel_sse::conv_block_t<v4f>(L, a); }
 #endif
 
 int cpu_simd_level() {
 #ifdef EXG_GCA_X86
   __builtin_cpu_init();
   if (__builtin_cpu_supports("avx512f")) return 2;
-  if (__builtin_cpu_supports("avx2")) return 1;
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return 1;
 #endif
   return 0;
 }
@@ -547,7 +467,7 @@ void conv_forward_scalar(const KernelMap& map, const float* x, uint32_t cin, con
         for (uint32_t ci = 0; ci < cin; ++ci) {
           const float s = x[size_t(i) * cin + ci];
           const float* w = W + (size_t{k} * cin + ci) * cout;
-          for (uint32_t c = 0; c < cout; ++c) acc[c] += s * w[c];
+          for (uint32_t c = 0; c < cout; ++c) acc[c] = simd::madd(acc[c], s, w[c]);
         }
       }
       std::memcpy(y + size_t{o} * cout, acc.data(), cout * sizeof(float));
@@ -589,24 +509,20 @@ bool dense_transpose(const KernelMap& map, std::vector<int32_t>& t) {
   return true;
 }
 
-// ------------------------------------------------------------------ misc
-
-uint64_t splitmix64(uint64_t z) {
-  z += 0x9E3779B97F4A7C15ULL;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
 constexpr uint32_t kNormBlock = 2048;
 
 }  // namespace
 
 // ================================================================= CoordSet
 
-void CoordSet::assign(std::vector<Coord> coords) {
+void CoordSet::assign(std::vector<Coord> coords, CoordIndex index) {
   sort_unique(coords);
   coords_ = std::move(coords);
+  if (index == CoordIndex::sorted_only) {
+    table_.clear();
+    mask_ = 0;
+    return;
+  }
   size_t cap = 16;
   while (cap < 2 * coords_.size()) cap <<= 1;
   table_.assign(cap, -1);
@@ -619,7 +535,10 @@ void CoordSet::assign(std::vector<Coord> coords) {
 }
 
 int32_t CoordSet::find(const Coord& c) const {
-  if (table_.empty()) return -1;
+  if (table_.empty()) {
+    const auto it = std::lower_bound(coords_.begin(), coords_.end(), c, coord_less);
+    return it != coords_.end() && *it == c ? static_cast<int32_t>(it - coords_.begin()) : -1;
+  }
   uint32_t h = static_cast<uint32_t>(coord_hash(c)) & mask_;
   for (;;) {
     const int32_t i = table_[h];
@@ -688,7 +607,8 @@ void downsample_coords(const CoordSet& fine, CoordSet& coarse) {
   coarse.assign(std::move(c));
 }
 
-void dilate_coords(const CoordSet& s, const std::vector<Coord>& offsets, CoordSet& out) {
+void dilate_coords(const CoordSet& s, const std::vector<Coord>& offsets, CoordSet& out, const Parallel& par,
+                   CoordIndex index) {
   int32_t reach = 0;
   for (const Coord& c : offsets) reach = std::max({reach, std::abs(c.x), std::abs(c.y), std::abs(c.z)});
   struct Box {
@@ -726,14 +646,19 @@ void dilate_coords(const CoordSet& s, const std::vector<Coord>& offsets, CoordSe
     c.reserve(n * offsets.size());
     for (const Coord& p : s.coords())
       for (const Coord& o : offsets) c.push_back(Coord{p.b, p.x + o.x, p.y + o.y, p.z + o.z});
-    out.assign(std::move(c));
+    out.assign(std::move(c), index);
     return;
   }
-  // One sample at a time in a grid kept all zero between uses.
-  thread_local std::vector<uint8_t> grid;
-  if (grid.size() < static_cast<size_t>(volume)) grid.resize(static_cast<size_t>(volume), 0);
-  c.reserve(n * 4);
-  for (const Box& bx : boxes) {
+  // One sample a task, each in a grid of its thread kept all zero between uses;
+  // the samples' lists are joined in sample order.
+  thread_local std::vector<std::vector<Coord>> per_box;
+  if (per_box.size() < boxes.size()) per_box.resize(boxes.size());
+  std::vector<Coord>* lists = per_box.data();
+  par.for_each(static_cast<uint32_t>(boxes.size()), [&](uint32_t task) {
+    thread_local std::vector<uint8_t> grid;
+    const Box& bx = boxes[task];
+    const size_t cells = static_cast<size_t>(bx.nx * bx.ny * bx.nz);
+    if (grid.size() < cells) grid.resize(cells, 0);
     for (uint32_t i = bx.begin; i < bx.end; ++i) {
       const Coord& p = s[i];
       for (const Coord& o : offsets) {
@@ -741,6 +666,8 @@ void dilate_coords(const CoordSet& s, const std::vector<Coord>& offsets, CoordSe
         grid[static_cast<size_t>((z * bx.ny + y) * bx.nx + x)] = 1;
       }
     }
+    std::vector<Coord>& list = lists[task];
+    list.clear();
     const int32_t b = s[bx.begin].b;
     size_t cell = 0;
     for (int64_t z = 0; z < bx.nz; ++z)
@@ -748,11 +675,15 @@ void dilate_coords(const CoordSet& s, const std::vector<Coord>& offsets, CoordSe
         for (int64_t x = 0; x < bx.nx; ++x, ++cell) {
           if (grid[cell] == 0) continue;
           grid[cell] = 0;
-          c.push_back(Coord{b, static_cast<int32_t>(bx.x0 + x), static_cast<int32_t>(bx.y0 + y),
-                            static_cast<int32_t>(bx.z0 + z)});
+          list.push_back(Coord{b, static_cast<int32_t>(bx.x0 + x), static_cast<int32_t>(bx.y0 + y),
+                               static_cast<int32_t>(bx.z0 + z)});
         }
-  }
-  out.assign(std::move(c));  // already sorted: assign only checks
+  });
+  size_t total = 0;
+  for (size_t t = 0; t < boxes.size(); ++t) total += lists[t].size();
+  c.reserve(total);
+  for (size_t t = 0; t < boxes.size(); ++t) c.insert(c.end(), lists[t].begin(), lists[t].end());
+  out.assign(std::move(c), index);  // already sorted: assign only checks
 }
 
 void down_map(const CoordSet& fine, const CoordSet& coarse, KernelMap& map, const Parallel& par) {
@@ -954,23 +885,22 @@ void group_norm_forward(const float* x, uint32_t n, uint32_t channels, uint32_t 
 
 // ================================================================= activations
 
-void relu_forward(const float* x, size_t count, float* y) {
-  for (size_t i = 0; i < count; ++i) y[i] = x[i] > 0.0f ? x[i] : 0.0f;
+void relu_forward(const float* x, size_t count, float* y, const Parallel& par) {
+  par.for_ranges(count, kElementwiseChunk, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) y[i] = x[i] > 0.0f ? x[i] : 0.0f;
+  });
 }
 
-bool dropout_keep(uint64_t seed, size_t index, float p) {
-  const uint64_t h = splitmix64(seed ^ splitmix64(static_cast<uint64_t>(index) * 0xD1B54A32D192ED03ULL));
-  const float u = static_cast<float>(h >> 40) * (1.0f / 16777216.0f);  // [0, 1), 24 bits
-  return u >= p;
-}
-
-void dropout_forward(const float* x, size_t count, float p, uint64_t seed, float* y) {
+void dropout_forward(const float* x, size_t count, float p, uint64_t seed, float* y, const Parallel& par) {
   if (p <= 0.0f) {
     if (y != x) std::memmove(y, x, count * sizeof(float));
     return;
   }
   const float scale = p < 1.0f ? 1.0f / (1.0f - p) : 0.0f;
-  for (size_t i = 0; i < count; ++i) y[i] = dropout_keep(seed, i, p) ? x[i] * scale : 0.0f;
+  const uint32_t threshold = dropout_threshold(p);
+  par.for_ranges(count, kElementwiseChunk, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) y[i] = (dropout_hash(seed, i) >> 8) >= threshold ? x[i] * scale : 0.0f;
+  });
 }
 
 }  // namespace exg::gca

@@ -8,6 +8,7 @@
 // results do not depend on the thread count.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -21,11 +22,16 @@ struct Coord {
   bool operator==(const Coord& o) const { return b == o.b && x == o.x && y == o.y && z == o.z; }
 };
 
+// How CoordSet::find looks coordinates up: an open-addressing hash index, or a
+// binary search over the sorted coordinates for sets that are mostly iterated
+// (building the index of a 200k-candidate set costs about 3 ms).
+enum class CoordIndex { hashed, sorted_only };
+
 // Sorted (b, z, y, x) unique coordinates with an open-addressing hash index.
 class CoordSet {
  public:
   // Sorts and removes duplicates.
-  void assign(std::vector<Coord> coords);
+  void assign(std::vector<Coord> coords, CoordIndex index = CoordIndex::hashed);
   size_t size() const { return coords_.size(); }
   const Coord& operator[](size_t i) const { return coords_[i]; }
   const std::vector<Coord>& coords() const { return coords_; }
@@ -69,7 +75,9 @@ void downsample_coords(const CoordSet& fine, CoordSet& coarse);
 // out = union over s and offsets of s + offset (same b): the candidate set N(s)
 // for offsets_l1_ball2(). Marks a dense grid per sample and emits it in order
 // (no sort) when the boxes are small, else sorts.
-void dilate_coords(const CoordSet& s, const std::vector<Coord>& offsets, CoordSet& out);
+// Samples are marked in parallel over `par` (the result does not depend on it).
+void dilate_coords(const CoordSet& s, const std::vector<Coord>& offsets, CoordSet& out,
+                   const Parallel& par = Parallel{}, CoordIndex index = CoordIndex::hashed);
 // Stride-2 convolution with a 2x2x2 kernel: output o (coarse) reads fine 2 o + k,
 // k = (kz, ky, kx) in {0,1}^3 lexicographic.
 KernelMap down_map(const CoordSet& fine, const CoordSet& coarse);
@@ -102,9 +110,10 @@ void conv_forward(const KernelMap& map, const float* x, uint32_t cin, const floa
 void conv_transpose_accumulate(const KernelMap& map, const float* dy, uint32_t cout, const float* W, uint32_t cin,
                                float* dx, const Parallel& par);
 
-// SIMD path of the convolution kernels: 0 portable (SSE2), 1 AVX2, 2 AVX-512F.
-// Every path gives bit-identical results (no FMA, the same per-lane order).
-// The default is the fastest the CPU supports; set clamps to what it supports.
+// SIMD path of the convolution kernels: 0 portable (SSE2), 1 AVX2 + FMA,
+// 2 AVX-512F. Every path gives bit-identical results (fused multiply-adds in the
+// same per-lane order, simd_madd.h). The default is the fastest the CPU
+// supports; set clamps to what it supports.
 int conv_simd_level();
 void set_conv_simd_level(int level);
 
@@ -119,11 +128,35 @@ void group_norm_forward(const float* x, uint32_t n, uint32_t channels, uint32_t 
                         uint32_t samples, const float* gamma, const float* beta, float eps, float* y,
                         float* saved_mean, float* saved_rstd, const Parallel& par);
 
-void relu_forward(const float* x, size_t count, float* y);
+// Elementwise work is split in chunks of this many floats.
+constexpr size_t kElementwiseChunk = size_t{1} << 15;
+
+void relu_forward(const float* x, size_t count, float* y, const Parallel& par = Parallel{});
 
 // Inverted dropout: y = x * mask / (1 - p) where mask[i] = hash(seed, i) >= p.
 // Only used in training; the mask is a pure function of (seed, index).
-void dropout_forward(const float* x, size_t count, float p, uint64_t seed, float* y);
-bool dropout_keep(uint64_t seed, size_t index, float p);
+void dropout_forward(const float* x, size_t count, float p, uint64_t seed, float* y, const Parallel& par = Parallel{});
+
+// The hash behind the mask: 32-bit arithmetic, so the loops over it vectorise
+// (a 64-bit hash per element cost 4% of a training iteration).
+inline uint32_t dropout_hash(uint64_t seed, size_t index) {
+  uint32_t h = static_cast<uint32_t>(index) * 0x9E3779B1u ^ static_cast<uint32_t>(seed);
+  h ^= h >> 16;
+  h *= 0x85EBCA6Bu;
+  h ^= h >> 13;
+  h *= 0xC2B2AE35u;
+  h ^= h >> 16;
+  h ^= static_cast<uint32_t>(seed >> 32);
+  h *= 0x27D4EB2Fu;
+  return h ^ (h >> 15);
+}
+// Element i is kept when its 24-bit uniform (hash >> 8) / 2^24 >= p, i.e. when
+// hash >> 8 >= ceil(p 2^24) (exact: the scaling is by a power of two).
+inline uint32_t dropout_threshold(float p) {
+  return p <= 0.0f ? 0u : p >= 1.0f ? (1u << 24) : static_cast<uint32_t>(std::ceil(p * 16777216.0f));
+}
+inline bool dropout_keep(uint64_t seed, size_t index, float p) {
+  return (dropout_hash(seed, index) >> 8) >= dropout_threshold(p);
+}
 
 }  // namespace exg::gca

@@ -35,7 +35,7 @@ float random_normal(uint64_t seed, uint64_t step, uint64_t key, uint64_t channel
   return std::sqrt(-2.0f * std::log(u1)) * std::cos(6.28318530717958647f * u2);
 }
 
-void build_network_input(const std::vector<const SampleState*>& states, NetworkInput& out) {
+void build_network_input(const std::vector<const SampleState*>& states, NetworkInput& out, const Parallel& par) {
   std::vector<Coord> all, voxels;
   for (size_t b = 0; b < states.size(); ++b) {
     const SampleState& s = *states[b];
@@ -47,9 +47,10 @@ void build_network_input(const std::vector<const SampleState*>& states, NetworkI
   out.samples = static_cast<uint32_t>(std::max<size_t>(1, states.size()));
   out.coords.assign(std::move(all));
   // N(s): the state dilated by the L1 ball, kept inside each sample's bounds.
+  // Both sets are only iterated (the head's map looks up the network's rows).
   CoordSet state, dilated;
-  state.assign(std::move(voxels));
-  dilate_coords(state, offsets_l1_ball2(), dilated);
+  state.assign(std::move(voxels), CoordIndex::sorted_only);
+  dilate_coords(state, offsets_l1_ball2(), dilated, par, CoordIndex::sorted_only);
   std::vector<Coord> cand;
   cand.reserve(dilated.size());
   for (const Coord& c : dilated.coords()) {
@@ -57,7 +58,7 @@ void build_network_input(const std::vector<const SampleState*>& states, NetworkI
     if (c.x >= s.lo[0] && c.x < s.hi[0] && c.y >= s.lo[1] && c.y < s.hi[1] && c.z >= s.lo[2] && c.z < s.hi[2])
       cand.push_back(c);
   }
-  out.candidates.assign(std::move(cand));
+  out.candidates.assign(std::move(cand), CoordIndex::sorted_only);
   out.features.assign(out.coords.size() * kInputChannels, 0.0f);
   for (size_t b = 0; b < states.size(); ++b) {
     const SampleState& s = *states[b];

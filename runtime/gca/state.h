@@ -26,8 +26,10 @@ float infusion_alpha(uint32_t t);
 // sigma_t = 10^(-1 - 0.01 t): the feature noise.
 float feature_sigma(uint32_t t);
 
-// Network input for a batch: sample b of the batch is states[b].
-void build_network_input(const std::vector<const SampleState*>& states, NetworkInput& out);
+// Network input for a batch: sample b of the batch is states[b]. Work is split
+// over `par` (the result does not depend on it).
+void build_network_input(const std::vector<const SampleState*>& states, NetworkInput& out,
+                         const Parallel& par = Parallel{});
 
 // Counter-based randomness (splitmix64 chains; no implementation-defined
 // distributions): uniform in [0, 1) and standard normal (Box-Muller).

@@ -67,7 +67,7 @@ class Builder {
     const Buffer& x = t_.buffers[static_cast<size_t>(in)];
     Op op{OpKind::relu, in, -1, new_buffer(x.rows, x.channels), -1, -1, -1, 0, 0};
     const Buffer& xx = t_.buffers[static_cast<size_t>(in)];
-    relu_forward(xx.data.data(), xx.data.size(), t_.buffers[static_cast<size_t>(op.out)].data.data());
+    relu_forward(xx.data.data(), xx.data.size(), t_.buffers[static_cast<size_t>(op.out)].data.data(), par_);
     t_.ops.push_back(op);
     return op.out;
   }
@@ -78,7 +78,7 @@ class Builder {
           splitmix64(opt_.dropout_seed ^ (0x1000ull * t_.ops.size()))};
     const Buffer& xx = t_.buffers[static_cast<size_t>(in)];
     dropout_forward(xx.data.data(), xx.data.size(), w_.config.dropout, op.seed,
-                    t_.buffers[static_cast<size_t>(op.out)].data.data());
+                    t_.buffers[static_cast<size_t>(op.out)].data.data(), par_);
     t_.ops.push_back(op);
     return op.out;
   }
@@ -88,7 +88,9 @@ class Builder {
     float* y = t_.buffers[static_cast<size_t>(op.out)].data.data();
     const float* p = t_.buffers[static_cast<size_t>(a)].data.data();
     const float* q = t_.buffers[static_cast<size_t>(b)].data.data();
-    for (size_t i = 0; i < t_.buffers[static_cast<size_t>(op.out)].data.size(); ++i) y[i] = p[i] + q[i];
+    par_.for_ranges(t_.buffers[static_cast<size_t>(op.out)].data.size(), kElementwiseChunk, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) y[i] = p[i] + q[i];
+    });
     t_.ops.push_back(op);
     return op.out;
   }
@@ -99,10 +101,12 @@ class Builder {
     float* y = t_.buffers[static_cast<size_t>(op.out)].data.data();
     const float* p = t_.buffers[static_cast<size_t>(a)].data.data();
     const float* q = t_.buffers[static_cast<size_t>(b)].data.data();
-    for (uint32_t r = 0; r < rows; ++r) {
-      std::memcpy(y + static_cast<size_t>(r) * (ca + cb), p + static_cast<size_t>(r) * ca, ca * sizeof(float));
-      std::memcpy(y + static_cast<size_t>(r) * (ca + cb) + ca, q + static_cast<size_t>(r) * cb, cb * sizeof(float));
-    }
+    par_.for_ranges(rows, kElementwiseChunk / (ca + cb), [&](size_t begin, size_t end) {
+      for (size_t r = begin; r < end; ++r) {
+        std::memcpy(y + r * (ca + cb), p + r * ca, ca * sizeof(float));
+        std::memcpy(y + r * (ca + cb) + ca, q + r * cb, cb * sizeof(float));
+      }
+    });
     t_.ops.push_back(op);
     return op.out;
   }

@@ -108,7 +108,8 @@ bool same_map(const KernelMap& a, const KernelMap& b) {
   return a.kernel == b.kernel && a.out_count == b.out_count && a.in_count == b.in_count && a.idx == b.idx;
 }
 
-// Naive convolution in the documented order (bias, k ascending, ci ascending).
+// Naive convolution in the documented order (bias, k ascending, ci ascending),
+// one fused multiply-add a term like every SIMD path.
 std::vector<float> naive_conv(const KernelMap& m, const std::vector<float>& x, uint32_t cin, const std::vector<float>& W,
                               const float* bias, uint32_t cout) {
   std::vector<float> y(size_t{m.out_count} * cout);
@@ -119,7 +120,7 @@ std::vector<float> naive_conv(const KernelMap& m, const std::vector<float>& x, u
       const int32_t i = m.idx[o * m.kernel + k];
       if (i < 0) continue;
       for (uint32_t ci = 0; ci < cin; ++ci)
-        for (uint32_t c = 0; c < cout; ++c) yr[c] += x[size_t(i) * cin + ci] * W[(k * cin + ci) * cout + c];
+        for (uint32_t c = 0; c < cout; ++c) yr[c] = std::fma(x[size_t(i) * cin + ci], W[(k * cin + ci) * cout + c], yr[c]);
     }
   }
   return y;
