@@ -66,12 +66,56 @@ void dw_k_avx512(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32
 }
 #endif
 
-constexpr uint32_t kDwRows = WeightGradPairs::kBlockRows;  // output rows per partial
+constexpr uint32_t kDwRows = 2048;  // output rows per partial (fixed: thread-independent)
+
+// The valid (output, input) pairs of kernel column `col` (stride kernel) for
+// rows [o0, o1): branch-free (about half the entries are -1, in no predictable
+// pattern); returns their count.
+uint32_t column_pairs_scalar(const int32_t* col, uint32_t kernel, uint32_t o0, uint32_t o1, uint32_t* po,
+                             uint32_t* pi) {
+  uint32_t np = 0;
+  for (uint32_t o = o0; o < o1; ++o, col += kernel) {
+    const int32_t i = *col;
+    po[np] = o;
+    pi[np] = static_cast<uint32_t>(std::max(i, 0));
+    np += i >= 0 ? 1u : 0u;
+  }
+  return np;
+}
+
+#ifdef EXG_GCA_X86
+// The same, 16 rows at a time: gather the column, compress the valid lanes
+// (the scalar loop was a third of the weight gradient's time).
+__attribute__((target("avx512f"))) uint32_t column_pairs_avx512(const int32_t* col, uint32_t kernel, uint32_t o0,
+                                                                uint32_t o1, uint32_t* po, uint32_t* pi) {
+  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i stride = _mm512_mullo_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(kernel)));
+  uint32_t np = 0;
+  for (uint32_t r0 = o0; r0 < o1; r0 += 16, col += size_t{16} * kernel) {
+    const uint32_t left = o1 - r0;
+    const __mmask16 live = left >= 16 ? __mmask16(0xFFFF) : static_cast<__mmask16>((1u << left) - 1u);
+    const __m512i v = _mm512_mask_i32gather_epi32(_mm512_set1_epi32(-1), live, stride, col, 4);
+    const __mmask16 ok = _mm512_mask_cmpge_epi32_mask(live, v, _mm512_setzero_si512());
+    const __m512i rows = _mm512_add_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(r0)));
+    // Whole-vector stores of the compressed lanes (a masked compress-store is
+    // microcoded on many CPUs): the lists have 16 entries of slack.
+    _mm512_storeu_si512(pi + np, _mm512_maskz_compress_epi32(ok, v));
+    _mm512_storeu_si512(po + np, _mm512_maskz_compress_epi32(ok, rows));
+    np += static_cast<uint32_t>(__builtin_popcount(ok));
+  }
+  return np;
+}
+#else
+uint32_t column_pairs_avx512(const int32_t* col, uint32_t kernel, uint32_t o0, uint32_t o1, uint32_t* po,
+                             uint32_t* pi) {
+  return column_pairs_scalar(col, kernel, o0, o1, po, pi);
+}
+#endif
 
 uint32_t round16(uint32_t v) { return (v + 15u) & ~15u; }
 
-void conv_weight_grad(const KernelMap& map, const WeightGradPairs& pairs, const float* x, uint32_t cin,
-                      uint32_t cout, const float* dy, float* dW, float* db, const Parallel& par) {
+void conv_weight_grad(const KernelMap& map, const float* x, uint32_t cin, uint32_t cout, const float* dy, float* dW,
+                      float* db, const Parallel& par) {
   const uint32_t kk = map.kernel, n = map.out_count;
   if (n == 0) return;
   DwArgs a;
@@ -101,6 +145,7 @@ void conv_weight_grad(const KernelMap& map, const WeightGradPairs& pairs, const 
   using DwFn = void (*)(const DwArgs&, const uint32_t*, const uint32_t*, uint32_t, float*);
   const int level = conv_simd_level();
   const DwFn fn = level == 2 ? dw_k_avx512 : level == 1 ? dw_k_avx2 : dw_k_sse;
+  const auto pairs_of = level == 2 ? column_pairs_avx512 : column_pairs_scalar;
   const uint32_t blocks = (n + kDwRows - 1) / kDwRows;
   const size_t tile = size_t{a.b} * a.apad, per_block = kk * tile;
   // Per-thread buffers of the calling thread (tasks must not name thread_locals).
@@ -117,10 +162,10 @@ void conv_weight_grad(const KernelMap& map, const WeightGradPairs& pairs, const 
         for (uint32_t c = 0; c < cout; ++c) d[c] += dy[size_t{o} * cout + c];
     }
     if (dW == nullptr) return;
+    uint32_t po[kDwRows + 16], pi[kDwRows + 16];  // slack: column_pairs_avx512
     for (uint32_t k = 0; k < kk; ++k) {
-      const size_t list = size_t{blk} * kk + k;
-      fn(a, pairs.po.data() + list * kDwRows, pairs.pi.data() + list * kDwRows, pairs.count[list],
-         partial.data() + blk * per_block + k * tile);
+      const uint32_t np = pairs_of(map.idx.data() + size_t{o0} * kk + k, kk, o0, o1, po, pi);
+      fn(a, po, pi, np, partial.data() + blk * per_block + k * tile);
     }
   });
   // Merge the blocks in order, in double; one task per kernel offset.
@@ -152,48 +197,16 @@ constexpr uint32_t kNormBlock = 1024;  // rows per float partial (fixed: thread-
 
 }  // namespace
 
-void WeightGradPairs::build(const KernelMap& map, const Parallel& par) {
-  kernel = map.kernel;
-  blocks = (map.out_count + kBlockRows - 1) / kBlockRows;
-  const size_t lists = size_t{blocks} * kernel;
-  count.resize(lists);
-  po.resize(lists * kBlockRows);
-  pi.resize(lists * kBlockRows);
-  par.for_each(blocks, [&](uint32_t blk) {
-    const uint32_t o0 = blk * kBlockRows, o1 = std::min(map.out_count, o0 + kBlockRows);
-    for (uint32_t k = 0; k < kernel; ++k) {
-      const size_t list = size_t{blk} * kernel + k;
-      uint32_t* lo = po.data() + list * kBlockRows;
-      uint32_t* li = pi.data() + list * kBlockRows;
-      // Branch-free: about half the entries are -1, in no predictable pattern.
-      uint32_t np = 0;
-      const int32_t* col = map.idx.data() + size_t{o0} * kernel + k;
-      for (uint32_t o = o0; o < o1; ++o, col += kernel) {
-        const int32_t i = *col;
-        lo[np] = o;
-        li[np] = static_cast<uint32_t>(std::max(i, 0));
-        np += i >= 0 ? 1u : 0u;
-      }
-      count[list] = np;
-    }
-  });
-}
-
 void conv_backward(const KernelMap& map, const float* x, uint32_t cin, const float* W, uint32_t cout, const float* dy,
-                   float* dx, float* dW, float* db, const Parallel& par, const WeightGradPairs* pairs) {
-  if (dx != nullptr) conv_transpose_accumulate(map, dy, cout, W, cin, dx, par);
-  if (dW == nullptr && db == nullptr) return;
-  WeightGradPairs local;
-  if (pairs == nullptr && dW != nullptr) {
-    local.build(map, par);
-    pairs = &local;
-  }
-  conv_weight_grad(map, pairs != nullptr ? *pairs : local, x, cin, cout, dy, dW, db, par);
+                   float* dx, float* dW, float* db, const Parallel& par, bool accumulate_dx) {
+  if (dx != nullptr) conv_transpose_accumulate(map, dy, cout, W, cin, dx, par, accumulate_dx);
+  if (dW != nullptr || db != nullptr) conv_weight_grad(map, x, cin, cout, dy, dW, db, par);
 }
 
 void group_norm_backward(const float* x, uint32_t n, uint32_t channels, uint32_t groups, const int32_t* sample_of,
                          uint32_t samples, const float* gamma, const float* saved_mean, const float* saved_rstd,
-                         const float* dy, float* dx, float* dgamma, float* dbeta, const Parallel& par) {
+                         const float* dy, float* dx, float* dgamma, float* dbeta, const Parallel& par,
+                         bool accumulate_dx) {
   if (channels == 0 || groups == 0 || samples == 0 || n == 0) return;
   const uint32_t cpg = channels / groups;
   const size_t sc = size_t{samples} * channels;
@@ -274,25 +287,34 @@ void group_norm_backward(const float* x, uint32_t n, uint32_t channels, uint32_t
       float* out = dx + size_t{i} * channels;
       for (uint32_t c = 0; c < channels; ++c) {
         const float xhat = (xr[c] - m[c]) * r[c];
-        out[c] += r[c] * (gam[c] * dr[c] - a1[c] - xhat * a2[c]);
+        out[c] = (accumulate_dx ? out[c] : 0.0f) + r[c] * (gam[c] * dr[c] - a1[c] - xhat * a2[c]);
       }
     }
   });
 }
 
-void relu_backward(const float* x_forward_input, const float* dy, size_t count, float* dx, const Parallel& par) {
+void relu_backward(const float* x_forward_input, const float* dy, size_t count, float* dx, const Parallel& par,
+                   bool accumulate_dx) {
   if (dx == nullptr) return;
   par.for_ranges(count, kElementwiseChunk, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) dx[i] += x_forward_input[i] > 0.0f ? dy[i] : 0.0f;
+    if (accumulate_dx) {
+      for (size_t i = begin; i < end; ++i) dx[i] += x_forward_input[i] > 0.0f ? dy[i] : 0.0f;
+    } else {
+      for (size_t i = begin; i < end; ++i) dx[i] = x_forward_input[i] > 0.0f ? dy[i] : 0.0f;
+    }
   });
 }
 
-void dropout_backward(const float* dy, size_t count, float p, uint64_t seed, float* dx, const Parallel& par) {
+void dropout_backward(const float* dy, size_t count, float p, uint64_t seed, float* dx, const Parallel& par,
+                      bool accumulate_dx) {
   if (dx == nullptr) return;
   const float scale = p <= 0.0f ? 1.0f : p < 1.0f ? 1.0f / (1.0f - p) : 0.0f;
   const uint32_t threshold = dropout_threshold(p);
   par.for_ranges(count, kElementwiseChunk, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) dx[i] += (dropout_hash(seed, i) >> 8) >= threshold ? dy[i] * scale : 0.0f;
+    for (size_t i = begin; i < end; ++i) {
+      const float g = (dropout_hash(seed, i) >> 8) >= threshold ? dy[i] * scale : 0.0f;
+      dx[i] = accumulate_dx ? dx[i] + g : g;
+    }
   });
 }
 

@@ -164,23 +164,25 @@ struct BatchLoss {
 BatchLoss loss_and_next(const Exemplar& ex, const TrainOptions& o, const NetworkInput& in, Tape& tape,
                         std::vector<TrainState*>& batch, uint64_t iteration, bool advance = true,
                         const Parallel& par = Parallel{}) {
+  // Every gradient row is written below (zero outside the crops): no clearing.
   Buffer& out = tape.buffers[static_cast<size_t>(tape.output)];
-  out.grad.assign(out.data.size(), 0.0f);
+  out.grad.resize(out.data.size());
   const size_t n = in.candidates.size(), B = batch.size();
   std::vector<size_t> begin(B + 1, n);
   for (size_t i = n; i-- > 0;) begin[static_cast<size_t>(in.candidates[i].b)] = i;
   for (size_t b = B; b-- > 0;) begin[b] = std::min(begin[b], begin[b + 1]);
-  std::vector<float> target(n, 0.0f);
   std::vector<double> kl(B, 0.0), feat(B, 0.0);
   std::vector<SampleState> next(B);
   const float inv_batch = 1.0f / static_cast<float>(B);
   par.for_each(static_cast<uint32_t>(B), [&](uint32_t b) {
     TrainState& st = *batch[b];
     thread_local CandidateGrid grid;
+    thread_local std::vector<float> target_of;  // this sample's candidates
     grid.build(in.candidates.coords(), begin[b], begin[b + 1]);
+    target_of.assign(begin[b + 1] - begin[b], 0.0f);
     for (const Cell& g : st.truth) {
       const int32_t i = nearest_candidate(grid, g, 64);
-      if (i >= 0) target[static_cast<size_t>(i)] = 1.0f;
+      if (i >= 0) target_of[static_cast<size_t>(i) - begin[b]] = 1.0f;
     }
     size_t supervised = 0;
     for (size_t i = begin[b]; i < begin[b + 1]; ++i) {
@@ -200,14 +202,16 @@ BatchLoss loss_and_next(const Exemplar& ex, const TrainOptions& o, const Network
       const float* row = &out.data[i * kOutputChannels];
       float* grad = &out.grad[i * kOutputChannels];
       const float p = 1.0f / (1.0f + std::exp(-row[0]));
-      const float q = alpha * target[i] + (1.0f - alpha) * p;
+      const float q = alpha * target_of[i - begin[b]] + (1.0f - alpha) * p;
       const int32_t gt = ex.at(cell);
       float mu_q[8];
       for (int k = 0; k < 8; ++k) {
         const float z = gt >= 0 ? ex.set->features[8 * static_cast<size_t>(gt) + static_cast<size_t>(k)] : 0.0f;
         mu_q[k] = (1.0f - alpha) * row[1 + k] + alpha * z;
       }
-      if (inside(cell, st.crop_lo, st.crop_hi)) {
+      if (!inside(cell, st.crop_lo, st.crop_hi)) {
+        std::fill(grad, grad + kOutputChannels, 0.0f);
+      } else {
         const float pc = std::min(std::max(p, 1e-7f), 1.0f - 1e-7f), qc = std::min(std::max(q, 1e-7f), 1.0f - 1e-7f);
         kl[b] += norm * (q * std::log(qc / pc) + (1 - q) * std::log((1 - qc) / (1 - pc)));
         grad[0] = norm * (p - q);  // d KL(q || p) / d logit with q held fixed
@@ -224,8 +228,12 @@ BatchLoss loss_and_next(const Exemplar& ex, const TrainOptions& o, const Network
       const uint64_t key = cell_key(cell);
       if (random_uniform(seed, st.t + 1, key, 0) < q) {
         ns.voxels.push_back(cell);
-        for (int k = 0; k < 8; ++k)
-          ns.features.push_back(mu_q[k] + sigma * random_normal(seed, st.t + 1, key, 1 + static_cast<uint64_t>(k)));
+        for (int k = 0; k < 8; k += 2) {
+          float z[2];
+          random_normal_pair(seed, st.t + 1, key, 1 + static_cast<uint64_t>(k), z);
+          ns.features.push_back(mu_q[k] + sigma * z[0]);
+          ns.features.push_back(mu_q[k + 1] + sigma * z[1]);
+        }
       }
     }
   });

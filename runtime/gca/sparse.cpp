@@ -764,7 +764,7 @@ void conv_forward(const KernelMap& map, const float* x, uint32_t cin, const floa
 }
 
 void conv_transpose_accumulate(const KernelMap& map, const float* dy, uint32_t cout, const float* W, uint32_t cin,
-                               float* dx, const Parallel& par) {
+                               float* dx, const Parallel& par, bool accumulate) {
   if (map.in_count == 0 || cin == 0 || cout == 0) return;
   const uint32_t kk = map.kernel;
   // Transposed weights: inner = cout, output columns = cin.
@@ -786,7 +786,7 @@ void conv_transpose_accumulate(const KernelMap& map, const float* dy, uint32_t c
     a.ldw = round16(cin);
     a.width = cin;
     a.out = dx;
-    a.accumulate = true;
+    a.accumulate = accumulate;
     if (self) {
       // Input i feeds output idx[i][kk-1-k] through k (symmetric offsets, one set).
       run_table(map.in_count, a, map.idx.data(), true, par);
@@ -812,7 +812,7 @@ void conv_transpose_accumulate(const KernelMap& map, const float* dy, uint32_t c
         for (uint32_t co = 0; co < cout; ++co)
           for (uint32_t ci = 0; ci < cin; ++ci) acc[ci] += dy[size_t{o} * cout + co] * get(k, co, ci);
       }
-      for (uint32_t ci = 0; ci < cin; ++ci) dx[size_t{i} * cin + ci] += acc[ci];
+      for (uint32_t ci = 0; ci < cin; ++ci) dx[size_t{i} * cin + ci] = (accumulate ? dx[size_t{i} * cin + ci] : 0.0f) + acc[ci];
     }
   });
 }

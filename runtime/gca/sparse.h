@@ -107,8 +107,9 @@ void conv_forward(const KernelMap& map, const float* x, uint32_t cin, const floa
 // all the builders here; build_transpose is not needed), else the CSR transpose
 // (built, or temporary) on a slow scalar path. Each input row is owned by one
 // task and sums its terms in a fixed order (weight offset k ascending, then co).
+// accumulate false: dx = the sum instead (every row written; no clearing needed).
 void conv_transpose_accumulate(const KernelMap& map, const float* dy, uint32_t cout, const float* W, uint32_t cin,
-                               float* dx, const Parallel& par);
+                               float* dx, const Parallel& par, bool accumulate = true);
 
 // SIMD path of the convolution kernels: 0 portable (SSE2), 1 AVX2 + FMA,
 // 2 AVX-512F. Every path gives bit-identical results (fused multiply-adds in the

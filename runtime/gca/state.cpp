@@ -35,6 +35,15 @@ float random_normal(uint64_t seed, uint64_t step, uint64_t key, uint64_t channel
   return std::sqrt(-2.0f * std::log(u1)) * std::cos(6.28318530717958647f * u2);
 }
 
+void random_normal_pair(uint64_t seed, uint64_t step, uint64_t key, uint64_t channel, float out[2]) {
+  const uint64_t r = hash4(seed ^ 0x5bd1e995ull, step, key, channel);
+  const float u1 = (static_cast<float>(r >> 40) + 0.5f) * (1.0f / 16777216.0f);
+  const float u2 = static_cast<float>((r >> 16) & 0xFFFFFF) * (1.0f / 16777216.0f);
+  const float radius = std::sqrt(-2.0f * std::log(u1)), angle = 6.28318530717958647f * u2;
+  out[0] = radius * std::cos(angle);
+  out[1] = radius * std::sin(angle);
+}
+
 void build_network_input(const std::vector<const SampleState*>& states, NetworkInput& out, const Parallel& par) {
   std::vector<Coord> all, voxels;
   for (size_t b = 0; b < states.size(); ++b) {

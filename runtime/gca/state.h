@@ -35,6 +35,9 @@ void build_network_input(const std::vector<const SampleState*>& states, NetworkI
 // distributions): uniform in [0, 1) and standard normal (Box-Muller).
 float random_uniform(uint64_t seed, uint64_t step, uint64_t cell_key, uint64_t channel);
 float random_normal(uint64_t seed, uint64_t step, uint64_t cell_key, uint64_t channel);
+// Both normals of one Box-Muller draw (half the hashing and logarithms; the
+// trainer's rollout draws 8 a voxel): out[0] equals random_normal's value.
+void random_normal_pair(uint64_t seed, uint64_t step, uint64_t cell_key, uint64_t channel, float out[2]);
 // A stable 64-bit key of a cell (independent of the batch index).
 uint64_t cell_key(const Cell& c);
 
