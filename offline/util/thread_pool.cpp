@@ -1,6 +1,34 @@
 #include "util/thread_pool.h"
 
+#include <chrono>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
 namespace exg {
+namespace {
+
+void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  _mm_pause();
+#else
+  std::this_thread::yield();
+#endif
+}
+
+// Spins until done() or about 100 us have passed; true when done.
+template <class Done>
+bool spin_until(Done&& done) {
+  const auto limit = std::chrono::steady_clock::now() + std::chrono::microseconds(100);
+  for (int i = 0;; ++i) {
+    if (done()) return true;
+    cpu_relax();
+    if ((i & 63) == 63 && std::chrono::steady_clock::now() > limit) return done();
+  }
+}
+
+}  // namespace
 
 ThreadPool::ThreadPool(int threads) {
   if (threads <= 0) threads = static_cast<int>(std::thread::hardware_concurrency());
@@ -55,6 +83,7 @@ void ThreadPool::run(uint32_t count, ParallelTaskFn task, void* data) {
   wake_.notify_all();
   drain(task, data, count);
   // Wait for the stragglers, then for every worker to leave the job.
+  spin_until([&] { return finished_.load() == count && active_.load() == 0; });
   std::unique_lock<std::mutex> lock(mutex_);
   done_.wait(lock, [&] { return finished_.load() == count_ && active_ == 0; });
   task_ = nullptr;
@@ -66,6 +95,7 @@ void ThreadPool::worker_loop() {
   void* data = nullptr;
   uint32_t count = 0;
   for (;;) {
+    spin_until([&] { return stop_.load() || generation_.load() != seen; });
     {
       std::unique_lock<std::mutex> lock(mutex_);
       wake_.wait(lock, [&] { return stop_ || generation_ != seen; });

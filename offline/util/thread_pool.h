@@ -1,6 +1,8 @@
 // The tools' default implementation of the runtime's parallel_for hook: a fixed
 // pool of workers that share the indices of one call through an atomic counter.
-// Workers spin briefly before sleeping, since many parallel steps are short.
+// Workers and the caller spin briefly (about 100 us) before sleeping: training
+// runs hundreds of short parallel steps an iteration, and waking a sleeping
+// thread costs tens of microseconds each time.
 #pragma once
 
 #include <atomic>
@@ -35,15 +37,15 @@ class ThreadPool {
   std::mutex mutex_;
   std::condition_variable wake_;
   std::condition_variable done_;
-  uint64_t generation_ = 0;
-  bool stop_ = false;
+  std::atomic<uint64_t> generation_{0};  // written under mutex_, read by spinners
+  std::atomic<bool> stop_{false};
   // Current job.
   ParallelTaskFn task_ = nullptr;
   void* data_ = nullptr;
   uint32_t count_ = 0;
   std::atomic<uint32_t> next_{0};
   std::atomic<uint32_t> finished_{0};
-  int active_ = 0;
+  std::atomic<int> active_{0};  // written under mutex_, read by the spinning caller
   std::mutex run_mutex_;  // one job at a time
 };
 

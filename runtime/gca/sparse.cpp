@@ -220,6 +220,8 @@ void reset_map(KernelMap& map, uint32_t kernel, size_t out_count, size_t in_coun
   map.t_offsets.clear();
   map.t_pairs.clear();
   map.self_transpose = false;
+  map.transpose_idx.clear();
+  map.transpose_mirrored = false;
 }
 
 // idx[o][k] = in(scale * out[o] + offsets[k]).
@@ -772,10 +774,11 @@ void conv_transpose_accumulate(const KernelMap& map, const float* dy, uint32_t c
   thread_local std::vector<int32_t> tl_dense;
   std::vector<int32_t>& dense = tl_dense;
   const bool self = map.self_transpose && map.in_count == map.out_count && kk <= kListMax;
+  const bool given = !self && kk <= kListMax && map.transpose_idx.size() == size_t{map.in_count} * kk;
   // A dense in_count x kernel transpose (one pass, no sort) serves every map
   // whose outputs read an input at most once per offset: all builders here.
-  const bool use_dense = !self && kk <= kListMax && dense_transpose(map, dense);
-  if (self || use_dense) {
+  const bool use_dense = !self && !given && kk <= kListMax && dense_transpose(map, dense);
+  if (self || given || use_dense) {
     thread_local std::vector<float> wpack;
     pack_weights(kk, cout, cin, get, wpack);
     ConvArgs a;
@@ -790,6 +793,8 @@ void conv_transpose_accumulate(const KernelMap& map, const float* dy, uint32_t c
     if (self) {
       // Input i feeds output idx[i][kk-1-k] through k (symmetric offsets, one set).
       run_table(map.in_count, a, map.idx.data(), true, par);
+    } else if (given) {
+      run_table(map.in_count, a, map.transpose_idx.data(), map.transpose_mirrored, par);
     } else {
       run_table(map.in_count, a, dense.data(), false, par);
     }

@@ -59,6 +59,12 @@ struct KernelMap {
   // (submanifold maps): input i feeds output idx[i][kernel-1-k] through k, so
   // the backward pass needs no CSR transpose for this map.
   bool self_transpose = false;
+  // Optional dense transpose (in_count x kernel, -1 = none) set by a builder
+  // that can look it up directly (the trainer's head map): input i feeds
+  // output transpose_idx[i][k] through weight k, or through kernel-1-k when
+  // transpose_mirrored. conv_transpose_accumulate then builds none itself.
+  std::vector<int32_t> transpose_idx;
+  bool transpose_mirrored = false;
 };
 
 // The 27 offsets of a 3x3x3 window, (dz, dy, dx) lexicographic from (-1,-1,-1).

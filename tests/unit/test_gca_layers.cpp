@@ -415,6 +415,46 @@ TEST_CASE("gca layers: conv_forward equals a naive loop bit for bit, on every SI
   set_conv_simd_level(saved);
 }
 
+TEST_CASE("gca layers: a given mirrored transpose and a sorted-only set give the same results") {
+  Rng rng(23);
+  const CoordSet s = small_set(rng, 400);
+  const CoordSet cand = dilate(s, offsets_l1_ball2());
+  // Sorted-only sets find by binary search: the same answers as the hash.
+  CoordSet cand_sorted;
+  cand_sorted.assign(cand.coords(), CoordIndex::sorted_only);
+  for (size_t i = 0; i < cand.size(); ++i) CHECK(cand_sorted.find(cand[i]) == static_cast<int32_t>(i));
+  for (const Coord& c : s.coords()) {
+    const Coord far{c.b, c.x + 1000, c.y, c.z};
+    CHECK(cand_sorted.find(far) == -1);
+    CHECK(cand.find(far) == -1);
+  }
+  KernelMap ball = gather_map(s, cand, offsets_l1_ball2());
+  ThreadPool pool(2);
+  for (int threads : {1, 2}) {
+    const Parallel par = threads == 1 ? Parallel{} : pool.parallel();
+    for (uint32_t cout : {9u, 16u}) {
+      const uint32_t cin = 16;
+      const std::vector<float> W = random_vec(size_t{ball.kernel} * cin * cout, rng);
+      const std::vector<float> dy = random_vec(size_t{ball.out_count} * cout, rng);
+      std::vector<float> built(size_t{ball.in_count} * cin, 0.25f), given(built);
+      ball.transpose_idx.clear();
+      conv_transpose_accumulate(ball, dy.data(), cout, W.data(), cin, built.data(), par);
+      // The trainer's route: the reverse gather (candidates -> inputs), mirrored.
+      KernelMap reverse;
+      gather_map(cand_sorted, s, offsets_l1_ball2(), reverse, par);
+      ball.transpose_idx = reverse.idx;
+      ball.transpose_mirrored = true;
+      conv_transpose_accumulate(ball, dy.data(), cout, W.data(), cin, given.data(), par);
+      CHECK(std::memcmp(built.data(), given.data(), built.size() * sizeof(float)) == 0);
+      // Overwrite mode equals accumulating onto zeros.
+      std::vector<float> zero(built.size(), 0.0f), fresh(built.size(), 7.0f);
+      conv_transpose_accumulate(ball, dy.data(), cout, W.data(), cin, zero.data(), par);
+      conv_transpose_accumulate(ball, dy.data(), cout, W.data(), cin, fresh.data(), par, false);
+      CHECK(std::memcmp(zero.data(), fresh.data(), zero.size() * sizeof(float)) == 0);
+    }
+  }
+}
+
 TEST_CASE("gca layers: conv gradients match finite differences for every map kind") {
   // Tolerance: relative error < 1e-2 (see fd_check), loss L = sum(y * r) in double.
   Rng rng(31);
