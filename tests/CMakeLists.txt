@@ -1,5 +1,13 @@
 find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 
+# The real data the data-driven tests and benchmarks read (the plant capture,
+# the meshes): next to the checkout by default, as on the CI machine.
+set(EXG_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "the shared data folder (exemplars/, meshes/)")
+if(NOT EXISTS "${EXG_SHARED_DATA}/exemplars/plant/plant.splat")
+  message(WARNING "excellgen: no shared data at ${EXG_SHARED_DATA} (exemplars/plant/plant.splat missing): "
+                  "the data-driven tests will fail; configure with -DEXG_SHARED_DATA=/path/to/shared/data")
+endif()
+
 file(GLOB EXG_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 if(NOT EXG_WITH_VULKAN)
   list(FILTER EXG_UNIT_TESTS EXCLUDE REGEX "test_vulkan_(renderer|api|c_api|cli|depth_sort)\\.cpp$")
@@ -18,7 +26,7 @@ target_include_directories(exg_tests SYSTEM PRIVATE ${DOCTEST_INCLUDE_DIR})
 target_include_directories(exg_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(exg_tests PRIVATE exg_offline)
 target_compile_definitions(exg_tests PRIVATE
-  EXG_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
+  EXG_SHARED_DATA="${EXG_SHARED_DATA}"
   EXG_CLI_PATH="$<TARGET_FILE:excellgen>")
 exg_target_defaults(exg_tests)
 add_dependencies(exg_tests excellgen)
@@ -40,6 +48,6 @@ foreach(src ${EXG_BENCH_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE exg_offline)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_definitions(${name} PRIVATE EXG_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
+  target_compile_definitions(${name} PRIVATE EXG_SHARED_DATA="${EXG_SHARED_DATA}")
   exg_target_defaults(${name})
 endforeach()

@@ -7,9 +7,10 @@
 #   EXG_PRESET=tiny sdk/scripts/quickstart.sh   for a fast smoke run (poor quality)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+data="${EXG_SHARED_DATA:-$root/../shared/data}"  # the shared data (override: EXG_SHARED_DATA)
 cd "$root"
 bash sdk/scripts/setup.sh
-plant="$root/../shared/data/exemplars/plant/plant.splat"
+plant="$data/exemplars/plant/plant.splat"
 credit='"Houseplant" 3DGS capture by Marcel Padilla (github.com/marcelpadilla/splats), CC-BY-4.0'
 mkdir -p out
 exg=./build/bin/excellgen
@@ -21,7 +22,7 @@ $exg info out/plant.exgb
 $exg generate out/plant.exgb --volume exemplar --seed 1 --out out/plant_generated.ply --stats \
   --render out/plant_generated.png
 $exg eval out/plant.exgb --volume exemplar --seeds 1,2 --fast
-./build/bin/make_sample_level --terrain "$root/../shared/data/meshes/terrain.glb" --bundle plant.exgb \
+./build/bin/make_sample_level --terrain "$data/meshes/terrain.glb" --bundle plant.exgb \
   --out out/sample_level.gltf
 VK_DRIVER_FILES="${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json}" \
   ./build/bin/sample_host --level out/sample_level.gltf --screenshot out/sample_level.png

@@ -7,6 +7,7 @@
 #   tests/determinism/check.sh        (after sdk/scripts/setup.sh --sanitize)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+data="${EXG_SHARED_DATA:-$root/../shared/data}"  # the shared data (override: EXG_SHARED_DATA)
 cd "$root"
 release=build/bin/excellgen asan=build-asan/bin/excellgen
 for exe in "$release" "$asan"; do
@@ -16,7 +17,7 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktra
 out=build/determinism
 rm -rf "$out" && mkdir -p "$out"
 bundle="$out/plant_tiny.exgb"
-"$release" bake "$root/../shared/data/exemplars/plant/plant.splat" --out "$bundle" --preset tiny --threads 2 >/dev/null
+"$release" bake "$data/exemplars/plant/plant.splat" --out "$bundle" --preset tiny --threads 2 >/dev/null
 
 declare -A hash
 run() {  # NAME EXE THREADS GENERATE_OPTIONS...

@@ -9,12 +9,13 @@
 # build-fuzz/bin/fuzz_<target> FILE; only fuzz_c_api needs the variable).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+data="${EXG_SHARED_DATA:-$root/../shared/data}"  # the shared data (override: EXG_SHARED_DATA)
 cd "$root"
 seconds="${1:-30}"
 shift || true
 targets=("$@")
 ((${#targets[@]})) || targets=(ply compressed_ply splat spz bundle conditioning c_api level)
-plant="$root/../shared/data/exemplars/plant/plant.splat"
+plant="$data/exemplars/plant/plant.splat"
 dicts="$root/tests/fuzz"
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DEXG_FUZZ=ON -DEXG_BUILD_TESTS=OFF -DEXG_WITH_VULKAN=OFF \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
