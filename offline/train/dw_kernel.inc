@@ -1,6 +1,6 @@
 // The weight gradient's tile kernel templates (no include guard:
 // layers_backward.cpp includes this once per SIMD target, each time inside its
-// own namespace and `#pragma GCC target` region, so the FMA intrinsics of
+// own namespace and EXG_TARGET_BEGIN_* region (simd_madd.h), so the FMA intrinsics of
 // gca/simd_madd.h inline). Needs DwArgs and simd::madd.
 
 template <class V, int NV, int CB>

@@ -39,24 +39,22 @@ void dw_k_sse(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t 
   kernel_sse::dw_k<v4f, 8>(a, po, pi, np, tile);
 }
 #ifdef EXG_GCA_X86
-#pragma GCC push_options
-#pragma GCC target("avx2,fma")
+EXG_TARGET_BEGIN_AVX2
 namespace kernel_avx2 {
 #include "train/dw_kernel.inc"
 }  // namespace kernel_avx2
 void dw_k_avx2(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, float* tile) {
   kernel_avx2::dw_k<v8f, 8>(a, po, pi, np, tile);
 }
-#pragma GCC pop_options
-#pragma GCC push_options
-#pragma GCC target("avx512f,fma")
+EXG_TARGET_END
+EXG_TARGET_BEGIN_AVX512
 namespace kernel_avx512 {
 #include "train/dw_kernel.inc"
 }  // namespace kernel_avx512
 void dw_k_avx512(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, float* tile) {
   kernel_avx512::dw_k<v16f, 16>(a, po, pi, np, tile);
 }
-#pragma GCC pop_options
+EXG_TARGET_END
 #else
 void dw_k_avx2(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32_t np, float* tile) {
   dw_k_sse(a, po, pi, np, tile);

@@ -32,6 +32,7 @@ struct Parallel {
   // whose results cannot depend on the split.
   template <class F>
   void for_ranges(size_t count, size_t chunk, F&& f) const {
+    chunk = std::max<size_t>(chunk, 1);
     const uint32_t tasks = static_cast<uint32_t>((count + chunk - 1) / chunk);
     for_each(tasks, [&](uint32_t t) {
       const size_t begin = size_t{t} * chunk;

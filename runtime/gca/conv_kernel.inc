@@ -1,6 +1,6 @@
 // The convolution kernel's templates (no include guard: sparse.cpp includes
 // this once per SIMD target, each time inside its own namespace and
-// `#pragma GCC target` region, so the FMA intrinsics of simd_madd.h inline).
+// EXG_TARGET_BEGIN_* region (simd_madd.h), so the FMA intrinsics of simd_madd.h inline).
 // Needs BlockLists, ConvArgs, kTrash, kBlockRows, kSlab and simd::madd.
 
 // One column slab [c0, c0 + SW) of a block.

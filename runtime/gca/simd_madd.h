@@ -15,6 +15,20 @@
 
 #define EXG_ALWAYS_INLINE inline __attribute__((always_inline))
 
+// A region of code compiled for a wider target (every function in it, template
+// instantiations included): GCC's push_options / target pragmas, or clang's
+// attribute pragma, which the fuzz build uses.
+#if defined(__clang__)
+#define EXG_TARGET_BEGIN_AVX2 _Pragma("clang attribute push (__attribute__((target(\"avx2,fma\"))), apply_to = function)")
+#define EXG_TARGET_BEGIN_AVX512 \
+  _Pragma("clang attribute push (__attribute__((target(\"avx512f,fma\"))), apply_to = function)")
+#define EXG_TARGET_END _Pragma("clang attribute pop")
+#else
+#define EXG_TARGET_BEGIN_AVX2 _Pragma("GCC push_options") _Pragma("GCC target(\"avx2,fma\")")
+#define EXG_TARGET_BEGIN_AVX512 _Pragma("GCC push_options") _Pragma("GCC target(\"avx512f,fma\")")
+#define EXG_TARGET_END _Pragma("GCC pop_options")
+#endif
+
 namespace exg::gca::simd {
 
 using v4f = float __attribute__((vector_size(16)));
@@ -36,9 +50,9 @@ EXG_ALWAYS_INLINE void madd(v4f& acc, float s, const v4f& w) {
 }
 
 #ifdef EXG_GCA_X86
-// Callers are compiled for these targets (kernels included inside a
-// `#pragma GCC target` region): GCC inlines an intrinsic only into a function
-// whose target has it.
+// Callers are compiled for these targets (kernels included inside an
+// EXG_TARGET_BEGIN_* region): compilers inline an intrinsic only into a
+// function whose target has it.
 __attribute__((target("avx2,fma"))) EXG_ALWAYS_INLINE void madd(v8f& acc, float s, const v8f& w) {
   acc = reinterpret_cast<v8f>(_mm256_fmadd_ps(_mm256_set1_ps(s), reinterpret_cast<__m256>(w), reinterpret_cast<__m256>(acc)));
 }

@@ -335,20 +335,18 @@ namespace kernel_sse {
 void conv_block_sse(const BlockLists& L, const ConvArgs& a) { kernel_sse::conv_block_t<v4f>(L, a); }
 #ifdef EXG_GCA_X86
 // Wider paths for the CPU found at run time (the build targets baseline x86-64).
-#pragma GCC push_options
-#pragma GCC target("avx2,fma")
+EXG_TARGET_BEGIN_AVX2
 namespace kernel_avx2 {
 #include "gca/conv_kernel.inc"
 }  // namespace kernel_avx2
 void conv_block_avx2(const BlockLists& L, const ConvArgs& a) { kernel_avx2::conv_block_t<v8f>(L, a); }
-#pragma GCC pop_options
-#pragma GCC push_options
-#pragma GCC target("avx512f,fma")
+EXG_TARGET_END
+EXG_TARGET_BEGIN_AVX512
 namespace kernel_avx512 {
 #include "gca/conv_kernel.inc"
 }  // namespace kernel_avx512
 void conv_block_avx512(const BlockLists& L, const ConvArgs& a) { kernel_avx512::conv_block_t<v16f>(L, a); }
-#pragma GCC pop_options
+EXG_TARGET_END
 #else
 void conv_block_avx2(const BlockLists& L, const ConvArgs& a) { kernel_sse::conv_block_t<v4f>(L, a); }
 void conv_block_avx512(const BlockLists& L, const ConvArgs& a) { kernel_sse::conv_block_t<v4f>(L, a); }

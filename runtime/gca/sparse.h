@@ -27,7 +27,8 @@ struct Coord {
 // (building the index of a 200k-candidate set costs about 3 ms).
 enum class CoordIndex { hashed, sorted_only };
 
-// Sorted (b, z, y, x) unique coordinates with an open-addressing hash index.
+// Sorted (b, z, y, x) unique coordinates with an open-addressing hash index
+// (or, for CoordIndex::sorted_only, a binary search).
 class CoordSet {
  public:
   // Sorts and removes duplicates.
