@@ -2,7 +2,13 @@ find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 
 # The real data the data-driven tests and benchmarks read (the plant capture,
 # the meshes): next to the checkout by default, as on the CI machine.
-set(EXG_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "the shared data folder (exemplars/, meshes/)")
+# sdk/scripts/find_shared_data.sh also finds it next to the repository a scratch clone came from.
+execute_process(COMMAND bash "${PROJECT_SOURCE_DIR}/sdk/scripts/find_shared_data.sh"
+                OUTPUT_VARIABLE EXG_FOUND_SHARED_DATA OUTPUT_STRIP_TRAILING_WHITESPACE)
+if(NOT EXG_FOUND_SHARED_DATA)
+  set(EXG_FOUND_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data")
+endif()
+set(EXG_SHARED_DATA "${EXG_FOUND_SHARED_DATA}" CACHE PATH "the shared data folder (exemplars/, meshes/)")
 if(NOT EXISTS "${EXG_SHARED_DATA}/exemplars/plant/plant.splat")
   message(WARNING "excellgen: no shared data at ${EXG_SHARED_DATA} (exemplars/plant/plant.splat missing): "
                   "the data-driven tests will fail; configure with -DEXG_SHARED_DATA=/path/to/shared/data")

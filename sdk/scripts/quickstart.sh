@@ -7,7 +7,7 @@
 #   EXG_PRESET=tiny sdk/scripts/quickstart.sh   for a fast smoke run (poor quality)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-data="${EXG_SHARED_DATA:-$root/../shared/data}"  # the shared data (override: EXG_SHARED_DATA)
+data="$(bash "$root/sdk/scripts/find_shared_data.sh")"  # the shared data (override: EXG_SHARED_DATA)
 cd "$root"
 bash sdk/scripts/setup.sh
 plant="$data/exemplars/plant/plant.splat"

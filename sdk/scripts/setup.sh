@@ -42,9 +42,9 @@ if ((${#missing[@]})); then
 fi
 
 jobs="$(nproc)"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release ${EXG_SHARED_DATA:+-DEXG_SHARED_DATA="$EXG_SHARED_DATA"} >/dev/null
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DEXG_SHARED_DATA="$(bash sdk/scripts/find_shared_data.sh)" >/dev/null
 cmake --build build -j"$jobs"
 if ((sanitize)); then
-  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DEXG_SANITIZE=ON ${EXG_SHARED_DATA:+-DEXG_SHARED_DATA="$EXG_SHARED_DATA"} >/dev/null
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DEXG_SANITIZE=ON -DEXG_SHARED_DATA="$(bash sdk/scripts/find_shared_data.sh)" >/dev/null
   cmake --build build-asan -j"$jobs"
 fi

@@ -7,7 +7,7 @@
 #   tests/determinism/check.sh        (after sdk/scripts/setup.sh --sanitize)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-data="${EXG_SHARED_DATA:-$root/../shared/data}"  # the shared data (override: EXG_SHARED_DATA)
+data="$(bash "$root/sdk/scripts/find_shared_data.sh")"  # the shared data (override: EXG_SHARED_DATA)
 cd "$root"
 release=build/bin/excellgen asan=build-asan/bin/excellgen
 for exe in "$release" "$asan"; do

@@ -9,7 +9,7 @@
 # build-fuzz/bin/fuzz_<target> FILE; only fuzz_c_api needs the variable).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-data="${EXG_SHARED_DATA:-$root/../shared/data}"  # the shared data (override: EXG_SHARED_DATA)
+data="$(bash "$root/sdk/scripts/find_shared_data.sh")"  # the shared data (override: EXG_SHARED_DATA)
 cd "$root"
 seconds="${1:-30}"
 shift || true
