@@ -23,6 +23,9 @@ struct PatchSet {
   float max_half_norm = 0;
 };
 
+// Length of a feature half (colour: f[0..3], semantic: f[4..7]).
+inline float half_norm(const float* f) { return std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2] + f[3] * f[3]); }
+
 float max_feature_half_norm(const VoxelSet& set);
 
 inline int co_occupied(const PatchSet& e, size_t ie, const PatchSet& g, size_t ig) {

@@ -7,10 +7,7 @@ namespace exg::patch {
 float max_feature_half_norm(const VoxelSet& set) {
   float m = 0;
   for (size_t i = 0; i + 8 <= set.features.size(); i += 8)
-    for (int h = 0; h < 2; ++h) {
-      const float* f = &set.features[i + 4 * static_cast<size_t>(h)];
-      m = std::max(m, std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2] + f[3] * f[3]));
-    }
+    for (int h = 0; h < 2; ++h) m = std::max(m, half_norm(&set.features[i + 4 * static_cast<size_t>(h)]));
   return m;
 }
 

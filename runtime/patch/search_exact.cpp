@@ -20,8 +20,8 @@ constexpr uint32_t kQueryBlock = 32;
 struct HalfNorms {
   float colour = 0, semantic = 0;
   void include(const float* f) {
-    colour = std::max(colour, std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2] + f[3] * f[3]));
-    semantic = std::max(semantic, std::sqrt(f[4] * f[4] + f[5] * f[5] + f[6] * f[6] + f[7] * f[7]));
+    colour = std::max(colour, half_norm(f));
+    semantic = std::max(semantic, half_norm(f + 4));
   }
 };
 
