@@ -19,7 +19,17 @@ void main() {
   // radius ceil(3 sqrt(lambda_max)) are not skipped: there alpha is at most
   // opacity * exp(-4.5), only for opaque elongated splats; the test cost 8% of
   // lavapipe's draw for 0.01 dB on the plant.
-  float alpha = min(0.99, v_b.y * exp(power));
+  // exp(power) for power in [-6, 0] as (Taylor_4(power / 16))^16: relative
+  // error 9e-4 where an opaque splat's alpha reaches 1/255 (power = -5.5),
+  // 4e-5 at -3, 1e-7 at -1: far below RGBA8's step. lavapipe's exp cost 8% of
+  // the draw. Below -6 the clamp holds it at 0.0025, which the 1/255 test discards.
+  float x = max(power * 0.0625, -0.375);
+  float e = 1.0 + x * (1.0 + x * (0.5 + x * (0.16666667 + x * 0.041666668)));
+  e *= e;
+  e *= e;
+  e *= e;
+  e *= e;
+  float alpha = min(0.99, v_b.y * e);
   if (alpha < 1.0 / 255.0) discard;
   out_color = vec4(vec3(v_b.zw, v_c) * alpha, alpha);
 }

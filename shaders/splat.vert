@@ -1,5 +1,6 @@
 #version 450
-// One triangle per instance, instances back to front: the equilateral triangle
+// One triangle a splat, EXG_SPLATS_PER_INSTANCE splats an instance, back to
+// front (splat = instance * EXG_SPLATS_PER_INSTANCE + vertex / 3): the equilateral triangle
 // around the splat's ellipse (an affine image of the one around the unit
 // circle). On lavapipe the cost per primitive dominates: one triangle with 30%
 // more fragments than the bounding quad costs 25-30% less CPU than the quad's
@@ -19,7 +20,11 @@ struct Projected {
 layout(std430, set = 0, binding = EXG_BIND_PROJECTED) readonly buffer Proj { Projected p[]; } proj;
 layout(std430, set = 0, binding = EXG_BIND_ORDER) readonly buffer Order { uint id[]; } order;
 
-layout(push_constant, std430) uniform Push { vec2 ndc_scale; } pc;
+layout(push_constant, std430) uniform Push {
+  vec2 ndc_scale;
+  uint count;
+  uint pad;
+} pc;
 
 // Packed into three locations: lavapipe's triangle setup costs per location.
 layout(location = 0) flat out vec4 v_a;  // mean.x, mean.y, conic a, conic b
@@ -27,14 +32,19 @@ layout(location = 1) flat out vec4 v_b;  // conic c, opacity, red, green
 layout(location = 2) flat out float v_c;  // blue
 
 void main() {
-  Projected g = proj.p[order.id[gl_InstanceIndex]];
+  uint splat = uint(gl_InstanceIndex) * EXG_SPLATS_PER_INSTANCE + uint(gl_VertexIndex) / 3u;
+  if (splat >= pc.count) {  // the last instance's tail
+    gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
+    return;
+  }
+  Projected g = proj.p[order.id[splat]];
   if (g.geom.w <= 0.0) {
     gl_Position = vec4(2.0, 2.0, 2.0, 1.0);  // every corner the same point: no primitive
     return;
   }
   // Corners of the equilateral triangle around the unit circle.
   const vec2 kCorner[3] = vec2[](vec2(0.0, 2.0), vec2(-1.7320508, -1.0), vec2(1.7320508, -1.0));
-  vec2 corner = kCorner[gl_VertexIndex];
+  vec2 corner = kCorner[uint(gl_VertexIndex) % 3u];
   vec2 axis1 = g.quad.xy;
   vec2 e2 = normalize(vec2(-axis1.y, axis1.x));
   vec2 pixel = g.geom.xy + corner.x * axis1 + corner.y * g.conic.w * e2;

@@ -19,7 +19,13 @@
 
 // Preprocess push constants: 128 bytes (the guaranteed minimum).
 #define EXG_PREPROCESS_PUSH_BYTES 128
-#define EXG_DRAW_PUSH_BYTES 8
+#define EXG_DRAW_PUSH_BYTES 16
+
+// Splats (one triangle each) a draw instance covers: lavapipe runs its vertex
+// pipeline once an instance, and 32 triangles an instance take its serial
+// vertex stage from about 55 to 30 ms a frame for the plant (one a instance:
+// the vertex shader runs 3 of its 8 lanes; one instance for all: slower still).
+#define EXG_SPLATS_PER_INSTANCE 32
 
 #define EXG_FLAG_REVERSE_Z 1u
 #define EXG_FLAG_ANTIALIASED 2u
@@ -39,8 +45,11 @@ struct PreprocessPush {
   uint32_t flags, pad;
 };
 static_assert(sizeof(PreprocessPush) == EXG_PREPROCESS_PUSH_BYTES, "push constant layout");
+// Mirrors the GLSL push_constant block in splat.vert (std430).
 struct DrawPush {
   float ndc_scale[2];  // 2 / width, 2 / height
+  uint32_t count;      // splats in the order buffer: the last instance's tail draws nothing
+  uint32_t pad;
 };
 static_assert(sizeof(DrawPush) == EXG_DRAW_PUSH_BYTES, "push constant layout");
 }  // namespace exg::shader

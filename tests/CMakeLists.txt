@@ -43,6 +43,10 @@ if(TARGET sample_host)
                                                EXG_MAKE_LEVEL_PATH="$<TARGET_FILE:make_sample_level>")
 endif()
 add_test(NAME unit COMMAND exg_tests)
+if(EXG_WITH_VULKAN AND NOT EXG_SANITIZE)
+  # The layer is not built with the sanitizers: its run is the Release build's.
+  add_test(NAME vulkan_validation COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/validation/run.sh $<TARGET_FILE:exg_tests>)
+endif()
 
 # Benchmarks are built with the tests but never run by ctest.
 file(GLOB EXG_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)

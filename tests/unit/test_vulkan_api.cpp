@@ -163,6 +163,30 @@ TEST_CASE("vulkan: sets beyond the buffer limit are split, beyond the total refu
   CHECK(r.set_count() == 1);
 }
 
+TEST_CASE("vulkan: the draw cut into pieces gives the bytes of one draw") {
+  // 3500 splats: pieces of 1024 (whole 32-splat instances) -> 4 draws, the last short.
+  const exg::GaussianScene s = content_scene(3500, 1, 11);
+  const exg::Camera cam = front_camera(96, 64);
+  std::vector<uint8_t> images[3];
+  const uint32_t per_draw[3] = {UINT32_MAX, 1024, 1};
+  // 110 instances; 1 is raised to one instance a piece, and at most 64 pieces
+  // make it two instances a piece.
+  const uint32_t expect_calls[3] = {1, 4, 55};
+  for (int k = 0; k < 3; ++k) {
+    exg::HeadlessDesc d;
+    d.splats_per_draw = per_draw[k];
+    exg::VulkanHeadless h;
+    if (!make(h, d)) return;
+    REQUIRE(h.renderer().add_set(s, exg::SplatSetDesc{}, nullptr).ok());
+    images[k] = gpu(h, cam);
+    REQUIRE(h.renderer().stats().sorted == 3500);
+    CHECK(h.renderer().stats().draw_calls == expect_calls[k]);
+  }
+  CHECK(images[1] == images[0]);
+  CHECK(images[2] == images[0]);
+  CHECK(psnr_rgba8(images[0], cpu(s, cam)) >= 40.0);
+}
+
 TEST_CASE("vulkan: placements, set_placement and replace_set") {
   exg::VulkanHeadless h;
   if (!make(h)) return;

@@ -120,8 +120,12 @@ TEST_CASE("vulkan: plant from the documented views") {
     for (size_t i = 3; i < gpu.size(); i += 4) alpha += gpu[i];
     CHECK(alpha > 0.05 * 255.0 * 320 * 180);  // the plant covers part of the frame
     const double p = psnr_rgba8(gpu, cpu);
-    MESSAGE("plant view " << k << ": " << p << " dB, " << f.h.renderer().stats().sorted << " sorted");
+    MESSAGE("plant view " << k << ": " << p << " dB, " << f.h.renderer().stats().sorted << " sorted, "
+                           << f.h.renderer().stats().draw_calls << " draws");
     CHECK(p >= 40.0);
+    // A CPU device draws in pieces of 16384 splats (512 instances of 32).
+    const uint32_t sorted = f.h.renderer().stats().sorted, instances = (sorted + 31) / 32;
+    if (f.h.device_name().find("llvmpipe") != std::string::npos) CHECK(f.h.renderer().stats().draw_calls == (instances + 511) / 512);
   }
 }
 

@@ -141,6 +141,7 @@ Status VulkanHeadless::create(const HeadlessDesc& desc) {
     rd.reverse_z = desc.reverse_z;
     rd.max_chunk_bytes = desc.max_chunk_bytes;
     rd.max_splats = desc.max_splats;
+    rd.splats_per_draw = desc.splats_per_draw;
     rd.parallel = desc.parallel;
     st = m.renderer.create(rd);
   }

@@ -28,6 +28,7 @@ struct HeadlessDesc {
   bool dynamic_rendering = false;
   uint64_t max_chunk_bytes = 0;  // passed to the renderer
   uint64_t max_splats = 0;
+  uint32_t splats_per_draw = 0;
   Parallel parallel;
 };
 

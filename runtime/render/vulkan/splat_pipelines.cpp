@@ -1,4 +1,4 @@
-// Descriptor layouts and the two pipelines: compute preprocess and the quad draw.
+// Descriptor layouts and the two pipelines: compute preprocess and the splat draw.
 #include "render/vulkan/spirv.h"
 #include "render/vulkan/splat_renderer_impl.h"
 #include "splat_bindings.h"

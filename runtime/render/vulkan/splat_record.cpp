@@ -192,6 +192,10 @@ Status VulkanSplatRenderer::record_preprocess(VkCommandBuffer cmd, const SplatVi
       ++m.stats.chunks;
     }
   }
+  // The timestamps record_draw writes between its pieces (queries must be reset
+  // outside a render pass).
+  if (m.piece_queries != VK_NULL_HANDLE)
+    vk.vkCmdResetQueryPool(cmd, m.piece_queries, m.current_slot * kMaxDrawPieces, kMaxDrawPieces);
   barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
   barrier.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
   vk.vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_VERTEX_SHADER_BIT, 0, 1, &barrier, 0,
@@ -217,9 +221,21 @@ Status VulkanSplatRenderer::record_draw(VkCommandBuffer cmd) {
   vk.vkCmdSetViewport(cmd, 0, 1, &viewport);
   vk.vkCmdSetScissor(cmd, 0, 1, &scissor);
   vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, m.draw_pipeline_layout, 0, 1, &slot.draw_set, 0, nullptr);
-  const shader::DrawPush pc{{2.0f / static_cast<float>(cam.width), 2.0f / static_cast<float>(cam.height)}};
+  const shader::DrawPush pc{{2.0f / static_cast<float>(cam.width), 2.0f / static_cast<float>(cam.height)}, slot.order_count, 0};
   vk.vkCmdPushConstants(cmd, m.draw_pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof pc, &pc);
-  vk.vkCmdDraw(cmd, 3, slot.order_count, 0, 0);  // one triangle a splat (splat.vert)
+  // One triangle a splat, EXG_SPLATS_PER_INSTANCE splats an instance (splat.vert),
+  // in pieces of whole instances with a timestamp between two (see splats_per_draw).
+  const uint32_t instances = (slot.order_count + EXG_SPLATS_PER_INSTANCE - 1) / EXG_SPLATS_PER_INSTANCE;
+  const uint32_t per_piece = std::max(m.splats_per_draw / EXG_SPLATS_PER_INSTANCE,
+                                      (instances + kMaxDrawPieces - 1) / kMaxDrawPieces);
+  uint32_t piece = 0;
+  for (uint32_t first = 0; first < instances; first += per_piece, ++piece) {
+    if (piece > 0 && m.piece_queries != VK_NULL_HANDLE)
+      vk.vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, m.piece_queries,
+                             m.current_slot * kMaxDrawPieces + piece - 1);
+    vk.vkCmdDraw(cmd, 3 * EXG_SPLATS_PER_INSTANCE, std::min(per_piece, instances - first), 0, first);
+  }
+  m.stats.draw_calls = piece;
   return Status::ok_status();
 }
 

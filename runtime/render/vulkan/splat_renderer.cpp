@@ -143,8 +143,19 @@ Status VulkanSplatRenderer::create(const VulkanRendererDesc& d) {
   m.max_chunk_bytes = std::max<uint64_t>(m.max_chunk_bytes, 64 * sizeof(float));  // one splat at SH3 fits
   const uint64_t device_splats = std::min<uint64_t>(m.max_buffer_bytes / EXG_PROJECTED_BYTES, 0x7fffffffull);
   m.max_splats = d.max_splats != 0 ? std::min(device_splats, d.max_splats) : device_splats;
+  const bool cpu = props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  m.splats_per_draw = d.splats_per_draw != 0 ? d.splats_per_draw : cpu ? kCpuSplatsPerDraw : UINT32_MAX;
+  m.splats_per_draw = std::max<uint32_t>(m.splats_per_draw, EXG_SPLATS_PER_INSTANCE);
+  const bool timestamps = fam[d.queue_family].timestampValidBits > 0;
   impl_ = std::move(impl);
   Status st = impl_->create_pipelines();
+  if (st.ok() && timestamps && impl_->splats_per_draw != UINT32_MAX) {
+    auto qi = vk_struct<VkQueryPoolCreateInfo>(VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO);
+    qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+    qi.queryCount = kMaxDrawPieces * kMaxFramesInFlight;
+    const VkResult r = vk.vkCreateQueryPool(d.device, &qi, d.allocator, &impl_->piece_queries);
+    if (r != VK_SUCCESS) st = vk_error("vkCreateQueryPool", r);
+  }
   if (!st.ok()) {
     destroy();
     return st;
@@ -164,6 +175,7 @@ void VulkanSplatRenderer::destroy() {
   m.frame += kMaxFramesInFlight;  // the device is idle: everything can go
   m.collect_garbage();
   m.destroy_pipelines();
+  if (m.piece_queries != VK_NULL_HANDLE) m.vk.vkDestroyQueryPool(m.ctx.device, m.piece_queries, m.ctx.allocator);
   impl_.reset();
 }
 

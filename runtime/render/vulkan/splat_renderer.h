@@ -9,9 +9,11 @@
 //       the sets changed) into a host-visible index buffer, then a compute
 //       dispatch per chunk projects the splats (reference semantics, SH colour).
 //   record_draw(cmd)              inside the host's render pass / dynamic
-//       rendering: one instanced draw of oriented quads, back to front,
-//       premultiplied (ONE, ONE_MINUS_SRC_ALPHA), depth-tested against the
-//       host's depth buffer without depth writes.
+//       rendering: an instanced draw of one triangle around each splat's
+//       ellipse, back to front, premultiplied (ONE, ONE_MINUS_SRC_ALPHA),
+//       depth-tested against the host's depth buffer without depth writes. On
+//       CPU devices the draw is cut into pieces with a timestamp between them
+//       (see splats_per_draw).
 // Why the sort is on the CPU: the renderer may not submit, so a GPU sort would
 // need either a GPU radix sort (those assuming 32-wide subgroups break on
 // lavapipe's 8) or a frame of latency; the depth of a splat is one dot product
@@ -68,6 +70,15 @@ struct VulkanRendererDesc {
   // a splat); 0 or more than maxStorageBufferRange allows: that limit. Beyond it
   // add_set refuses with an error.
   uint64_t max_splats = 0;
+  // Splats one draw call covers at most (the order is the same either way, and
+  // so is the image). 0: 16384 on CPU devices, unlimited on others. lavapipe
+  // bins a whole render pass before its rasterizer threads start, unless a
+  // timestamp flushes the binned part: with a timestamp between pieces the
+  // rasterizer works on one piece while the next is binned (the plant: 145 ->
+  // 131 ms a frame at 1280x720 on 2 cores). The timestamps go to a query pool of
+  // the renderer's own, reset in record_preprocess and never read; without
+  // timestamp support on the queue family the pieces are drawn back to back.
+  uint32_t splats_per_draw = 0;
   Parallel parallel;  // the CPU sort's worker hook
 };
 
@@ -93,6 +104,7 @@ struct SplatFrameStats {
   uint64_t splats = 0;     // in all sets
   uint32_t sorted = 0;     // in front of the near plane, in the draw
   uint32_t chunks = 0;     // compute dispatches
+  uint32_t draw_calls = 0;  // pieces of the draw (see VulkanRendererDesc::splats_per_draw)
   bool resorted = false;   // the order was recomputed this frame
   double sort_ms = 0;      // CPU: depths, sort and copy into the frame's buffer
 };

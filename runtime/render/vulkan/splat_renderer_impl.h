@@ -12,6 +12,8 @@
 namespace exg {
 
 constexpr uint32_t kMaxFramesInFlight = 4;
+constexpr uint32_t kMaxDrawPieces = 64;  // timestamps a frame slot reserves: one between two pieces
+constexpr uint32_t kCpuSplatsPerDraw = 16384;
 
 // A piece of one set small enough for one storage buffer binding.
 struct SplatChunk {
@@ -64,6 +66,10 @@ struct VulkanSplatRenderer::Impl {
   VkPipelineLayout compute_pipeline_layout = VK_NULL_HANDLE, draw_pipeline_layout = VK_NULL_HANDLE;
   VkPipeline compute_pipeline = VK_NULL_HANDLE, draw_pipeline = VK_NULL_HANDLE;
   VkDescriptorPool draw_pool = VK_NULL_HANDLE;
+  uint32_t splats_per_draw = 0;  // resolved from desc: at least EXG_SPLATS_PER_INSTANCE
+  // kMaxDrawPieces timestamps a frame slot, between draw pieces; null without
+  // timestamp support on the queue family.
+  VkQueryPool piece_queries = VK_NULL_HANDLE;
 
   std::vector<SplatSet> sets;
   SplatSetId next_id = 1;
