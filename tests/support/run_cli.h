@@ -24,6 +24,10 @@ inline RunResult run_command(const std::string& command) {
   while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
   const int status = pclose(p);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  // Under the validation layer (tests/validation/run.sh) a child's messages go
+  // to this process's output, which that script scans.
+  if (r.out.find("Validation Error") != std::string::npos || r.out.find("Validation Warning") != std::string::npos)
+    std::fwrite(r.out.data(), 1, r.out.size(), stdout);
   return r;
 }
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The Vulkan tests (renderer, C API, CLI, sample host) again with the Khronos
-# validation layer: any validation message fails. Skips, with a line saying so,
+# validation layer: any validation message fails, the child processes' too
+# (tests/support/run_cli.h passes theirs on). Skips, with a line saying so,
 # where the layer is not installed.
 #   tests/validation/run.sh path/to/exg_tests
 set -euo pipefail
