@@ -187,6 +187,33 @@ TEST_CASE("vulkan: the draw cut into pieces gives the bytes of one draw") {
   CHECK(psnr_rgba8(images[0], cpu(s, cam)) >= 40.0);
 }
 
+TEST_CASE("vulkan: staged uploads (the discrete-GPU path) give the bytes of direct ones") {
+  const exg::GaussianScene first = content_scene(3000, 1, 21), second = content_scene(2000, 2, 22);
+  const exg::Camera cam = front_camera(96, 64);
+  exg::VulkanHeadless direct;
+  if (!make(direct)) return;
+  exg::SplatSetId id = 0;
+  REQUIRE(direct.renderer().add_set(first, exg::SplatSetDesc{}, &id).ok());
+  const std::vector<uint8_t> want_first = gpu(direct, cam);
+  REQUIRE(direct.renderer().replace_set(id, second, exg::SplatSetDesc{}).ok());
+  const std::vector<uint8_t> want_second = gpu(direct, cam);
+
+  exg::HeadlessDesc d;
+  d.staged_upload = true;
+  exg::VulkanHeadless staged;
+  if (!make(staged, d)) return;
+  exg::VulkanSplatRenderer& r = staged.renderer();
+  exg::SplatSetId keep = 0, dropped = 0;
+  REQUIRE(r.add_set(first, exg::SplatSetDesc{}, &keep).ok());
+  REQUIRE(r.add_set(second, exg::SplatSetDesc{}, &dropped).ok());
+  REQUIRE(r.remove_set(dropped).ok());  // removed before its copy was ever recorded
+  CHECK(gpu(staged, cam) == want_first);  // this frame copies
+  CHECK(gpu(staged, cam) == want_first);  // nothing left to copy
+  REQUIRE(r.replace_set(keep, second, exg::SplatSetDesc{}).ok());
+  CHECK(gpu(staged, cam) == want_second);
+  CHECK(psnr_rgba8(want_first, cpu(first, cam)) >= 40.0);
+}
+
 TEST_CASE("vulkan: placements, set_placement and replace_set") {
   exg::VulkanHeadless h;
   if (!make(h)) return;

@@ -142,6 +142,7 @@ Status VulkanHeadless::create(const HeadlessDesc& desc) {
     rd.max_chunk_bytes = desc.max_chunk_bytes;
     rd.max_splats = desc.max_splats;
     rd.splats_per_draw = desc.splats_per_draw;
+    rd.staged_upload = desc.staged_upload;
     rd.parallel = desc.parallel;
     st = m.renderer.create(rd);
   }

@@ -29,6 +29,7 @@ struct HeadlessDesc {
   uint64_t max_chunk_bytes = 0;  // passed to the renderer
   uint64_t max_splats = 0;
   uint32_t splats_per_draw = 0;
+  bool staged_upload = false;
   Parallel parallel;
 };
 

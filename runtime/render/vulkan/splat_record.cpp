@@ -161,6 +161,7 @@ Status VulkanSplatRenderer::record_preprocess(VkCommandBuffer cmd, const SplatVi
       }
     }
 
+  m.record_staged_copies(cmd);
   // Earlier frames' vertex shaders may still read the projected buffer (WAR).
   auto barrier = vk_struct<VkMemoryBarrier>(VK_STRUCTURE_TYPE_MEMORY_BARRIER);
   vk.vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_VERTEX_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &barrier, 0,

@@ -46,8 +46,29 @@ void VulkanSplatRenderer::Impl::collect_garbage() {
 }
 
 void VulkanSplatRenderer::Impl::release_set(SplatSet& set) {
-  for (SplatChunk& c : set.chunks) retire(c.data, c.pool);
+  for (SplatChunk& c : set.chunks) {
+    retire(c.data, c.pool);
+    retire(c.staging, VK_NULL_HANDLE);
+  }
   set.chunks.clear();
+}
+
+void VulkanSplatRenderer::Impl::record_staged_copies(VkCommandBuffer cmd) {
+  bool copied = false;
+  for (SplatSet& set : sets)
+    for (SplatChunk& c : set.chunks) {
+      if (c.staging.buffer == VK_NULL_HANDLE) continue;
+      const VkBufferCopy region{0, 0, c.staging.size};
+      vk.vkCmdCopyBuffer(cmd, c.staging.buffer, c.data.buffer, 1, &region);
+      retire(c.staging, VK_NULL_HANDLE);  // freed once this frame has completed
+      copied = true;
+    }
+  if (!copied) return;
+  auto barrier = vk_struct<VkMemoryBarrier>(VK_STRUCTURE_TYPE_MEMORY_BARRIER);
+  barrier.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  barrier.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+  vk.vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &barrier, 0,
+                          nullptr, 0, nullptr);
 }
 
 // Flat world positions in projected-buffer order and a projected buffer that fits.
@@ -147,6 +168,9 @@ Status VulkanSplatRenderer::create(const VulkanRendererDesc& d) {
   m.splats_per_draw = d.splats_per_draw != 0 ? d.splats_per_draw : cpu ? kCpuSplatsPerDraw : UINT32_MAX;
   m.splats_per_draw = std::max<uint32_t>(m.splats_per_draw, EXG_SPLATS_PER_INSTANCE);
   const bool timestamps = fam[d.queue_family].timestampValidBits > 0;
+  const VkMemoryPropertyFlags direct =
+      VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT | VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+  m.staged_upload = d.staged_upload || find_memory_type(m.ctx.memory, ~0u, direct, direct) < 0;
   impl_ = std::move(impl);
   Status st = impl_->create_pipelines();
   if (st.ok() && timestamps && impl_->splats_per_draw != UINT32_MAX) {

@@ -28,12 +28,14 @@
 // All commands must go to queues of the family given at create.
 //
 // Memory: set data (58 floats a splat at SH3: position, opacity, 3D covariance,
-// SH) and the per-frame index buffers live in host-visible coherent memory,
-// device-local too where the device has such a type (lavapipe's only type;
-// ReBAR GPUs), written in place at add_set; the projected records (64 bytes a
-// splat) are device-local. A staging upload for discrete GPUs without
-// device-local host-visible memory is not done yet: there the preprocess reads
-// the sets over the bus, correct but slower.
+// SH) is written once at add_set. Where the device has host-visible coherent
+// device-local memory (lavapipe's only type; integrated and ReBAR GPUs) it is
+// written there in place. Elsewhere (discrete GPUs without ReBAR) it is written
+// to a staging buffer and copied into device-local memory by the next
+// record_preprocess (a transfer, then a barrier before the compute pass); the
+// staging buffer is freed frames_in_flight frames later. The per-frame index
+// buffers are host-visible (4 bytes a splat, rewritten on a re-sort); the
+// projected records (64 bytes a splat) are device-local.
 #pragma once
 
 #include <vulkan/vulkan_core.h>
@@ -79,6 +81,9 @@ struct VulkanRendererDesc {
   // the renderer's own, reset in record_preprocess and never read; without
   // timestamp support on the queue family the pieces are drawn back to back.
   uint32_t splats_per_draw = 0;
+  // Set data through a staging copy even where upload memory is device-local
+  // (tests of the discrete-GPU path; automatic where no such memory exists).
+  bool staged_upload = false;
   Parallel parallel;  // the CPU sort's worker hook
 };
 

@@ -17,7 +17,8 @@ constexpr uint32_t kCpuSplatsPerDraw = 16384;
 
 // A piece of one set small enough for one storage buffer binding.
 struct SplatChunk {
-  GpuBuffer data;  // input records (splat_bindings.h), upload memory
+  GpuBuffer data;  // input records (splat_bindings.h): upload memory, or device memory when staged
+  GpuBuffer staging;  // staged upload not yet copied into `data` (record_preprocess copies it)
   uint32_t count = 0;
   uint32_t first = 0;  // index of its first splat within the set
   VkDescriptorPool pool = VK_NULL_HANDLE;
@@ -67,6 +68,7 @@ struct VulkanSplatRenderer::Impl {
   VkPipeline compute_pipeline = VK_NULL_HANDLE, draw_pipeline = VK_NULL_HANDLE;
   VkDescriptorPool draw_pool = VK_NULL_HANDLE;
   uint32_t splats_per_draw = 0;  // resolved from desc: at least EXG_SPLATS_PER_INSTANCE
+  bool staged_upload = false;    // set data copied from staging buffers into device-local memory
   // kMaxDrawPieces timestamps a frame slot, between draw pieces; null without
   // timestamp support on the queue family.
   VkQueryPool piece_queries = VK_NULL_HANDLE;
@@ -104,6 +106,9 @@ struct VulkanSplatRenderer::Impl {
   void retire(GpuBuffer& b, VkDescriptorPool pool);
   void collect_garbage();
   void release_set(SplatSet& set);
+  // Copies of staged set data recorded into cmd (outside a render pass), then
+  // the barrier that makes them visible to the preprocess.
+  void record_staged_copies(VkCommandBuffer cmd);
 };
 
 // Object -> world rows and their inverse from a row-major 4x4; false with a reason.

@@ -1,4 +1,5 @@
-// Sets: GaussianScene -> input records in upload memory, split into chunks that
+// Sets: GaussianScene -> input records in upload memory (or a staging buffer
+// that record_preprocess copies into device memory), split into chunks that
 // each fit one storage-buffer binding.
 #include <algorithm>
 #include <cmath>
@@ -79,12 +80,17 @@ Status VulkanSplatRenderer::Impl::upload_set(const GaussianScene& scene, const S
     chunk.first = static_cast<uint32_t>(first);
     chunk.count = static_cast<uint32_t>(std::min<uint64_t>(per_chunk, n - first));
     const VkDeviceSize bytes = static_cast<VkDeviceSize>(chunk.count) * set.stride * sizeof(float);
-    Status st = create_buffer(ctx, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::upload, chunk.data);
+    Status st = staged_upload ? create_buffer(ctx, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                              MemoryUse::device, chunk.data)
+                              : create_buffer(ctx, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::upload, chunk.data);
+    if (st.ok() && staged_upload)
+      st = create_buffer(ctx, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUse::upload, chunk.staging);
     if (!st.ok()) {
+      set.chunks.push_back(chunk);  // released with the rest
       release_set(set);
       return st;
     }
-    float* out = static_cast<float*>(chunk.data.mapped);
+    float* out = static_cast<float*>((staged_upload ? chunk.staging : chunk.data).mapped);
     for (uint32_t k = 0; k < chunk.count; ++k, out += set.stride) {
       const size_t i = first + k;
       float sigma[6];

@@ -82,6 +82,7 @@
   X(vkCmdPipelineBarrier)              \
   X(vkCmdBeginRenderPass)              \
   X(vkCmdEndRenderPass)                \
+  X(vkCmdCopyBuffer)                   \
   X(vkCmdCopyBufferToImage)            \
   X(vkCmdCopyImageToBuffer)            \
   X(vkCmdClearColorImage)              \
