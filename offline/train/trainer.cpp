@@ -387,6 +387,7 @@ Status train(const VoxelSet& fine, uint32_t coarse_resolution, const TrainOption
     const BatchLoss loss = loss_and_next(ex, o, in, tape, batch, it, true, par);
     lap(report.loss_ms);
     std::fill(grad.begin(), grad.end(), 0.0f);
+    attach_head_transpose(in, tape, par);
     backward(w, tape, grad, par);
     lap(report.backward_ms);
     const double gnorm = clip_gradient(grad, o.clip_norm);

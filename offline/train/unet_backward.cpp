@@ -25,6 +25,18 @@ void add_into(float* dst, const float* src, size_t n, bool accumulate, const Par
 
 }  // namespace
 
+void attach_head_transpose(const NetworkInput& input, Tape& tape, const Parallel& par) {
+  for (const Op& op : tape.ops) {
+    if (op.out != tape.output || op.kind != OpKind::conv) continue;
+    thread_local KernelMap reverse;
+    gather_map(input.candidates, tape.levels[0], offsets_l1_ball2(), reverse, par);
+    KernelMap& head = tape.maps[static_cast<size_t>(op.map)];
+    head.transpose_idx.swap(reverse.idx);
+    head.transpose_mirrored = true;
+    return;
+  }
+}
+
 void backward(const Weights& w, Tape& t, std::vector<float>& grad, const Parallel& par) {
   // Gradient buffers keep their memory between iterations. None is cleared:
   // walking the ops backwards, the first contribution to a buffer writes it

@@ -293,17 +293,6 @@ Status forward(const Weights& w, const NetworkInput& input, const ForwardOptions
   }
   const int32_t head_map = next_map;
   gather_map(t.levels[0], input.candidates, offsets_l1_ball2(), t.maps[static_cast<size_t>(head_map)], par);
-  if (options.training) {
-    // The backward pass's transpose of the head map, looked up the other way
-    // (the ball is symmetric: input i reads candidate i + offset k' through
-    // weight kernel-1-k'), in parallel; building it from the map was serial,
-    // the largest single step of the backward pass.
-    thread_local KernelMap reverse;
-    gather_map(input.candidates, t.levels[0], offsets_l1_ball2(), reverse, par);
-    KernelMap& head = t.maps[static_cast<size_t>(head_map)];
-    head.transpose_idx.swap(reverse.idx);
-    head.transpose_mirrored = true;
-  }
 
   Builder b(w, t, options, par);
   const int32_t in = b.new_buffer(static_cast<uint32_t>(input.coords.size()), kInputChannels);
