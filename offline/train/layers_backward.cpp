@@ -4,6 +4,7 @@
 #include <cstring>
 #include <vector>
 
+#include "gca/column_pairs.h"
 #include "gca/simd_madd.h"
 
 namespace exg::gca {
@@ -66,50 +67,6 @@ void dw_k_avx512(const DwArgs& a, const uint32_t* po, const uint32_t* pi, uint32
 
 constexpr uint32_t kDwRows = 2048;  // output rows per partial (fixed: thread-independent)
 
-// The valid (output, input) pairs of kernel column `col` (stride kernel) for
-// rows [o0, o1): branch-free (about half the entries are -1, in no predictable
-// pattern); returns their count.
-uint32_t column_pairs_scalar(const int32_t* col, uint32_t kernel, uint32_t o0, uint32_t o1, uint32_t* po,
-                             uint32_t* pi) {
-  uint32_t np = 0;
-  for (uint32_t o = o0; o < o1; ++o, col += kernel) {
-    const int32_t i = *col;
-    po[np] = o;
-    pi[np] = static_cast<uint32_t>(std::max(i, 0));
-    np += i >= 0 ? 1u : 0u;
-  }
-  return np;
-}
-
-#ifdef EXG_GCA_X86
-// The same, 16 rows at a time: gather the column, compress the valid lanes
-// (the scalar loop was a third of the weight gradient's time).
-__attribute__((target("avx512f"))) uint32_t column_pairs_avx512(const int32_t* col, uint32_t kernel, uint32_t o0,
-                                                                uint32_t o1, uint32_t* po, uint32_t* pi) {
-  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  const __m512i stride = _mm512_mullo_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(kernel)));
-  uint32_t np = 0;
-  for (uint32_t r0 = o0; r0 < o1; r0 += 16, col += size_t{16} * kernel) {
-    const uint32_t left = o1 - r0;
-    const __mmask16 live = left >= 16 ? __mmask16(0xFFFF) : static_cast<__mmask16>((1u << left) - 1u);
-    const __m512i v = _mm512_mask_i32gather_epi32(_mm512_set1_epi32(-1), live, stride, col, 4);
-    const __mmask16 ok = _mm512_mask_cmpge_epi32_mask(live, v, _mm512_setzero_si512());
-    const __m512i rows = _mm512_add_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(r0)));
-    // Whole-vector stores of the compressed lanes (a masked compress-store is
-    // microcoded on many CPUs): the lists have 16 entries of slack.
-    _mm512_storeu_si512(pi + np, _mm512_maskz_compress_epi32(ok, v));
-    _mm512_storeu_si512(po + np, _mm512_maskz_compress_epi32(ok, rows));
-    np += static_cast<uint32_t>(__builtin_popcount(ok));
-  }
-  return np;
-}
-#else
-uint32_t column_pairs_avx512(const int32_t* col, uint32_t kernel, uint32_t o0, uint32_t o1, uint32_t* po,
-                             uint32_t* pi) {
-  return column_pairs_scalar(col, kernel, o0, o1, po, pi);
-}
-#endif
-
 uint32_t round16(uint32_t v) { return (v + 15u) & ~15u; }
 
 void conv_weight_grad(const KernelMap& map, const float* x, uint32_t cin, uint32_t cout, const float* dy, float* dW,
@@ -143,7 +100,7 @@ void conv_weight_grad(const KernelMap& map, const float* x, uint32_t cin, uint32
   using DwFn = void (*)(const DwArgs&, const uint32_t*, const uint32_t*, uint32_t, float*);
   const int level = conv_simd_level();
   const DwFn fn = level == 2 ? dw_k_avx512 : level == 1 ? dw_k_avx2 : dw_k_sse;
-  const auto pairs_of = level == 2 ? column_pairs_avx512 : column_pairs_scalar;
+  const ColumnPairsFn<uint32_t> pairs = column_pairs_for<uint32_t>(level);
   const uint32_t blocks = (n + kDwRows - 1) / kDwRows;
   const size_t tile = size_t{a.b} * a.apad, per_block = kk * tile;
   // Per-thread buffers of the calling thread (tasks must not name thread_locals).
@@ -160,9 +117,9 @@ void conv_weight_grad(const KernelMap& map, const float* x, uint32_t cin, uint32
         for (uint32_t c = 0; c < cout; ++c) d[c] += dy[size_t{o} * cout + c];
     }
     if (dW == nullptr) return;
-    uint32_t po[kDwRows + 16], pi[kDwRows + 16];  // slack: column_pairs_avx512
+    uint32_t po[kDwRows + 16], pi[kDwRows + 16];  // slack: column_pairs.h
     for (uint32_t k = 0; k < kk; ++k) {
-      const uint32_t np = pairs_of(map.idx.data() + size_t{o0} * kk + k, kk, o0, o1, po, pi);
+      const uint32_t np = pairs(map.idx.data() + size_t{o0} * kk + k, kk, o1 - o0, o0, po, pi);
       fn(a, po, pi, np, partial.data() + blk * per_block + k * tile);
     }
   });

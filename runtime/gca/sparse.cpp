@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "gca/column_pairs.h"
 #include "gca/simd_madd.h"
 
 namespace exg::gca {
@@ -389,65 +390,24 @@ void pack_weights(uint32_t kernel, uint32_t inner, uint32_t width, Get&& get, st
 }
 
 // The block's lists from a row-major table (rows x kernel, -1 = none): column k
-// feeds weight matrix k, or kernel-1-k when mirrored. Branch-free: about half
-// the entries are -1, in no predictable pattern.
-void fill_table_scalar(BlockLists& L, const int32_t* table, uint32_t kernel, bool mirror) {
+// feeds weight matrix k, or kernel-1-k when mirrored.
+void fill_table(BlockLists& L, const int32_t* table, uint32_t kernel, bool mirror, ColumnPairsFn<uint8_t> pairs) {
   for (uint32_t k = 0; k < kernel; ++k) {
     const uint32_t kw = mirror ? kernel - 1 - k : k;
-    const int32_t* col = table + size_t{L.row0} * kernel + k;
-    uint32_t m = 0;
-    for (uint32_t r = 0; r < L.count; ++r) {
-      const int32_t i = col[size_t{r} * kernel];
-      L.slot[kw][m] = static_cast<uint8_t>(r);
-      L.src[kw][m] = static_cast<uint32_t>(std::max(i, 0));
-      m += i >= 0 ? 1u : 0u;
-    }
-    L.n[kw] = m;
+    L.n[kw] = pairs(table + size_t{L.row0} * kernel + k, kernel, L.count, 0, L.slot[kw], L.src[kw]);
   }
 }
-
-#ifdef EXG_GCA_X86
-// The same lists, 16 rows at a time: gather a column, compress the valid lanes.
-__attribute__((target("avx512f"))) void fill_table_avx512(BlockLists& L, const int32_t* table, uint32_t kernel,
-                                                          bool mirror) {
-  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  const __m512i stride = _mm512_mullo_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(kernel)));
-  for (uint32_t k = 0; k < kernel; ++k) {
-    const uint32_t kw = mirror ? kernel - 1 - k : k;
-    const int32_t* col = table + size_t{L.row0} * kernel + k;
-    uint32_t m = 0;
-    for (uint32_t r0 = 0; r0 < L.count; r0 += 16) {
-      const uint32_t left = L.count - r0;
-      const __mmask16 live = left >= 16 ? __mmask16(0xFFFF) : static_cast<__mmask16>((1u << left) - 1u);
-      const __m512i v = _mm512_mask_i32gather_epi32(_mm512_set1_epi32(-1), live, stride, col + size_t{r0} * kernel, 4);
-      const __mmask16 ok = _mm512_mask_cmpge_epi32_mask(live, v, _mm512_setzero_si512());
-      const __m512i rows = _mm512_add_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(r0)));
-      _mm512_storeu_si512(L.src[kw] + m, _mm512_maskz_compress_epi32(ok, v));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(L.slot[kw] + m),
-                       _mm512_mask_cvtepi32_epi8(_mm_setzero_si128(), __mmask16(0xFFFF), _mm512_maskz_compress_epi32(ok, rows)));
-      m += static_cast<uint32_t>(__builtin_popcount(ok));
-    }
-    L.n[kw] = m;
-  }
-}
-#else
-void fill_table_avx512(BlockLists& L, const int32_t* table, uint32_t kernel, bool mirror) {
-  fill_table_scalar(L, table, kernel, mirror);
-}
-#endif
-
-using FillFn = void (*)(BlockLists&, const int32_t*, uint32_t, bool);
 
 // Runs `rows` rows in tasks of kBlockRows, with lists from `table`.
 void run_table(uint32_t rows, const ConvArgs& a, const int32_t* table, bool mirror, const Parallel& par) {
   const ConvBlockFn fn = conv_block_fn();
-  const FillFn fill = conv_simd_level() == 2 ? fill_table_avx512 : fill_table_scalar;
+  const ColumnPairsFn<uint8_t> pairs = column_pairs_for<uint8_t>(conv_simd_level());
   const uint32_t tasks = (rows + kBlockRows - 1) / kBlockRows;
   par.for_each(tasks, [&](uint32_t t) {
     BlockLists L;
     L.row0 = t * kBlockRows;
     L.count = std::min(kBlockRows, rows - L.row0);
-    fill(L, table, a.kernel, mirror);
+    fill_table(L, table, a.kernel, mirror, pairs);
     fn(L, a);
   });
 }
