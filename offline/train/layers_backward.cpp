@@ -267,7 +267,7 @@ void dropout_backward(const float* dy, size_t count, float p, uint64_t seed, flo
   const uint32_t threshold = dropout_threshold(p);
   par.for_ranges(count, kElementwiseChunk, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
-      const float g = (dropout_hash(seed, i) >> 8) >= threshold ? dy[i] * scale : 0.0f;
+      const float g = dropout_kept(seed, i, threshold) ? dy[i] * scale : 0.0f;
       dx[i] = accumulate_dx ? dx[i] + g : g;
     }
   });

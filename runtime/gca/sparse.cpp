@@ -862,7 +862,7 @@ void dropout_forward(const float* x, size_t count, float p, uint64_t seed, float
   const float scale = p < 1.0f ? 1.0f / (1.0f - p) : 0.0f;
   const uint32_t threshold = dropout_threshold(p);
   par.for_ranges(count, kElementwiseChunk, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) y[i] = (dropout_hash(seed, i) >> 8) >= threshold ? x[i] * scale : 0.0f;
+    for (size_t i = begin; i < end; ++i) y[i] = dropout_kept(seed, i, threshold) ? x[i] * scale : 0.0f;
   });
 }
 

@@ -163,8 +163,9 @@ inline uint32_t dropout_hash(uint64_t seed, size_t index) {
 inline uint32_t dropout_threshold(float p) {
   return p <= 0.0f ? 0u : p >= 1.0f ? (1u << 24) : static_cast<uint32_t>(std::ceil(p * 16777216.0f));
 }
-inline bool dropout_keep(uint64_t seed, size_t index, float p) {
-  return (dropout_hash(seed, index) >> 8) >= dropout_threshold(p);
+inline bool dropout_kept(uint64_t seed, size_t index, uint32_t threshold) {
+  return (dropout_hash(seed, index) >> 8) >= threshold;
 }
+inline bool dropout_keep(uint64_t seed, size_t index, float p) { return dropout_kept(seed, index, dropout_threshold(p)); }
 
 }  // namespace exg::gca
