@@ -42,9 +42,10 @@ if ((${#missing[@]})); then
 fi
 
 jobs="$(nproc)"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DEXG_SHARED_DATA="$(bash sdk/scripts/find_shared_data.sh)" >/dev/null
+data="$(bash sdk/scripts/find_shared_data.sh)"
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DEXG_SHARED_DATA="$data" >/dev/null
 cmake --build build -j"$jobs"
 if ((sanitize)); then
-  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DEXG_SANITIZE=ON -DEXG_SHARED_DATA="$(bash sdk/scripts/find_shared_data.sh)" >/dev/null
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DEXG_SANITIZE=ON -DEXG_SHARED_DATA="$data" >/dev/null
   cmake --build build-asan -j"$jobs"
 fi

@@ -5,6 +5,10 @@
 # where the layer is not installed.
 #   tests/validation/run.sh path/to/exg_tests
 set -euo pipefail
+if [[ $# != 1 || ! -x $1 ]]; then
+  echo "usage: tests/validation/run.sh path/to/exg_tests (got: ${1:-nothing}, not an executable)" >&2
+  exit 2
+fi
 tests="$1"
 layer_json=""
 for dir in /usr/share/vulkan/explicit_layer.d /usr/local/share/vulkan/explicit_layer.d /etc/vulkan/explicit_layer.d; do
