@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "gca/generate.h"
 #include "gca/state.h"
@@ -100,6 +101,19 @@ TEST_CASE("gca network: whole U-Net gradient matches finite differences") {
   o.grad = r;
   std::vector<float> grad(w.data.size(), 0.0f);
   backward(w, t, grad, Parallel{});
+  // The trainer's route (the head map's transpose attached by a reverse
+  // lookup) gives the same gradient bit for bit.
+  {
+    Tape t2;
+    REQUIRE(forward(w, in, ForwardOptions(), Parallel{}, t2).ok());
+    t2.buffers[static_cast<size_t>(t2.output)].grad = r;
+    attach_head_transpose(in, t2, Parallel{});
+    const KernelMap& head = t2.maps.back();
+    CHECK(head.transpose_idx.size() == size_t{head.in_count} * head.kernel);
+    std::vector<float> grad2(w.data.size(), 0.0f);
+    backward(w, t2, grad2, Parallel{});
+    CHECK(std::memcmp(grad.data(), grad2.data(), grad.size() * sizeof(float)) == 0);
+  }
   // Check a spread of parameters from every tensor.
   int checked = 0, bad = 0;
   for (const TensorInfo& info : w.tensors) {
