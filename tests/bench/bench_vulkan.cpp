@@ -4,7 +4,8 @@
 // medians over the frames: total frame (record + submit + wait), GPU preprocess
 // and draw from timestamps, CPU sort. Not part of the test suite.
 // cpu_ms is the process's CPU time a frame, all threads (lavapipe's too).
-//   build/bin/bench_vulkan [frames=10] [threads=0 (all cores)] [plant: only the plant]
+//   build/bin/bench_vulkan [frames=10] [threads=0 (all cores)] [plant: only the plant, all: every scene]
+//                          [splats_per_draw=0 (the renderer's default; 4294967295: one draw)]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -98,8 +99,8 @@ bool run(VulkanHeadless& h, const char* name, const GaussianScene& scene, int fr
     sort.push_back(t.sort_ms);
     draw.push_back(t.draw_ms);
   }
-  std::printf("| %-12s | %8zu | %8u | %9.1f | %13.1f | %7.1f | %7.1f | %7.1f |\n", name, scene.size(), t.stats.sorted,
-              median(total), median(pre), median(sort), median(draw), median(cpu));
+  std::printf("| %-12s | %8zu | %8u | %5u | %9.1f | %13.1f | %7.1f | %7.1f | %7.1f |\n", name, scene.size(),
+              t.stats.sorted, t.stats.draw_calls, median(total), median(pre), median(sort), median(draw), median(cpu));
   return h.renderer().remove_set(id).ok();
 }
 
@@ -116,6 +117,7 @@ int main(int argc, char** argv) {
   }
   HeadlessDesc desc;
   desc.parallel = pool.parallel();
+  if (argc > 4) desc.splats_per_draw = static_cast<uint32_t>(std::strtoul(argv[4], nullptr, 10));
   VulkanHeadless h;
   st = test::create_headless(h, desc);
   if (!st.ok()) {
@@ -124,10 +126,10 @@ int main(int argc, char** argv) {
   }
   std::printf("device: %s, 1280x720 RGBA8 + D32, %d frames (median), sort on %d threads\n", h.device_name().c_str(),
               frames, pool.threads());
-  std::printf("| scene        |   splats |   sorted |  frame_ms | preprocess_ms | sort_ms | draw_ms |  cpu_ms |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::printf("| scene        |   splats |   sorted | draws |  frame_ms | preprocess_ms | sort_ms | draw_ms |  cpu_ms |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
   bool ok = run(h, "plant", plant, frames);
-  if (argc <= 3) {
+  if (argc <= 3 || std::string(argv[3]) != "plant") {
     ok = run(h, "500k grid", replicate(plant, 500000, 1.0f, 7), frames) && ok;
     ok = run(h, "500k stacked", replicate(plant, 500000, 0.0f, 7), frames) && ok;
   }
