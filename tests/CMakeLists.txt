@@ -33,6 +33,7 @@ target_include_directories(exg_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(exg_tests PRIVATE exg_offline)
 target_compile_definitions(exg_tests PRIVATE
   EXG_SHARED_DATA="${EXG_SHARED_DATA}"
+  EXG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   EXG_CLI_PATH="$<TARGET_FILE:excellgen>")
 exg_target_defaults(exg_tests)
 add_dependencies(exg_tests excellgen)

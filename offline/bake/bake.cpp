@@ -7,7 +7,7 @@
 
 #include "assemble/transform_scene.h"
 #include "bake/bank_builder.h"
-#include "select/cluster_preview.h"
+#include "select/selection.h"
 #include "voxelize/features.h"
 #include "voxelize/hierarchy.h"
 
@@ -29,12 +29,7 @@ Status check_options(const BakeOptions& o) {
                       std::to_string(o.coarse_resolution) + ")");
   if (!(o.opacity_threshold >= 0 && o.opacity_threshold < 1))
     return Status(StatusCode::invalid_argument, "opacity threshold must be in [0, 1)");
-  for (const auto* list : {&o.keep_clusters, &o.drop_clusters})
-    for (uint32_t c : *list)
-      if (c >= o.kmeans.clusters)
-        return Status(StatusCode::invalid_argument, "cluster " + std::to_string(c) + " does not exist (clusters are 0.." +
-                                                        std::to_string(o.kmeans.clusters - 1) + ")");
-  return Status();
+  return check_selection_clusters(o.selection, o.selection.clustering.clusters);
 }
 
 schema::PcaBasisT to_schema(const LinearBasis& b) {
@@ -55,78 +50,43 @@ std::vector<float> matrix16(const Similarity& s) {
 
 int8_t to_snorm8(float v) { return static_cast<int8_t>(std::lround(std::min(std::max(v, -1.0f), 1.0f) * 127.0f)); }
 
-// Selection: clusters of per-Gaussian features; returns the kept flag per Gaussian.
-Status select_clusters(const GaussianScene& scene, const BakeOptions& o, const Parallel& par, BakeResult& out,
-                       std::vector<uint8_t>& selected) {
-  auto t0 = std::chrono::steady_clock::now();
-  std::vector<float> feats;
-  EXG_RETURN_IF_ERROR(compute_gaussian_features(scene, o.opacity_threshold, par, feats));
-  out.report.features_ms = since_ms(t0);
-  t0 = std::chrono::steady_clock::now();
-  // The same clustering `excellgen select` previews, so cluster numbers agree.
-  KMeansResult model;
-  EXG_RETURN_IF_ERROR(cluster_gaussians(scene, feats, o.opacity_threshold, o.kmeans, par, model, out.cluster_of));
-  out.report.cluster_sizes.assign(model.clusters, 0);
-  for (uint32_t c : out.cluster_of) out.report.cluster_sizes[c]++;
-  out.report.kmeans_ms = since_ms(t0);
-
-  std::vector<uint8_t> keep(model.clusters, o.keep_clusters.empty() ? 1 : 0);
-  for (uint32_t c : o.keep_clusters)
-    if (c < keep.size()) keep[c] = 1;
-  for (uint32_t c : o.drop_clusters)
-    if (c < keep.size()) keep[c] = 0;
-  selected.assign(scene.size(), 0);
-  for (size_t i = 0; i < scene.size(); ++i) selected[i] = keep[out.cluster_of[i]];
-  auto& kept = out.contents.metadata.kept_clusters;
-  for (uint32_t c = 0; c < model.clusters; ++c)
-    if (keep[c]) kept.push_back(c);
-  if (kept.empty()) return Status(StatusCode::invalid_argument, "the selection drops every cluster: nothing to bake");
-  out.contents.metadata.kmeans_clusters = model.clusters;
+// Selection: the one `excellgen select` previews, so cluster numbers and the kept
+// Gaussians agree; returns the kept flag per Gaussian.
+Status select_gaussians(const GaussianScene& scene, const BakeOptions& o, const Parallel& par, BakeResult& out,
+                        std::vector<uint8_t>& selected) {
+  SelectionResult sel;
+  EXG_RETURN_IF_ERROR(run_selection(scene, o.selection, o.opacity_threshold, par, sel));
+  out.report.features_ms = sel.features_ms;
+  out.report.kmeans_ms = sel.kmeans_ms;
+  out.report.cluster_sizes.assign(sel.model.clusters, 0);
+  for (uint32_t c : sel.cluster_of) out.report.cluster_sizes[c]++;
+  // Kept clusters: those with a selected Gaussian (regions can split a cluster).
+  std::vector<uint8_t> any(sel.model.clusters, 0);
+  size_t n = 0;
+  for (size_t i = 0; i < scene.size(); ++i)
+    if (sel.selected[i]) any[sel.cluster_of[i]] = 1, ++n;
+  if (n == 0) return Status(StatusCode::invalid_argument, "the selection keeps no Gaussian: nothing to bake");
+  auto& m = out.contents.metadata;
+  for (uint32_t c = 0; c < sel.model.clusters; ++c)
+    if (any[c]) m.kept_clusters.push_back(c);
+  m.kmeans_clusters = sel.model.clusters;
+  m.selection = selection_spec_json(o.selection);
+  m.selection_features = sel.features_version;
+  out.cluster_of = std::move(sel.cluster_of);
+  selected = std::move(sel.selected);
   return Status();
 }
 
 // The selected Gaussians inside the region, moved to canonical space.
 GaussianScene canonical_selection(const GaussianScene& scene, const std::vector<uint8_t>& selected, const Region& region) {
-  GaussianScene sub;
-  sub.sh_degree = scene.sh_degree;
-  sub.feature_names = scene.feature_names;
-  const size_t K3 = 3 * static_cast<size_t>(scene.sh_coeffs()), F = scene.feature_count();
-  size_t n = 0;
-  for (uint8_t s : selected) n += s;
-  sub.resize(n);
-  size_t j = 0;
-  for (size_t i = 0; i < scene.size(); ++i) {
-    if (!selected[i]) continue;
-    std::copy_n(&scene.positions[3 * i], 3, &sub.positions[3 * j]);
-    std::copy_n(&scene.log_scales[3 * i], 3, &sub.log_scales[3 * j]);
-    std::copy_n(&scene.rotations[4 * i], 4, &sub.rotations[4 * j]);
-    sub.opacity_logits[j] = scene.opacity_logits[i];
-    std::copy_n(&scene.sh[i * K3], K3, &sub.sh[j * K3]);
-    std::copy_n(scene.features.data() + i * F, F, sub.features.data() + j * F);
-    ++j;
-  }
+  GaussianScene sub = selected_subset(scene, selected);
   transform_scene(region.to_canonical, sub);
   // Keep only centres inside [-1, 1)^3.
-  GaussianScene in;
-  in.sh_degree = sub.sh_degree;
-  in.feature_names = sub.feature_names;
+  std::vector<uint8_t> inside(sub.size(), 1);
+  for (size_t i = 0; i < sub.size(); ++i)
+    for (int a = 0; a < 3; ++a) inside[i] = inside[i] && voxel_index(sub.positions[3 * i + a], 2) >= 0;
+  GaussianScene in = selected_subset(sub, inside);
   in.axes = in.source_axes = AxisConvention::rub;  // canonical: +y up, right-handed
-  std::vector<size_t> inside;
-  for (size_t i = 0; i < sub.size(); ++i) {
-    bool ok = true;
-    for (int a = 0; a < 3; ++a) ok = ok && voxel_index(sub.positions[3 * i + a], 2) >= 0;
-    if (ok) inside.push_back(i);
-  }
-  in.resize(inside.size());
-  for (size_t k = 0; k < inside.size(); ++k) {
-    const size_t i = inside[k];
-    std::copy_n(&sub.positions[3 * i], 3, &in.positions[3 * k]);
-    std::copy_n(&sub.log_scales[3 * i], 3, &in.log_scales[3 * k]);
-    std::copy_n(&sub.rotations[4 * i], 4, &in.rotations[4 * k]);
-    in.opacity_logits[k] = sub.opacity_logits[i];
-    std::copy_n(&sub.sh[i * K3], K3, &in.sh[k * K3]);
-    std::copy_n(sub.features.data() + i * F, F, in.features.data() + k * F);
-  }
   return in;
 }
 
@@ -191,7 +151,7 @@ Status bake_exemplar(const GaussianScene& scene, const BakeOptions& o, const Par
   out.report.source_gaussians = scene.size();
 
   std::vector<uint8_t> selected;
-  EXG_RETURN_IF_ERROR(select_clusters(scene, o, par, out, selected));
+  EXG_RETURN_IF_ERROR(select_gaussians(scene, o, par, out, selected));
   std::vector<uint8_t> kept(scene.size());
   for (size_t i = 0; i < scene.size(); ++i) kept[i] = selected[i] && sigmoid(scene.opacity_logits[i]) > o.opacity_threshold;
   Region region;
@@ -235,8 +195,8 @@ Status bake_exemplar(const GaussianScene& scene, const BakeOptions& o, const Par
   m.coarse_resolution = o.coarse_resolution;
   m.opacity_threshold = o.opacity_threshold;
   m.sh_degree = static_cast<uint32_t>(scene.sh_degree);
-  m.kmeans_iterations = o.kmeans.iterations;
-  m.kmeans_seed = o.kmeans.seed;
+  m.kmeans_iterations = o.selection.clustering.iterations;
+  m.kmeans_seed = o.selection.clustering.seed;
   m.source_gaussians = scene.size();
   m.selected_gaussians = canonical.size();
 

@@ -1,4 +1,4 @@
-// The offline bake: exemplar scene -> selection (k-means clusters) -> region ->
+// The offline bake: exemplar scene -> selection (select/selection.h) -> region ->
 // canonical Gaussians -> voxel hierarchy and 8-d features -> quantised Gaussian
 // bank -> bundle contents. Deterministic: the same scene and options give the
 // same bytes with any thread count.
@@ -9,8 +9,8 @@
 
 #include "bake/bundle_writer.h"
 #include "core/parallel.h"
-#include "select/kmeans.h"
 #include "select/region.h"
+#include "select/selection_spec.h"
 
 namespace exg {
 
@@ -20,9 +20,7 @@ struct BakeOptions {
   uint32_t finest_resolution = 128;
   uint32_t fine_resolution = 64;
   uint32_t coarse_resolution = 16;
-  KMeansOptions kmeans;
-  std::vector<uint32_t> keep_clusters;  // empty: all not dropped
-  std::vector<uint32_t> drop_clusters;
+  SelectionSpec selection;  // clustering and steps (select/selection_spec.h); default: everything
   std::string source_name;
   std::string credit;
   std::string licence;

@@ -9,6 +9,7 @@
 #include "bake/bake_train.h"
 #include "image/plot.h"
 #include "image/png.h"
+#include "cli/selection_args.h"
 #include "select/cluster_preview.h"
 #include "bake/bank_quality.h"
 #include "bundle/bank_decode.h"
@@ -84,22 +85,18 @@ Status parse_bake_options(const Args& args, BakeOptions& o, long& threads) {
   if (!v.empty()) o.region.yaw_degrees = v[0];
   EXG_RETURN_IF_ERROR(args.get_floats("opacity-threshold", 1, v));
   if (!v.empty()) o.opacity_threshold = v[0];
-  long finest, fine, coarse, clusters, kiters, seed;
+  long finest, fine, coarse;
   EXG_RETURN_IF_ERROR(args.get_int("finest", 1, 1024, 128, finest));
   EXG_RETURN_IF_ERROR(args.get_int("fine", 1, 1024, 64, fine));
   EXG_RETURN_IF_ERROR(args.get_int("coarse", 1, 1024, 16, coarse));
-  EXG_RETURN_IF_ERROR(args.get_int("clusters", 1, 64, 10, clusters));
-  EXG_RETURN_IF_ERROR(args.get_int("kmeans-iterations", 0, 1000, 10, kiters));
-  EXG_RETURN_IF_ERROR(args.get_int("seed", 0, 2147483647L, 1, seed));
   EXG_RETURN_IF_ERROR(args.get_int("threads", 0, 256, 0, threads));
   o.finest_resolution = static_cast<uint32_t>(finest);
   o.fine_resolution = static_cast<uint32_t>(fine);
   o.coarse_resolution = static_cast<uint32_t>(coarse);
-  o.kmeans.clusters = static_cast<uint32_t>(clusters);
-  o.kmeans.iterations = static_cast<uint32_t>(kiters);
-  o.kmeans.seed = static_cast<uint64_t>(seed);
-  EXG_RETURN_IF_ERROR(args.get_uint_list("keep-clusters", o.kmeans.clusters, o.keep_clusters));
-  EXG_RETURN_IF_ERROR(args.get_uint_list("drop-clusters", o.kmeans.clusters, o.drop_clusters));
+  return selection_from_args(args, "kmeans-iterations", o.selection);
+}
+
+Status parse_text_options(const Args& args, BakeOptions& o) {
   EXG_RETURN_IF_ERROR(read_text_option(args, "credit", "credit-file", o.credit));
   EXG_RETURN_IF_ERROR(read_text_option(args, "licence", "licence-file", o.licence));
   return Status();
@@ -111,7 +108,7 @@ int cmd_bake(int argc, char** argv) {
   Args args;
   Status st = args.parse(argc, argv,
                          {"out", "center", "size", "yaw", "up", "finest", "fine", "coarse", "opacity-threshold",
-                          "clusters", "kmeans-iterations", "seed", "keep-clusters", "drop-clusters", "iterations",
+                          "clusters", "kmeans-iterations", "seed", "keep-clusters", "drop-clusters", "selection", "smooth-radius", "iterations",
                           "threads", "credit", "credit-file", "licence", "licence-file", "preset", "batch", "lr",
                           "train-seed", "width", "levels", "blocks", "checkpoint", "loss-log", "loss-plot", "preview"},
                          {"quality", "resume"});
@@ -121,6 +118,7 @@ int cmd_bake(int argc, char** argv) {
   BakeOptions options;
   long threads = 0;
   st = parse_bake_options(args, options, threads);
+  if (st.ok()) st = parse_text_options(args, options);
   if (!st.ok()) return fail("bake", st.message());
   TrainChoice training;
   st = parse_train_options(args, args.get("out"), training);

@@ -1,8 +1,10 @@
-// `excellgen select`: k-means over the per-Gaussian 8-d features, a preview PNG
-// coloured by cluster (and optionally a contact sheet of every cluster alone), and
-// one summary line per cluster, so a user can decide which clusters to keep. The
-// clustering is cluster_gaussians(), the baker's, so with the same --clusters,
-// --iterations, --seed and --opacity-threshold the numbers match `bake`'s.
+// `excellgen select`: the selection a bake makes (select/selection.h: features,
+// k-means, the steps of --selection FILE or of --keep/--drop-clusters), shown as a
+// preview PNG coloured by cluster (and optionally a contact sheet of every
+// cluster alone, labelled with its id and size), one summary line per cluster and
+// per step, and optionally the selected Gaussians written unchanged as a scene
+// (--out selected.ply) and the selection as a file (--save-selection S.json).
+// With the same options the numbers match `bake`'s.
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -14,33 +16,29 @@
 #include "io/scene_io.h"
 #include "render/orbit_views.h"
 #include "select/cluster_preview.h"
-#include "select/kmeans.h"
+#include "cli/selection_args.h"
+#include "select/selection.h"
+#include "util/file.h"
 #include "util/thread_pool.h"
-#include "voxelize/features.h"
 
 namespace exg::cli {
 
 namespace {
 
 struct SelectOptions {
-  KMeansOptions kmeans;
+  SelectionSpec spec;
   long width = 1280, height = 720, view = 0, threads = 0;
   float opacity_threshold = 0.1f;
-  std::string preview, sheet;
+  std::string preview, sheet, out, save;
 };
 
 // Ranges as `bake` accepts them (its --kmeans-iterations is --iterations here).
 Status parse_options(const Args& args, SelectOptions& o) {
-  long clusters, iterations, seed;
   for (const Status& s :
-       {args.get_int("clusters", 1, 64, 10, clusters), args.get_int("iterations", 0, 1000, 10, iterations),
-        args.get_int("seed", 0, 2147483647L, 1, seed), args.get_int("threads", 0, 256, 0, o.threads),
-        args.get_int("width", 1, 16384, 1280, o.width), args.get_int("height", 1, 16384, 720, o.height),
-        args.get_int("view", 0, kOrbitViewCount - 1, 0, o.view)})
+       {args.get_int("threads", 0, 256, 0, o.threads), args.get_int("width", 1, 16384, 1280, o.width),
+        args.get_int("height", 1, 16384, 720, o.height), args.get_int("view", 0, kOrbitViewCount - 1, 0, o.view)})
     EXG_RETURN_IF_ERROR(s);
-  o.kmeans.clusters = static_cast<uint32_t>(clusters);
-  o.kmeans.iterations = static_cast<uint32_t>(iterations);
-  o.kmeans.seed = static_cast<uint64_t>(seed);
+  EXG_RETURN_IF_ERROR(selection_from_args(args, "iterations", o.spec));
   std::vector<float> threshold;
   EXG_RETURN_IF_ERROR(args.get_floats("opacity-threshold", 1, threshold));
   if (!threshold.empty()) o.opacity_threshold = threshold[0];
@@ -48,7 +46,26 @@ Status parse_options(const Args& args, SelectOptions& o) {
     return Status(StatusCode::invalid_argument, "option --opacity-threshold must be in [0, 1)");
   o.preview = args.get("preview");
   o.sheet = args.get("sheet");
+  o.out = args.get("out");
+  o.save = args.get("save-selection");
   return Status();
+}
+
+// One line per step: what it does and how many Gaussians it flipped.
+void print_steps(const SelectionSpec& spec, const std::vector<size_t>& changed) {
+  static const char* const kOp[] = {"keep", "drop", "add"};
+  static const char* const kShape[] = {"box", "sphere", "half_space"};
+  for (size_t k = 0; k < spec.steps.size(); ++k) {
+    const SelectionStep& s = spec.steps[k];
+    std::string what;
+    if (s.by_clusters) {
+      what = "clusters";
+      for (uint32_t c : s.clusters) what += " " + std::to_string(c);
+    } else {
+      what = kShape[static_cast<int>(s.region.kind)];
+    }
+    std::printf("step %zu: %s %s: %zu Gaussians changed\n", k, kOp[static_cast<int>(s.op)], what.c_str(), changed[k]);
+  }
 }
 
 // One line per cluster: size (over all Gaussians), share, palette colour and the
@@ -90,10 +107,11 @@ Status write_sheet(const GaussianScene& scene, const std::vector<uint32_t>& clus
 
 int cmd_select(int argc, char** argv) {
   Args args;
-  Status st = args.parse(
-      argc, argv,
-      {"preview", "clusters", "iterations", "seed", "threads", "width", "height", "view", "sheet", "opacity-threshold"},
-      {});
+  Status st = args.parse(argc, argv,
+                         {"preview", "clusters", "iterations", "seed", "threads", "width", "height", "view", "sheet",
+                          "opacity-threshold", "selection", "smooth-radius", "keep-clusters", "drop-clusters", "out",
+                          "save-selection"},
+                         {});
   if (!st.ok()) return fail("select", st.message());
   if (args.positional().size() != 1) return fail("select", "expected one EXEMPLAR argument");
   if (!args.has("preview")) return fail("select", "missing --preview OUT.png");
@@ -107,31 +125,41 @@ int cmd_select(int argc, char** argv) {
   if (!st.ok()) return fail("select", st.message());
   ThreadPool pool(static_cast<int>(o.threads));
   const Parallel par = pool.parallel();
-  std::vector<float> features;
-  st = compute_gaussian_features(scene, o.opacity_threshold, par, features);
-  if (!st.ok()) return fail("select", st.message());
   const auto t1 = std::chrono::steady_clock::now();
-  KMeansResult km;
-  std::vector<uint32_t> cluster_of;
-  st = cluster_gaussians(scene, features, o.opacity_threshold, o.kmeans, par, km, cluster_of);
+  SelectionResult sel;
+  st = run_selection(scene, o.spec, o.opacity_threshold, par, sel);
   if (!st.ok()) return fail("select", args.positional()[0] + ": " + st.message());
-  const auto t2 = std::chrono::steady_clock::now();
+  const KMeansResult& km = sel.model;
 
   std::vector<uint8_t> rgb;
-  st = render_cluster_preview(scene, cluster_of, km.clusters, static_cast<int>(o.view), static_cast<int>(o.width),
+  st = render_cluster_preview(scene, sel.cluster_of, km.clusters, static_cast<int>(o.view), static_cast<int>(o.width),
                               static_cast<int>(o.height), par, rgb);
   if (st.ok()) st = write_png(o.preview, static_cast<int>(o.width), static_cast<int>(o.height), 3, rgb.data());
-  if (st.ok() && !o.sheet.empty()) st = write_sheet(scene, cluster_of, km.clusters, o, par);
+  if (st.ok() && !o.sheet.empty()) st = write_sheet(scene, sel.cluster_of, km.clusters, o, par);
+  size_t kept = 0;
+  for (uint8_t s : sel.selected) kept += s;
+  if (st.ok() && !o.out.empty()) st = io::write_ply_file(selected_subset(scene, sel.selected), o.out);
+  if (st.ok() && !o.save.empty()) {
+    const std::string text = selection_spec_json(o.spec);
+    st = write_file_atomic(o.save, text.data(), text.size());
+  }
   if (!st.ok()) return fail("select", st.message());
 
   auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
   std::printf("splats: %zu\n", scene.size());
-  std::printf("features_ms: %.1f (load + features, %d threads)\n", ms(t0, t1), pool.threads());
-  std::printf("kmeans_ms: %.1f (fit on %zu opaque Gaussians, %u iterations run, seed %llu, inertia %.6g)\n", ms(t1, t2),
-              km.assignment.size(), km.iterations_run, static_cast<unsigned long long>(o.kmeans.seed), km.inertia);
-  print_clusters(scene, cluster_of, km.clusters);
+  std::printf("load_ms: %.1f\n", ms(t0, t1));
+  std::printf("features_ms: %.1f (%s, %d threads)\n", sel.features_ms, sel.features_version.c_str(), pool.threads());
+  std::printf("kmeans_ms: %.1f (fit on %zu opaque Gaussians, %u iterations run, seed %llu, inertia %.6g)\n",
+              sel.kmeans_ms, km.assignment.size(), km.iterations_run,
+              static_cast<unsigned long long>(o.spec.clustering.seed), km.inertia);
+  print_clusters(scene, sel.cluster_of, km.clusters);
+  print_steps(o.spec, sel.changed);
+  std::printf("selected: %zu of %zu Gaussians (%.1f%%)\n", kept, scene.size(),
+              scene.size() ? 100.0 * static_cast<double>(kept) / static_cast<double>(scene.size()) : 0.0);
   std::printf("wrote: %s\n", o.preview.c_str());
   if (!o.sheet.empty()) std::printf("wrote: %s\n", o.sheet.c_str());
+  if (!o.out.empty()) std::printf("wrote: %s (%zu selected Gaussians)\n", o.out.c_str(), kept);
+  if (!o.save.empty()) std::printf("wrote: %s\n", o.save.c_str());
   return 0;
 }
 

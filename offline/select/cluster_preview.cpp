@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <utility>
 
 #include "image/png.h"
+#include "image/text.h"
 #include "render/cpu_rasterizer.h"
 #include "render/orbit_views.h"
 #include "scene/scene_bounds.h"
@@ -120,27 +122,35 @@ Status layout_sheet(uint32_t clusters, int tile_width, int tile_height, ClusterS
   return Status::ok_status();
 }
 
+// "#c n p%": the cluster's id, its Gaussians and their share of the scene.
+std::string size_label(uint32_t cluster, uint64_t size, size_t total) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "#%u %llu %.1f%%", cluster, static_cast<unsigned long long>(size),
+                total ? 100.0 * static_cast<double>(size) / static_cast<double>(total) : 0.0);
+  return buf;
+}
+
 }  // namespace
 
-Status cluster_gaussians(const GaussianScene& scene, const std::vector<float>& features8, float opacity_threshold,
-                         const KMeansOptions& options, const Parallel& par, KMeansResult& model,
-                         std::vector<uint32_t>& cluster_of) {
-  if (features8.size() != 8 * scene.size())
+Status cluster_gaussians(const GaussianScene& scene, const std::vector<float>& features, uint32_t dim,
+                         float opacity_threshold, const KMeansOptions& options, const Parallel& par,
+                         KMeansResult& model, std::vector<uint32_t>& cluster_of) {
+  if (dim == 0 || features.size() != dim * scene.size())
     return make_error(StatusCode::invalid_argument, "selection",
-                      std::to_string(features8.size()) + " feature values for " + std::to_string(scene.size()) +
-                          " Gaussians (8 each)");
+                      std::to_string(features.size()) + " feature values for " + std::to_string(scene.size()) +
+                          " Gaussians (" + std::to_string(dim) + " each)");
   std::vector<float> fit;
   for (size_t i = 0; i < scene.size(); ++i)
     if (sigmoid(scene.opacity_logits[i]) > opacity_threshold)
-      fit.insert(fit.end(), &features8[8 * i], &features8[8 * i + 8]);
+      fit.insert(fit.end(), &features[dim * i], &features[dim * i + dim]);
   if (fit.empty())
     return make_error(StatusCode::invalid_argument, "selection",
                       "no Gaussian has opacity above " + std::to_string(opacity_threshold));
   KMeansOptions o = options;
-  o.clusters = static_cast<uint32_t>(std::min<size_t>(o.clusters, fit.size() / 8));
+  o.clusters = static_cast<uint32_t>(std::min<size_t>(o.clusters, fit.size() / dim));
   KMeansResult m;
-  EXG_RETURN_IF_ERROR(kmeans(fit, 8, o, par, m));
-  cluster_of = kmeans_assign(m, features8, par);
+  EXG_RETURN_IF_ERROR(kmeans(fit, dim, o, par, m));
+  cluster_of = kmeans_assign(m, features, par);
   model = std::move(m);
   return Status::ok_status();
 }
@@ -159,12 +169,17 @@ Status render_cluster_sheet(const GaussianScene& scene, const std::vector<uint32
   EXG_RETURN_IF_ERROR(layout_sheet(clusters, tile_width, tile_height, sheet));
   const Camera cam = orbit_view(robust_bounds(scene), scene.axes, view, tile_width, tile_height);
   std::vector<uint8_t> rgb;
+  std::vector<uint64_t> sizes(clusters, 0);
+  for (uint32_t c : assignment) ++sizes[c];
+  const int scale = std::max(1, tile_height / 120);
   for (uint32_t t = 0; t <= clusters; ++t) {
     const uint32_t only = t == 0 ? kAllClusters : t - 1;
     EXG_RETURN_IF_ERROR(render_rgb8(coloured_scene(scene, assignment, only), cam, par, rgb));
     const int ti = static_cast<int>(t);
     blit(sheet, sheet.tile_x(ti), sheet.tile_y(ti), tile_width, tile_height, rgb);
     draw_bar(sheet, ti, clusters);
+    if (t > 0) draw_label(sheet.rgb.data(), sheet.width, sheet.height, sheet.tile_x(ti), sheet.tile_y(ti),
+                          size_label(t - 1, sizes[t - 1], assignment.size()), scale);
   }
   out = std::move(sheet);
   return Status::ok_status();

@@ -47,12 +47,13 @@ inline const uint8_t* cluster_colour(uint32_t cluster) { return kClusterPalette[
 
 // The selection's clustering, the same as the baker's (offline/bake/bake.cpp), so
 // the cluster numbers a preview shows are the ones `bake --keep/--drop` means:
-// k-means over the 8-d features (8 per Gaussian) of the Gaussians with
-// sigmoid(opacity) > opacity_threshold (they define what the exemplar looks like),
+// k-means over the features (`dim` per Gaussian, e.g. selection_features.h) of the
+// Gaussians with sigmoid(opacity) > opacity_threshold (they define what the exemplar looks like),
 // clusters capped at their count, then every Gaussian assigned to its nearest
 // centroid (`cluster_of`). invalid_argument when no Gaussian is opaque enough or
 // the features do not match the scene.
-Status cluster_gaussians(const GaussianScene& scene, const std::vector<float>& features8, float opacity_threshold,
+Status cluster_gaussians(const GaussianScene& scene, const std::vector<float>& features, uint32_t dim,
+                         float opacity_threshold,
                          const KMeansOptions& options, const Parallel& par, KMeansResult& model,
                          std::vector<uint32_t>& cluster_of);
 
@@ -68,10 +69,11 @@ Status render_cluster_preview(const GaussianScene& scene, const std::vector<uint
 // Gaussians in its colour (the others removed), all through the full scene's
 // camera so a cluster appears where it sits in the whole. Layout:
 //   columns = ceil(sqrt(clusters + 1)), rows = ceil((clusters + 1) / columns),
-//   tiles row-major, kSheetGap grey pixels around and between cells; each cell is
+//   tiles row-major, kSheetGap grey pixels around and between cells; each cluster's
+//   tile is labelled at its top-left "#id gaussians share%"; each cell is
 //   a kSheetBar-pixel colour bar (the cluster's colour; for tile 0 the palette
 //   colours of all clusters side by side) above the tile_width x tile_height render.
-// An empty cluster's tile is plain background.
+// An empty cluster's tile is background but for its label.
 inline constexpr int kSheetGap = 4;
 inline constexpr int kSheetBar = 8;
 inline constexpr uint8_t kSheetGapGrey = 64;

@@ -16,8 +16,14 @@ mkdir -p out
 exg=./build/bin/excellgen
 $exg info "$plant"
 $exg render "$plant" --out out/plant_front.png --width 1280 --height 720 --view 0
-$exg bake "$plant" --out out/plant.exgb --preset "${EXG_PRESET:-default}" --credit "$credit" \
-  --licence "CC-BY-4.0" --preview out/plant_clusters.png --quality
+# The plant's foliage (leaves and stems, no pot, no soil): the shipped selection
+# file, previewed (clusters sheet, the selected Gaussians rendered) and exported.
+selection=sdk/selections/plant_foliage.json
+$exg select "$plant" --selection "$selection" --preview out/plant_clusters.png --sheet out/plant_cluster_sheet.png \
+  --out out/plant_foliage_selection.ply
+$exg render out/plant_foliage_selection.ply --out out/plant_foliage_selection.png --width 1280 --height 720 --view 0
+$exg bake "$plant" --out out/plant.exgb --selection "$selection" --preset "${EXG_PRESET:-default}" \
+  --credit "$credit" --licence "CC-BY-4.0" --quality
 $exg info out/plant.exgb
 $exg generate out/plant.exgb --volume exemplar --seed 1 --out out/plant_generated.ply --stats \
   --render out/plant_generated.png
@@ -27,7 +33,8 @@ $exg eval out/plant.exgb --volume exemplar --seeds 1,2 --fast
 VK_DRIVER_FILES="${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json}" \
   ./build/bin/sample_host --level out/sample_level.gltf --screenshot out/sample_level.png
 echo "capture render:   $root/out/plant_front.png"
-echo "cluster preview:  $root/out/plant_clusters.png"
+echo "cluster preview:  $root/out/plant_clusters.png, every cluster: $root/out/plant_cluster_sheet.png"
+echo "foliage selected: $root/out/plant_foliage_selection.png ($root/out/plant_foliage_selection.ply, from $selection)"
 echo "training curve:   $root/out/plant.exgb.loss.png"
 echo "bundle:           $root/out/plant.exgb"
 echo "generated plant:  $root/out/plant_generated.png ($root/out/plant_generated.ply)"

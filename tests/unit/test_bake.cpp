@@ -49,7 +49,7 @@ std::vector<uint8_t> tiny_bundle_bytes() {
   o.finest_resolution = 16;
   o.fine_resolution = 8;
   o.coarse_resolution = 4;
-  o.kmeans.clusters = 3;
+  o.selection.clustering.clusters = 3;
   o.source_name = "tiny";
   BakeResult r;
   REQUIRE(bake_exemplar(tiny_exemplar(), o, Parallel{}, r).ok());
@@ -181,7 +181,7 @@ TEST_CASE("bake: another format version has its own error naming both versions")
 
 TEST_CASE("bake: a region or selection that keeps nothing is a clear error") {
   BakeOptions o;
-  o.finest_resolution = 16, o.fine_resolution = 8, o.coarse_resolution = 4, o.kmeans.clusters = 3;
+  o.finest_resolution = 16, o.fine_resolution = 8, o.coarse_resolution = 4, o.selection.clustering.clusters = 3;
   o.region.has_center = o.region.has_size = true;
   o.region.center[0] = 100;
   o.region.size = 0.5f;
@@ -190,11 +190,14 @@ TEST_CASE("bake: a region or selection that keeps nothing is a clear error") {
   CHECK(!st.ok());
   CHECK(st.message().find("keep nothing") != std::string::npos);
   BakeOptions d;
-  d.finest_resolution = 16, d.fine_resolution = 8, d.coarse_resolution = 4, d.kmeans.clusters = 3;
-  d.drop_clusters = {0, 1, 2};
+  d.finest_resolution = 16, d.fine_resolution = 8, d.coarse_resolution = 4, d.selection.clustering.clusters = 3;
+  SelectionStep drop;
+  drop.op = SelectionOp::drop;
+  drop.clusters = {0, 1, 2};
+  d.selection.steps = {drop};
   st = bake_exemplar(tiny_exemplar(), d, Parallel{}, r);
-  CHECK(st.message().find("drops every cluster") != std::string::npos);
-  d.drop_clusters = {5};
+  CHECK(st.message().find("keeps no Gaussian") != std::string::npos);
+  d.selection.steps[0].clusters = {5};
   st = bake_exemplar(tiny_exemplar(), d, Parallel{}, r);
   CHECK(st.message().find("cluster 5 does not exist") != std::string::npos);
 }

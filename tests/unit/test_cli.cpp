@@ -67,7 +67,7 @@ TEST_CASE("cli: an untrained bundle bakes, loads and is refused for generation w
   CHECK(r.out.find("unknown training preset 'huge'") != std::string::npos);
   r = run("bake " + kPlant + " --out " + bundle + " --drop-clusters 0,1,2,3,4,5,6,7,8,9 --iterations 0");
   CHECK(r.exit_code == 1);
-  CHECK(r.out.find("drops every cluster") != std::string::npos);
+  CHECK(r.out.find("the selection keeps no Gaussian") != std::string::npos);
   std::remove(bundle.c_str());
 }
 

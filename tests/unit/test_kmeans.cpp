@@ -266,7 +266,7 @@ TEST_CASE("kmeans: cluster_gaussians fits on the opaque Gaussians and assigns al
   }
   exg::KMeansResult model;
   std::vector<uint32_t> of;
-  REQUIRE(exg::cluster_gaussians(s, f, 0.1f, exg::KMeansOptions{2, 10, 1}, exg::Parallel{}, model, of).ok());
+  REQUIRE(exg::cluster_gaussians(s, f, 8, 0.1f, exg::KMeansOptions{2, 10, 1}, exg::Parallel{}, model, of).ok());
   CHECK(model.assignment.size() == 40);
   REQUIRE(of.size() == 50);
   CHECK(of == exg::kmeans_assign(model, f, exg::Parallel{}));
@@ -274,12 +274,12 @@ TEST_CASE("kmeans: cluster_gaussians fits on the opaque Gaussians and assigns al
   for (size_t i = 0; i < 40; ++i) CHECK(of[i] == of[i % 2]);
   for (size_t i = 40; i < 50; ++i) CHECK(of[i] == of[1]);  // feature 0 = 0.9: the +1 group
   // More clusters than opaque Gaussians: capped; none opaque or wrong sizes: errors.
-  REQUIRE(exg::cluster_gaussians(s, f, 0.1f, exg::KMeansOptions{45, 10, 1}, exg::Parallel{}, model, of).ok());
+  REQUIRE(exg::cluster_gaussians(s, f, 8, 0.1f, exg::KMeansOptions{45, 10, 1}, exg::Parallel{}, model, of).ok());
   CHECK(model.clusters == 40);
-  CHECK(exg::cluster_gaussians(s, f, 0.999f, exg::KMeansOptions{}, exg::Parallel{}, model, of).code() ==
+  CHECK(exg::cluster_gaussians(s, f, 8, 0.999f, exg::KMeansOptions{}, exg::Parallel{}, model, of).code() ==
         exg::StatusCode::invalid_argument);
   f.pop_back();
-  CHECK(exg::cluster_gaussians(s, f, 0.1f, exg::KMeansOptions{}, exg::Parallel{}, model, of).code() ==
+  CHECK(exg::cluster_gaussians(s, f, 8, 0.1f, exg::KMeansOptions{}, exg::Parallel{}, model, of).code() ==
         exg::StatusCode::invalid_argument);
 }
 
