@@ -271,6 +271,10 @@ bool build_level(const tinygltf::Model& m, const std::string& folder, Level& out
       out.warnings.push_back("mesh " + name + ": skipped: the level exceeds 64M opaque vertices");
       continue;
     }
+    MeshNode record;
+    record.name = name;
+    record.first_vertex = out.opaque.size();
+    bool first_vertex = true;
     for (size_t t = 0; t < idx.size() / 3; ++t) {
       float w[3][3];
       for (int k = 0; k < 3; ++k) world.apply(&pos[3 * idx[3 * t + static_cast<size_t>(k)]], w[k]);
@@ -287,8 +291,15 @@ bool build_level(const tinygltf::Model& m, const std::string& folder, Level& out
         std::memcpy(v.color, colors[t].data(), sizeof v.color);
         out.opaque.push_back(v);
         grow(out, w[k], first);
+        for (int a = 0; a < 3; ++a) {
+          record.min[a] = first_vertex ? w[k][a] : std::fmin(record.min[a], w[k][a]);
+          record.max[a] = first_vertex ? w[k][a] : std::fmax(record.max[a], w[k][a]);
+        }
+        first_vertex = false;
       }
     }
+    record.vertex_count = out.opaque.size() - record.first_vertex;
+    if (record.vertex_count) out.meshes.push_back(std::move(record));
   }
   return true;
 }

@@ -35,8 +35,16 @@ struct Volume {
   std::vector<uint32_t> indices;
 };
 
+// One opaque mesh node: its vertices in `opaque` and its world bounds.
+struct MeshNode {
+  std::string name;
+  size_t first_vertex = 0, vertex_count = 0;
+  float min[3] = {0, 0, 0}, max[3] = {0, 0, 0};
+};
+
 struct Level {
   std::vector<OpaqueVertex> opaque;  // triangle list, world space
+  std::vector<MeshNode> meshes;      // the nodes `opaque` came from, in order
   std::vector<Volume> volumes;
   std::vector<std::string> warnings;  // nodes skipped, each naming the node and why
   float bounds_min[3] = {0, 0, 0}, bounds_max[3] = {0, 0, 0};  // of the opaque meshes and volumes

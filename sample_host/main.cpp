@@ -129,7 +129,7 @@ int main(int argc, char** argv) {
       for (int a = 0; a < 3; ++a) lo[a] = std::fmin(lo[a], v.world.m[4 * a + 3]), hi[a] = std::fmax(hi[a], v.world.m[4 * a + 3]);
     float spread = 0;
     for (int a = 0; a < 3; ++a) centre[a] = 0.5f * (lo[a] + hi[a]), spread = std::fmax(spread, hi[a] - lo[a]);
-    if (!have_camera) camera[2] = std::fmax(2.6f * spread, 0.05f * std::sqrt(diag));
+    if (!have_camera) camera[2] = std::fmax(1.5f * spread, 0.05f * std::sqrt(diag));
   }
   int rc = 0;
   if (!screenshot.empty()) {

@@ -1,10 +1,12 @@
 // Builds the sample level from the shared data: the CC-BY terrain
 // (../shared/data/meshes/terrain.glb) with excellgen volumes of several shapes
-// and sizes standing on it (boxes, a long hedge, a sphere and a cone mesh),
-// written as one self-contained .gltf (buffers embedded).
+// and sizes standing on it (boxes, a long hedge, a sphere and a cone mesh), each
+// beside one of the terrain's props (its trees), sized in their median height and
+// based on the lowest ground under its footprint; one self-contained .gltf.
 //   make_sample_level --terrain terrain.glb --bundle plant.exgb --out level.gltf [--bad-volumes]
 // --bad-volumes adds three broken volumes (missing bundle, degenerate mesh, a mesh
 // too large for the grid) to test that a level with them still loads.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -77,9 +79,10 @@ void revolve(F radius, std::vector<float>& p, std::vector<uint32_t>& idx) {
     }
 }
 
-float ground_height(const level::Level& l, float x, float z, float fallback) {
+// Highest point of mesh node `g` at (x, z), or `fallback` where it has none.
+float ground_height(const level::Level& l, const level::MeshNode& g, float x, float z, float fallback) {
   float best = -1e30f;
-  for (size_t t = 0; t + 2 < l.opaque.size(); t += 3) {
+  for (size_t t = g.first_vertex; t + 2 < g.first_vertex + g.vertex_count; t += 3) {
     const float* a = l.opaque[t].position;
     const float* b = l.opaque[t + 1].position;
     const float* c = l.opaque[t + 2].position;
@@ -91,6 +94,73 @@ float ground_height(const level::Level& l, float x, float z, float fallback) {
     best = std::fmax(best, u * a[1] + v * b[1] + (1 - u - v) * c[1]);
   }
   return best > -1e29f ? best : fallback;
+}
+
+// The ground: the mesh node with the largest footprint.
+const level::MeshNode& ground_node(const level::Level& l) {
+  size_t best = 0;
+  float area = -1;
+  for (size_t i = 0; i < l.meshes.size(); ++i) {
+    const level::MeshNode& n = l.meshes[i];
+    const float a = (n.max[0] - n.min[0]) * (n.max[2] - n.min[2]);
+    if (a > area) area = a, best = i;
+  }
+  return l.meshes[best];
+}
+
+// What stands on the ground (trees, rocks, houses: mesh nodes whose base is on
+// the ground at their centre, unlike clouds), as (x, z, height).
+struct Prop {
+  float x, z, height;
+};
+
+std::vector<Prop> standing_props(const level::Level& l, const level::MeshNode& ground) {
+  std::vector<Prop> props;
+  for (const level::MeshNode& n : l.meshes) {
+    if (&n == &ground) continue;
+    const float x = 0.5f * (n.min[0] + n.max[0]), z = 0.5f * (n.min[2] + n.max[2]);
+    const float h = n.max[1] - n.min[1];
+    const float g = ground_height(l, ground, x, z, -1e30f);
+    if (h > 0 && g > -1e29f && std::fabs(n.min[1] - g) <= 0.25f * h) props.push_back({x, z, h});
+  }
+  return props;
+}
+
+// `count` props spread out over one grove: the 2 * count props nearest the one
+// nearest their centroid, taken in farthest-point order from it (a level's
+// volumes then sit together in one view, each beside a different tree).
+std::vector<Prop> spread_props(std::vector<Prop> props, size_t count) {
+  std::vector<Prop> chosen;
+  if (props.empty()) return chosen;
+  float cx = 0, cz = 0;
+  for (const Prop& p : props) cx += p.x / static_cast<float>(props.size()), cz += p.z / static_cast<float>(props.size());
+  auto d2 = [](float ax, float az, float bx, float bz) { return (ax - bx) * (ax - bx) + (az - bz) * (az - bz); };
+  size_t first = 0;
+  for (size_t i = 1; i < props.size(); ++i)
+    if (d2(props[i].x, props[i].z, cx, cz) < d2(props[first].x, props[first].z, cx, cz)) first = i;
+  const Prop start = props[first];
+  std::stable_sort(props.begin(), props.end(), [&](const Prop& a, const Prop& b) {
+    return d2(a.x, a.z, start.x, start.z) < d2(b.x, b.z, start.x, start.z);
+  });
+  props.resize(std::min(props.size(), 2 * count));
+  chosen.push_back(props[0]);
+  while (chosen.size() < count && chosen.size() < props.size()) {
+    size_t best = 0;
+    float far = -1;
+    for (size_t i = 0; i < props.size(); ++i) {
+      float nearest = 1e30f;
+      for (const Prop& c : chosen) nearest = std::fmin(nearest, d2(props[i].x, props[i].z, c.x, c.z));
+      if (nearest > far) far = nearest, best = i;
+    }
+    chosen.push_back(props[best]);
+  }
+  return chosen;
+}
+
+float median_height(std::vector<Prop> props, float fallback) {
+  if (props.empty()) return fallback;
+  std::sort(props.begin(), props.end(), [](const Prop& a, const Prop& b) { return a.height < b.height; });
+  return props[props.size() / 2].height;
 }
 
 }  // namespace
@@ -121,6 +191,12 @@ int main(int argc, char** argv) {
   const float* lo = ground.bounds_min;
   const float* hi = ground.bounds_max;
   const float extent = std::fmax(hi[0] - lo[0], hi[2] - lo[2]);
+  if (ground.meshes.empty()) return std::fprintf(stderr, "make_sample_level: %s has no mesh to stand on\n", terrain.c_str()), 1;
+  const level::MeshNode& floor = ground_node(ground);
+  // Sizes in units of what stands on the terrain (its trees: the median height
+  // of the props), so bushes come out bush-sized whatever the terrain's units.
+  const std::vector<Prop> props = standing_props(ground, floor);
+  const float tree = median_height(props, 0.05f * extent);
   std::vector<float> p;
   std::vector<uint32_t> idx;
   revolve([](float t) { return 0.95f * std::sqrt(std::fmax(0.0f, 1 - (2 * t - 1) * (2 * t - 1))); }, p, idx);
@@ -129,29 +205,44 @@ int main(int argc, char** argv) {
   revolve([](float t) { return 0.95f * (1 - t) + 0.02f; }, p, idx);
   const int cone = add_mesh(m, p, idx, "volume_cone");
 
-  struct Spot { const char* name; const char* kind; float fx, fz, hx, hy, hz, yaw_deg; int seed; int mesh; };
+  // Half-extents in tree heights; each volume stands next to one of the spread-out props.
+  struct Spot { const char* name; const char* kind; float hx, hy, hz, yaw_deg; int seed; int mesh; };
   std::vector<Spot> spots = {
-      {"shrub_box", "box", 0.42f, 0.45f, 0.05f, 0.02f, 0.03f, 0, 1, -1},
-      {"hedge_long", "box", 0.55f, 0.58f, 0.11f, 0.035f, 0.03f, 30, 2, -1},
-      {"bush_sphere", "mesh", 0.38f, 0.56f, 0.06f, 0.06f, 0.06f, 0, 3, sphere},
-      {"tall_cone", "mesh", 0.56f, 0.44f, 0.035f, 0.08f, 0.035f, 0, 4, cone},
-      {"small_box", "box", 0.48f, 0.60f, 0.03f, 0.012f, 0.015f, 15, 5, -1},
+      {"shrub_box", "box", 0.4f, 0.25f, 0.3f, 0, 1, -1},
+      {"hedge_long", "box", 0.9f, 0.22f, 0.22f, 30, 2, -1},
+      {"bush_sphere", "mesh", 0.3f, 0.3f, 0.3f, 0, 3, sphere},
+      {"tall_cone", "mesh", 0.2f, 0.45f, 0.2f, 0, 4, cone},
+      {"small_box", "box", 0.25f, 0.12f, 0.18f, 15, 5, -1},
   };
+  std::vector<Prop> sites = spread_props(props, spots.size());
+  while (sites.size() < spots.size())  // no props: a ring around the terrain's middle
+    sites.push_back({lo[0] + (0.5f + 0.15f * std::cos(static_cast<float>(sites.size()))) * (hi[0] - lo[0]),
+                     lo[2] + (0.5f + 0.15f * std::sin(static_cast<float>(sites.size()))) * (hi[2] - lo[2]), tree});
   if (bad) {
-    spots.push_back({"bad_missing_bundle", "box", 0.3f, 0.3f, 0.03f, 0.03f, 0.03f, 0, 6, -1});
+    spots.push_back({"bad_missing_bundle", "box", 0.3f, 0.3f, 0.3f, 0, 6, -1});
     p = {0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f};
     idx = {0, 1, 2};
-    spots.push_back({"bad_degenerate_mesh", "mesh", 0.7f, 0.3f, 0.03f, 0.03f, 0.03f, 0, 7, add_mesh(m, p, idx, "degenerate")});
+    spots.push_back({"bad_degenerate_mesh", "mesh", 0.3f, 0.3f, 0.3f, 0, 7, add_mesh(m, p, idx, "degenerate")});
     p = {-3, -1, -1, 3, -1, -1, 0, 2, 1};
-    spots.push_back({"bad_too_large", "mesh", 0.3f, 0.7f, 0.03f, 0.03f, 0.03f, 0, 8, add_mesh(m, p, idx, "too_large")});
+    spots.push_back({"bad_too_large", "mesh", 0.3f, 0.3f, 0.3f, 0, 8, add_mesh(m, p, idx, "too_large")});
+    for (int k = 0; k < 3; ++k) sites.push_back(sites[static_cast<size_t>(k)]);
   }
-  for (const Spot& s : spots) {
+  for (size_t i = 0; i < spots.size(); ++i) {
+    const Spot& s = spots[i];
     tinygltf::Node n;
     n.name = s.name;
-    const float x = lo[0] + s.fx * (hi[0] - lo[0]), z = lo[2] + s.fz * (hi[2] - lo[2]);
-    const float y = ground_height(ground, x, z, lo[1]) + 0.8f * s.hy * extent;
-    n.translation = {x, y, z};
-    n.scale = {s.hx * extent, s.hy * extent, s.hz * extent};
+    // Beside the prop (one tree height away, a different side for each), base on
+    // the lowest ground under its footprint so no corner floats.
+    const float side = 1.3f * static_cast<float>(i);
+    const float x = sites[i].x + tree * std::cos(side), z = sites[i].z + tree * std::sin(side);
+    const float r = std::fmax(s.hx, s.hz) * tree;
+    float base = ground_height(ground, floor, x, z, lo[1]);
+    for (int k = 0; k < 8; ++k) {
+      const float a = 0.785398f * static_cast<float>(k);
+      base = std::fmin(base, ground_height(ground, floor, x + r * std::cos(a), z + r * std::sin(a), base));
+    }
+    n.translation = {x, base + 0.95f * s.hy * tree, z};
+    n.scale = {s.hx * tree, s.hy * tree, s.hz * tree};
     const double half = 0.5 * s.yaw_deg * 3.14159265358979 / 180.0;
     n.rotation = {0, std::sin(half), 0, std::cos(half)};
     if (s.mesh >= 0) n.mesh = s.mesh;
@@ -169,6 +260,7 @@ int main(int argc, char** argv) {
   const std::string tmp = out + ".tmp";
   if (!io.WriteGltfSceneToFile(&m, tmp, false, true, true, false) || std::rename(tmp.c_str(), out.c_str()) != 0)
     return std::fprintf(stderr, "make_sample_level: cannot write %s\n", out.c_str()), 1;
-  std::printf("wrote: %s (%zu volumes over the terrain, extent %.2f)\n", out.c_str(), spots.size(), extent);
+  std::printf("wrote: %s (%zu volumes over the terrain, extent %.2f; %zu props standing on it, median height %.2f)\n",
+              out.c_str(), spots.size(), extent, props.size(), tree);
   return 0;
 }

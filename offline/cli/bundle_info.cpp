@@ -40,6 +40,14 @@ void print_bundle_info(const std::string& path, const Bundle& b) {
     for (uint32_t c : *m.kept_clusters()) std::printf(" %u", c);
   std::printf("; %llu of %llu Gaussians selected\n", static_cast<unsigned long long>(m.selected_gaussians()),
               static_cast<unsigned long long>(m.source_gaussians()));
+  if (m.selection_features()) std::printf("selection_features: %s\n", str(m.selection_features()).c_str());
+  if (m.selection()) {
+    // The selection file on one line (bundles from before selection files have none).
+    std::string line;
+    for (char c : str(m.selection()))
+      if (c != '\n' && !(c == ' ' && !line.empty() && line.back() == ' ')) line += c;
+    std::printf("selection_file: %s\n", line.c_str());
+  }
   const std::string credit = str(m.credit());
   if (!credit.empty()) std::printf("credit: %s\n", credit.substr(0, credit.find('\n')).c_str());
 }

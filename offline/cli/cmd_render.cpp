@@ -5,6 +5,7 @@
 
 #include "bundle/bank_decode.h"
 #include "cli/args.h"
+#include "image/pale_pixels.h"
 #include "cli/bundle_info.h"
 #include "cli/commands.h"
 #include "cli/render_vulkan.h"
@@ -18,7 +19,7 @@ namespace exg::cli {
 
 int cmd_render(int argc, char** argv) {
   Args args;
-  Status st = args.parse(argc, argv, {"out", "width", "height", "view", "backend", "threads", "background", "sh-degree", "frames"}, {});
+  Status st = args.parse(argc, argv, {"out", "width", "height", "view", "backend", "threads", "background", "sh-degree", "frames"}, {"pale-stats"});
   if (!st.ok()) return fail("render", st.message());
   if (args.positional().size() != 1) return fail("render", "expected one FILE argument");
   if (!args.has("out")) return fail("render", "missing --out X.png");
@@ -98,6 +99,11 @@ int cmd_render(int argc, char** argv) {
     std::sort(cpu_ms.begin(), cpu_ms.end());
     std::printf("render_ms: %.1f (cpu reference, %d threads)\n", ms(t1, t2), pool.threads());
     if (frames > 1) std::printf("frame_ms: %.2f (median)\n", cpu_ms[cpu_ms.size() / 2]);
+  }
+  if (args.has("pale-stats")) {
+    const PaleShare pale = pale_pixels(rgb.data(), rgb.size() / 3);
+    std::printf("pale_pixels: %.4f (%zu of %zu foreground pixels: saturation < 0.2, value > 0.55; foreground value > 0.06)\n",
+                pale.share(), pale.pale, pale.foreground);
   }
   std::printf("wrote: %s\n", out.c_str());
   return 0;

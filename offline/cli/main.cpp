@@ -24,7 +24,8 @@ static void usage(FILE* to) {
                "commands:\n"
                "  bake EXEMPLAR --out NAME.exgb [--center x,y,z --size S --yaw DEG --up x,y,z]\n"
                "       [--finest 128 --fine 64 --coarse 16] [--opacity-threshold 0.1]\n"
-               "       [--clusters 10 --kmeans-iterations 10 --seed 1] [--keep-clusters a,b | --drop-clusters a,b]\n"
+               "       [--selection S.json | --clusters 10 --kmeans-iterations 10 --seed 1 --smooth-radius 2\n"
+               "        --keep-clusters a,b --drop-clusters a,b]\n"
                "       [--preset default|paper|tiny] [--iterations N (0: untrained)] [--batch B] [--lr X] [--train-seed S]\n"
                "       [--width 16 --levels 2 --blocks 1] [--checkpoint F] [--resume] [--loss-log F] [--loss-plot F]\n"
                "       [--threads T] [--credit TEXT | --credit-file F] [--licence TEXT | --licence-file F] [--quality]\n"
@@ -40,11 +41,13 @@ static void usage(FILE* to) {
                "                                 rewrite a scene as .ply, .spz or .compressed.ply (by OUT's extension)\n"
                "  info FILE                      summary of a Gaussian scene (.ply, .splat, .spz)\n"
                "  render FILE --out X.png [--width W] [--height H] [--view K] [--backend cpu]\n"
-               "         [--threads T] [--background r,g,b] [--sh-degree D]\n"
+               "         [--threads T] [--background r,g,b] [--sh-degree D] [--pale-stats]\n"
                "                                 render one of the documented orbit views (K = 0..8)\n"
-               "  select FILE --preview X.png [--clusters K] [--iterations I] [--seed S] [--threads T]\n"
+               "  select FILE --preview X.png [--selection S.json | --clusters K --iterations I --seed S\n"
+               "         --smooth-radius R --keep-clusters a,b --drop-clusters a,b] [--threads T]\n"
                "         [--width W --height H] [--view V] [--sheet Y.png] [--opacity-threshold O]\n"
-               "                                 k-means of the Gaussians' features, previewed by cluster\n");
+               "         [--out SELECTED.ply] [--save-selection S.json]\n"
+               "                                 cluster the Gaussians, apply a selection, preview and export it\n");
 }
 
 // Training and generation free and re-allocate buffers of a few MB every

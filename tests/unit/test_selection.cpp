@@ -2,16 +2,21 @@
 // the shipped plant foliage selection on the real capture.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <string>
 
+#include "image/pale_pixels.h"
+#include "bundle/bank_decode.h"
+#include "bundle/bundle.h"
 #include "io/scene_io.h"
 #include "select/selection.h"
 #include "select/selection_features.h"
 #include "select/selection_spec.h"
 #include "support/plant_fixture.h"
 #include "support/run_cli.h"
+#include "support/trained_bundle.h"
 
 using namespace exg;
 
@@ -331,4 +336,84 @@ TEST_CASE("cli: select exports the selected Gaussians unchanged and refuses mixe
   r = test::run_cli("select " + test::plant_path() + " --preview " + dir + "_p.png --selection /nonexistent.json");
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("/nonexistent.json") != std::string::npos);
+}
+
+TEST_CASE("selection: pale pixels are the bright unsaturated ones among the foreground") {
+  const uint8_t rgb[] = {
+      0,   0,   0,    // background
+      10,  12,  8,    // background (value 0.047)
+      230, 225, 220,  // pale: white
+      160, 160, 160,  // pale: light grey (value 0.63)
+      120, 120, 120,  // grey but darker than 0.55: not pale
+      90,  160, 60,   // green: saturated
+      250, 200, 190,  // bright, saturation 0.24: not pale
+  };
+  const PaleShare s = pale_pixels(rgb, sizeof rgb / 3);
+  CHECK(s.foreground == 5);
+  CHECK(s.pale == 2);
+  CHECK(s.share() == doctest::Approx(0.4));
+  CHECK(pale_pixels(rgb, 2).share() == 0.0);  // no foreground: 0, not NaN
+}
+
+namespace {
+
+// The bank's opaque Gaussians moved back into the capture's coordinates (the
+// bundle's from_canonical), counted by where they sit along the capture's y
+// (+y is down: above 0.05 the foliage, below 0.22 the pot).
+struct BankHeights {
+  size_t opaque = 0, foliage = 0, pot = 0;
+};
+
+BankHeights bank_heights(const std::string& bundle_path) {
+  Bundle b;
+  REQUIRE(Bundle::load_file(bundle_path, BundleLoadOptions{}, b).ok());
+  GaussianScene bank;
+  decode_bank(b, bank);
+  const auto* m = b.metadata().from_canonical();
+  REQUIRE(m->size() == 16);
+  BankHeights h;
+  for (size_t i = 0; i < bank.size(); ++i) {
+    if (!(sigmoid(bank.opacity_logits[i]) > 0.1f)) continue;
+    const float* p = &bank.positions[3 * i];
+    const float y = m->Get(4) * p[0] + m->Get(5) * p[1] + m->Get(6) * p[2] + m->Get(7);
+    ++h.opaque;
+    h.foliage += y < 0.05f;
+    h.pot += y > 0.22f;
+  }
+  return h;
+}
+
+}  // namespace
+
+TEST_CASE("cli: a bundle baked from the foliage selection generates no pot") {
+  // What could bring pot into a result is the bank; the selection keeps it out.
+  const std::string dir = "/tmp/exg_foliage_test";
+  const std::string sel = std::string(EXG_SOURCE_DIR) + "/sdk/selections/plant_foliage.json";
+  test::RunResult r = test::run_cli("bake " + test::plant_path() + " --out " + dir + ".exgb --preset tiny --threads 2 --selection " + sel);
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  r = test::run_cli("info " + dir + ".exgb");
+  CHECK(r.out.find("selection_features: lab-geometry-smooth2-v1") != std::string::npos);
+  const BankHeights foliage = bank_heights(dir + ".exgb"), whole = bank_heights(test::untrained_bundle());
+  MESSAGE("bank: foliage bundle " << foliage.foliage << " foliage, " << foliage.pot << " pot of " << foliage.opaque
+                                  << "; whole capture " << whole.foliage << ", " << whole.pot << " of " << whole.opaque);
+  CHECK(whole.pot > 1000);  // the check sees the pot where there is one
+  CHECK(foliage.pot == 0);
+  CHECK(static_cast<double>(foliage.foliage) >= 0.9 * static_cast<double>(whole.foliage));
+  // And a generated result, rendered as a person would look at it (tiny
+  // training: leaf sheen still counts as pale, so the bound is the whole
+  // capture's share at this size, not the quality target).
+  r = test::run_cli("generate " + dir + ".exgb --volume exemplar --seed 1 --out " + dir + ".ply");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  auto share_of = [&](const std::string& scene, int view) {
+    const test::RunResult q = test::run_cli("render " + scene + " --out " + dir + ".png --width 640 --height 360 --pale-stats --view " +
+                                            std::to_string(view));
+    REQUIRE(q.exit_code == 0);
+    const size_t at = q.out.find("pale_pixels: ");
+    REQUIRE(at != std::string::npos);
+    return std::stod(q.out.substr(at + 13));
+  };
+  for (int view : {0, 2}) {
+    CAPTURE(view);
+    CHECK(share_of(dir + ".ply", view) * 3 <= share_of(test::plant_path(), view));
+  }
 }
