@@ -6,16 +6,19 @@
 
 #include "assemble/voxel_nn.h"
 #include "bake/bank_quality.h"
+#include "core/random.h"
 #include "bundle_generated.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/volume_spec.h"
 #include "eval/methods.h"
 #include "eval/metrics.h"
+#include "eval/structure.h"
 #include "gca/bundle_weights.h"
 #include "gca/generate.h"
 #include "grid/conditioning.h"
 #include "io/gltf_mesh.h"
+#include "render/orbit_views.h"
 #include "util/thread_pool.h"
 #include "voxelize/features.h"
 
@@ -52,27 +55,104 @@ uint64_t hash_voxels(const VoxelSet& v) {
   return h;
 }
 
+// Structure against chance (issue 14): a random fill is the result's voxel count
+// placed uniformly inside the conditioning cells, each voxel copying a uniformly
+// random exemplar voxel.
+struct Structure {
+  double chamfer_rx = 0, chamfer_xr = 0, chamfer_rx_rand = 0, chamfer_xr_rand = 0, layout = 0, layout_shuffled = 0,
+         height_tv = 0, psnr = 0, psnr_rand = 0;
+  void add(const Structure& o) {
+    chamfer_rx += o.chamfer_rx, chamfer_xr += o.chamfer_xr, chamfer_rx_rand += o.chamfer_rx_rand;
+    chamfer_xr_rand += o.chamfer_xr_rand, layout += o.layout, layout_shuffled += o.layout_shuffled;
+    height_tv += o.height_tv, psnr += o.psnr, psnr_rand += o.psnr_rand;
+  }
+  void scale(double k) {
+    for (double* v : {&chamfer_rx, &chamfer_xr, &chamfer_rx_rand, &chamfer_xr_rand, &layout, &layout_shuffled,
+                      &height_tv, &psnr, &psnr_rand})
+      *v *= k;
+  }
+  double layout_ratio() const { return layout_shuffled > 0 ? layout / layout_shuffled : 0.0; }
+};
+
+constexpr int kPsnrWidth = 80, kPsnrHeight = 45;
+
+// Mean PSNR over the documented views of `scene` against `reference` (framed on it).
+Status mean_view_psnr(const GaussianScene& scene, const GaussianScene& reference, const Parallel& par, double& out) {
+  out = 0;
+  std::vector<uint8_t> a, b;
+  for (int v = 0; v < kOrbitViewCount; ++v) {
+    EXG_RETURN_IF_ERROR(render_view_rgb8(reference, reference, v, kPsnrWidth, kPsnrHeight, par, a));
+    EXG_RETURN_IF_ERROR(render_view_rgb8(scene, reference, v, kPsnrWidth, kPsnrHeight, par, b));
+    out += psnr_rgb8(a, b) / kOrbitViewCount;
+  }
+  return Status();
+}
+
+Status measure_structure(const Bundle& bundle, const PreparedExemplar& ex, const VoxelSet& cond,
+                         const GaussianScene& exemplar_scene, const VoxelSet& result, std::vector<uint32_t> source,
+                         uint64_t seed, const Parallel& par, Structure& s) {
+  const VoxelSet& exemplar = ex.patches().voxels();
+  if (source.empty()) EXG_RETURN_IF_ERROR(match_voxels_nn(exemplar, result, par, source));
+  VoxelSet fill = random_fill(cond, exemplar.resolution, result.size(), seed);
+  std::vector<uint32_t> fill_source(fill.size());
+  for (size_t i = 0; i < fill.size(); ++i)
+    fill_source[i] = static_cast<uint32_t>(splitmix64(seed * 0xD1B54A32D192ED03ull + i) % exemplar.size());
+  s.chamfer_rx = chamfer(result, exemplar);
+  s.chamfer_xr = chamfer(exemplar, result);
+  s.chamfer_rx_rand = chamfer(fill, exemplar);
+  s.chamfer_xr_rand = chamfer(exemplar, fill);
+  const LayoutError le = layout_error(result, exemplar, cond);
+  s.layout = le.result;
+  s.layout_shuffled = le.shuffled;
+  s.height_tv = height_profile_tv(exemplar, source);
+  GaussianScene scene, fill_scene;
+  EXG_RETURN_IF_ERROR(assemble_gaussians(bundle, result, source, 2.0f, scene));
+  EXG_RETURN_IF_ERROR(assemble_gaussians(bundle, fill, fill_source, 2.0f, fill_scene));
+  EXG_RETURN_IF_ERROR(mean_view_psnr(scene, exemplar_scene, par, s.psnr));
+  return mean_view_psnr(fill_scene, exemplar_scene, par, s.psnr_rand);
+}
+
 struct Row {
   double coverage = 0, spill = 0, iou_seeds = 0, iou_exemplar = 0, coherence = 0, completeness = 0, mean_d = 0,
          cov_d = 0, mean_r = 0, cov_r = 0, ms = 0, voxels = 0;
+  Structure structure;  // exemplar volumes only
   MethodResult first;
 };
 
+// What structure needs beyond the prepared exemplar (null: not measured).
+struct StructureInputs {
+  const Bundle* bundle = nullptr;
+  GaussianScene exemplar_scene;  // the exemplar assembled like a result (every voxel its own source)
+};
+
+void print_structure(const char* prefix, const Structure& s) {
+  std::printf("%schamfer_result_to_exemplar: %.4f\n", prefix, s.chamfer_rx);
+  std::printf("%schamfer_result_to_exemplar_random_fill: %.4f\n", prefix, s.chamfer_rx_rand);
+  std::printf("%schamfer_exemplar_to_result: %.4f\n", prefix, s.chamfer_xr);
+  std::printf("%schamfer_exemplar_to_result_random_fill: %.4f\n", prefix, s.chamfer_xr_rand);
+  std::printf("%slayout_error: %.4f (%.4f against %.4f for the exemplar's cells shuffled)\n", prefix, s.layout_ratio(),
+              s.layout, s.layout_shuffled);
+  std::printf("%sheight_profile_tv: %.4f\n", prefix, s.height_tv);
+  std::printf("%scoarse_psnr: %.2f\n", prefix, s.psnr);
+  std::printf("%scoarse_psnr_random_fill: %.2f\n", prefix, s.psnr_rand);
+}
+
 Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, const std::vector<uint32_t>& seeds,
-                gca::GenerateParams gp, const patch::PatchParams& pp, const Parallel& par, bool print_seeds, Row& row) {
+                gca::GenerateParams gp, patch::PatchParams pp, const Parallel& par, bool print_seeds,
+                const StructureInputs* structure, Row& row) {
   const VoxelSet& exemplar = ex.patches().voxels();
   patch::IndexedPatches exemplar_patches;
   EXG_RETURN_IF_ERROR(exemplar_patches.build(exemplar, par));
   std::vector<VoxelSet> results;
   for (uint32_t seed : seeds) {
     gp.seed = seed;
+    pp.fast.seed = seed;  // as `generate --seed` does: the same voxels for the same seed
     MethodResult r;
     EXG_RETURN_IF_ERROR(run_method(m, ex, cond, gp, pp, par, r));
     row.coverage += coverage(r.voxels, cond);
     row.spill += spill(r.voxels, cond);
     row.iou_exemplar += iou(r.voxels, exemplar);
     row.mean_d += mean_distance(r.voxels, exemplar);
-    row.cov_d += cov_distance(r.voxels, exemplar);
     const VoxelSet rnd = random_features(r.voxels, seed);
     row.mean_r += mean_distance(rnd, exemplar);
     row.cov_r += cov_distance(rnd, exemplar);
@@ -88,6 +168,17 @@ Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, cons
     if (print_seeds)
       std::printf("seed %u: voxels %zu, hash %016llx, ms %.1f\n", seed, r.voxels.size(),
                   static_cast<unsigned long long>(hash_voxels(r.voxels)), r.ms);
+    if (structure) {
+      Structure s;
+      EXG_RETURN_IF_ERROR(
+          measure_structure(*structure->bundle, ex, cond, structure->exemplar_scene, r.voxels, r.source, seed, par, s));
+      if (print_seeds)
+        std::printf("seed %u: chamfer %.3f/%.3f (random fill %.3f/%.3f), layout_error %.3f, height_profile_tv %.3f, "
+                    "coarse_psnr %.2f (random fill %.2f)\n",
+                    seed, s.chamfer_rx, s.chamfer_xr, s.chamfer_rx_rand, s.chamfer_xr_rand, s.layout_ratio(),
+                    s.height_tv, s.psnr, s.psnr_rand);
+      row.structure.add(s);
+    }
     if (results.empty()) row.first = r;
     results.push_back(std::move(r.voxels));
   }
@@ -95,6 +186,7 @@ Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, cons
   for (double* v : {&row.coverage, &row.spill, &row.iou_exemplar, &row.mean_d, &row.cov_d, &row.mean_r, &row.cov_r,
                     &row.coherence, &row.completeness, &row.ms, &row.voxels})
     *v /= n;
+  row.structure.scale(1.0 / n);
   row.iou_seeds = results.size() >= 2 ? iou(results[0], results[1]) : NAN;
   return Status();
 }
@@ -156,8 +248,18 @@ int cmd_eval(int argc, char** argv) {
   pp.fast.rounds = static_cast<uint32_t>(rounds);
   pp.fast.cold_rounds = static_cast<uint32_t>(cold_rounds);
   pp.fast.random_global = static_cast<uint32_t>(random_global);
+  StructureInputs structure;
+  if (is_exemplar) {
+    const VoxelSet& exemplar = ex.patches().voxels();
+    std::vector<uint32_t> identity(exemplar.size());
+    for (size_t i = 0; i < identity.size(); ++i) identity[i] = static_cast<uint32_t>(i);
+    structure.bundle = &bundle;
+    st = assemble_gaussians(bundle, exemplar, identity, 2.0f, structure.exemplar_scene);
+    if (!st.ok()) return fail("eval", st.message());
+  }
+  const StructureInputs* measure = is_exemplar ? &structure : nullptr;
   Row row;
-  st = evaluate(method, ex, cond, seeds, gp, pp, pool.parallel(), true, row);
+  st = evaluate(method, ex, cond, seeds, gp, pp, pool.parallel(), true, measure, row);
   if (!st.ok()) return fail("eval", st.message());
   std::printf("method: %s (%s search)\n", method_name(method), pp.mode == patch::SearchMode::fast ? "fast" : "exact");
   std::printf("volume: %s\n", args.get("volume", "exemplar").c_str());
@@ -175,6 +277,16 @@ int cmd_eval(int argc, char** argv) {
   std::printf("feature_cov_distance: %.4f\n", row.cov_d);
   std::printf("feature_mean_distance_random_baseline: %.4f\n", row.mean_r);
   std::printf("feature_cov_distance_random_baseline: %.4f\n", row.cov_r);
+  if (is_exemplar) {
+    print_structure("", row.structure);
+    if (method != Method::gca) {  // the stage before patch consistency, to tell which one loses structure
+      Row gca_row;
+      st = evaluate(Method::gca, ex, cond, seeds, gp, pp, pool.parallel(), false, measure, gca_row);
+      if (!st.ok()) return fail("eval", st.message());
+      std::printf("gca_feature_mean_distance: %.4f\n", gca_row.mean_d);
+      print_structure("gca_", gca_row.structure);
+    }
+  }
   if (!baselines.empty()) {
     std::printf("\n| method | coverage | spill | coherence | completeness | iou_seeds | feature_mean | ms |\n");
     std::printf("|---|---|---|---|---|---|---|---|\n");
@@ -185,7 +297,7 @@ int cmd_eval(int argc, char** argv) {
     print_row(method, row);
     for (Method b : baselines) {
       Row br;
-      st = evaluate(b, ex, cond, seeds, gp, pp, pool.parallel(), false, br);
+      st = evaluate(b, ex, cond, seeds, gp, pp, pool.parallel(), false, nullptr, br);
       if (!st.ok()) return fail("eval", std::string(method_name(b)) + ": " + st.message());
       print_row(b, br);
     }

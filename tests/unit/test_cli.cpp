@@ -89,6 +89,26 @@ TEST_CASE("cli: eval names a bad volume; a trained bundle generates inside the c
   const size_t at = r.out.find("spill: ");
   REQUIRE(at != std::string::npos);
   CHECK(std::stod(r.out.substr(at + 7)) <= 0.05);
+  // The exemplar volume adds structure against chance, for the result and for GCA alone.
+  r = run("eval " + bundle + " --volume exemplar --seeds 1 --threads 2 --fast");
+  REQUIRE(r.exit_code == 0);
+  auto value = [&](const std::string& name) {
+    const size_t k = r.out.find("\n" + name + ": ");
+    REQUIRE_MESSAGE(k != std::string::npos, name);
+    return std::stod(r.out.substr(k + name.size() + 3));
+  };
+  for (const std::string prefix : {"", "gca_"}) {
+    for (const char* name : {"chamfer_result_to_exemplar", "chamfer_result_to_exemplar_random_fill",
+                             "chamfer_exemplar_to_result", "chamfer_exemplar_to_result_random_fill"}) {
+      CHECK(value(prefix + name) >= 0.0);
+      CHECK(value(prefix + name) < 64.0);
+    }
+    CHECK(value(prefix + "layout_error") > 0.0);
+    CHECK(value(prefix + "height_profile_tv") >= 0.0);
+    CHECK(value(prefix + "height_profile_tv") <= 1.0);
+    CHECK(value(prefix + "coarse_psnr") > 5.0);
+    CHECK(value(prefix + "coarse_psnr_random_fill") > 5.0);
+  }
   // generate: the whole pipeline to a PLY that reads back, with per-stage stats.
   const std::string ply = "/tmp/exg_cli_test_generated.ply";
   r = run("generate " + bundle + " --volume box:-0.5,-0.5,-0.5,0.5,0.5,0.5 --seed 3 --out " + ply + " --stats --fast --threads 2");
