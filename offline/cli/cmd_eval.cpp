@@ -60,15 +60,17 @@ uint64_t hash_voxels(const VoxelSet& v) {
 // random exemplar voxel.
 struct Structure {
   double chamfer_rx = 0, chamfer_xr = 0, chamfer_rx_rand = 0, chamfer_xr_rand = 0, layout = 0, layout_shuffled = 0,
-         height_tv = 0, psnr = 0, psnr_rand = 0;
+         height_tv = 0, psnr = 0, psnr_rand = 0, source_occupancy = 0, exemplar_occupancy = 0, distinct = 0, top5 = 0;
   void add(const Structure& o) {
     chamfer_rx += o.chamfer_rx, chamfer_xr += o.chamfer_xr, chamfer_rx_rand += o.chamfer_rx_rand;
     chamfer_xr_rand += o.chamfer_xr_rand, layout += o.layout, layout_shuffled += o.layout_shuffled;
     height_tv += o.height_tv, psnr += o.psnr, psnr_rand += o.psnr_rand;
+    source_occupancy += o.source_occupancy, exemplar_occupancy += o.exemplar_occupancy;
+    distinct += o.distinct, top5 += o.top5;
   }
   void scale(double k) {
     for (double* v : {&chamfer_rx, &chamfer_xr, &chamfer_rx_rand, &chamfer_xr_rand, &layout, &layout_shuffled,
-                      &height_tv, &psnr, &psnr_rand})
+                      &height_tv, &psnr, &psnr_rand, &source_occupancy, &exemplar_occupancy, &distinct, &top5})
       *v *= k;
   }
   double layout_ratio() const { return layout_shuffled > 0 ? layout / layout_shuffled : 0.0; }
@@ -105,6 +107,11 @@ Status measure_structure(const Bundle& bundle, const PreparedExemplar& ex, const
   s.layout = le.result;
   s.layout_shuffled = le.shuffled;
   s.height_tv = height_profile_tv(exemplar, source);
+  const SourceUse use = source_use(exemplar, source);
+  s.source_occupancy = use.sources;
+  s.exemplar_occupancy = use.exemplar;
+  s.distinct = use.distinct_share;
+  s.top5 = use.top5_share;
   GaussianScene scene, fill_scene;
   EXG_RETURN_IF_ERROR(assemble_gaussians(bundle, result, source, 2.0f, scene));
   EXG_RETURN_IF_ERROR(assemble_gaussians(bundle, fill, fill_source, 2.0f, fill_scene));
@@ -133,6 +140,10 @@ void print_structure(const char* prefix, const Structure& s) {
   std::printf("%slayout_error: %.4f (%.4f against %.4f for the exemplar's cells shuffled)\n", prefix, s.layout_ratio(),
               s.layout, s.layout_shuffled);
   std::printf("%sheight_profile_tv: %.4f\n", prefix, s.height_tv);
+  std::printf("%ssource_patch_occupancy: %.2f (exemplar mean %.2f cells of 125)\n", prefix, s.source_occupancy,
+              s.exemplar_occupancy);
+  std::printf("%ssource_distinct_share: %.4f\n", prefix, s.distinct);
+  std::printf("%ssource_top5_share: %.4f (uniform use: 0.05)\n", prefix, s.top5);
   std::printf("%scoarse_psnr: %.2f\n", prefix, s.psnr);
   std::printf("%scoarse_psnr_random_fill: %.2f\n", prefix, s.psnr_rand);
 }

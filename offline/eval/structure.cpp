@@ -177,4 +177,38 @@ double height_profile_tv(const VoxelSet& exemplar, const std::vector<uint32_t>& 
   return 0.5 * tv;
 }
 
+SourceUse source_use(const VoxelSet& exemplar, const std::vector<uint32_t>& source) {
+  SourceUse o;
+  const int r = static_cast<int>(exemplar.resolution);
+  if (exemplar.size() == 0 || r == 0) return o;
+  std::vector<uint8_t> dense(static_cast<size_t>(r) * r * r, 0);
+  for (uint32_t k : exemplar.keys) dense[k] = 1;
+  std::vector<double> count(exemplar.size(), 0.0);
+  for (size_t i = 0; i < exemplar.size(); ++i) {
+    uint32_t c[3];
+    VoxelSet::coords_of(exemplar.keys[i], exemplar.resolution, c);
+    for (int dz = -2; dz <= 2; ++dz)
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+          const int x = static_cast<int>(c[0]) + dx, y = static_cast<int>(c[1]) + dy, z = static_cast<int>(c[2]) + dz;
+          if (x >= 0 && y >= 0 && z >= 0 && x < r && y < r && z < r)
+            count[i] += dense[static_cast<size_t>(x + r * (y + r * z))];
+        }
+    o.exemplar += count[i] / static_cast<double>(exemplar.size());
+  }
+  std::vector<uint32_t> uses(exemplar.size(), 0);
+  for (uint32_t s : source)
+    if (s < exemplar.size()) o.sources += count[s] / static_cast<double>(source.size()), ++uses[s];
+  if (source.empty()) return o;
+  size_t distinct = 0;
+  for (uint32_t u : uses) distinct += u > 0;
+  o.distinct_share = static_cast<double>(distinct) / static_cast<double>(exemplar.size());
+  std::sort(uses.rbegin(), uses.rend());
+  const size_t top = std::max<size_t>(1, exemplar.size() / 20);
+  size_t supplied = 0;
+  for (size_t i = 0; i < top; ++i) supplied += uses[i];
+  o.top5_share = static_cast<double>(supplied) / static_cast<double>(source.size());
+  return o;
+}
+
 }  // namespace exg

@@ -41,4 +41,17 @@ LayoutError layout_error(const VoxelSet& result, const VoxelSet& exemplar, const
 // exemplar's proportions; 1 = on heights the exemplar does not have.
 double height_profile_tv(const VoxelSet& exemplar, const std::vector<uint32_t>& source, uint32_t bands = 8);
 
+// How the result uses the exemplar's voxels (each result voxel counts its
+// source): the mean number of occupied cells in the sources' 5x5x5 patches
+// against the mean over all exemplar voxels (below: the search prefers sparse
+// patches, above: dense ones), the share of exemplar voxels used at all, and
+// the share of the result supplied by the most used 5% of exemplar voxels
+// (0.05 when every voxel is used equally; large: a few "hub" patches win most
+// searches).
+struct SourceUse {
+  double sources = 0, exemplar = 0;
+  double distinct_share = 0, top5_share = 0;
+};
+SourceUse source_use(const VoxelSet& exemplar, const std::vector<uint32_t>& source);
+
 }  // namespace exg

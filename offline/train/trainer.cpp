@@ -178,11 +178,17 @@ BatchLoss loss_and_next(const Exemplar& ex, const TrainOptions& o, const Network
     TrainState& st = *batch[b];
     thread_local CandidateGrid grid;
     thread_local std::vector<float> target_of;  // this sample's candidates
+    thread_local std::vector<int32_t> truth_of;  // the exemplar voxel a targeted candidate stands for
     grid.build(in.candidates.coords(), begin[b], begin[b + 1]);
     target_of.assign(begin[b + 1] - begin[b], 0.0f);
+    truth_of.assign(begin[b + 1] - begin[b], -1);
     for (const Cell& g : st.truth) {
       const int32_t i = nearest_candidate(grid, g, 64);
-      if (i >= 0) target_of[static_cast<size_t>(i) - begin[b]] = 1.0f;
+      if (i >= 0) {
+        target_of[static_cast<size_t>(i) - begin[b]] = 1.0f;
+        int32_t& t = truth_of[static_cast<size_t>(i) - begin[b]];
+        if (t < 0) t = ex.at(g);
+      }
     }
     size_t supervised = 0;
     for (size_t i = begin[b]; i < begin[b + 1]; ++i) {
@@ -203,7 +209,11 @@ BatchLoss loss_and_next(const Exemplar& ex, const TrainOptions& o, const Network
       float* grad = &out.grad[i * kOutputChannels];
       const float p = 1.0f / (1.0f + std::exp(-row[0]));
       const float q = alpha * target_of[i - begin[b]] + (1.0f - alpha) * p;
-      const int32_t gt = ex.at(cell);
+      // The feature target: the exemplar voxel at this cell, else the one this
+      // candidate stands in for as its nearest candidate (METHOD's 0 there
+      // trained every growing frontier toward zero features).
+      int32_t gt = ex.at(cell);
+      if (gt < 0) gt = truth_of[i - begin[b]];
       float mu_q[8];
       for (int k = 0; k < 8; ++k) {
         const float z = gt >= 0 ? ex.set->features[8 * static_cast<size_t>(gt) + static_cast<size_t>(k)] : 0.0f;
@@ -224,15 +234,18 @@ BatchLoss loss_and_next(const Exemplar& ex, const TrainOptions& o, const Network
         feat[b] += norm * o.feature_weight * q * sq / (2 * sigma * sigma);
       }
       if (!advance) continue;
-      // Successor: occupancy ~ Bernoulli(q), features = mu_q + sigma noise.
+      // Successor: occupancy ~ Bernoulli(q); features = the network's own mu_p +
+      // sigma noise, not the infused mu_q: inference has no infusion, so
+      // states carrying truth features taught the network to copy its input
+      // features instead of producing them (GCA's features kept no layout).
       const uint64_t key = cell_key(cell);
       if (random_uniform(seed, st.t + 1, key, 0) < q) {
         ns.voxels.push_back(cell);
         for (int k = 0; k < 8; k += 2) {
           float z[2];
           random_normal_pair(seed, st.t + 1, key, 1 + static_cast<uint64_t>(k), z);
-          ns.features.push_back(mu_q[k] + sigma * z[0]);
-          ns.features.push_back(mu_q[k + 1] + sigma * z[1]);
+          ns.features.push_back(row[1 + k] + sigma * z[0]);
+          ns.features.push_back(row[2 + k] + sigma * z[1]);
         }
       }
     }
