@@ -206,7 +206,7 @@ Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, cons
 
 int cmd_eval(int argc, char** argv) {
   Args args;
-  Status st = args.parse(argc, argv, {"volume", "seeds", "threads", "steps", "mode-steps", "render", "method", "baseline", "fast-rounds", "fast-cold-rounds", "fast-random"},
+  Status st = args.parse(argc, argv, {"volume", "seeds", "threads", "steps", "mode-steps", "render", "method", "baseline", "fast-rounds", "fast-cold-rounds", "fast-random", "source-balance"},
                          {"fast", "exact"});
   if (!st.ok()) return fail("eval", st.message());
   if (args.positional().size() != 1) return fail("eval", "expected one BUNDLE argument");
@@ -259,6 +259,13 @@ int cmd_eval(int argc, char** argv) {
   pp.fast.rounds = static_cast<uint32_t>(rounds);
   pp.fast.cold_rounds = static_cast<uint32_t>(cold_rounds);
   pp.fast.random_global = static_cast<uint32_t>(random_global);
+  std::vector<float> balance;
+  st = args.get_floats("source-balance", 1, balance);
+  if (!st.ok()) return fail("eval", st.message());
+  // As generate_scene: balanced sources unless told otherwise (0: plain nearest neighbour).
+  pp.source_balance = balance.empty() ? patch::kDefaultSourceBalance : balance[0];
+  if (!(pp.source_balance >= 0 && pp.source_balance <= 1000))
+    return fail("eval", "--source-balance must be in [0, 1000] (0: plain nearest neighbour)");
   StructureInputs structure;
   if (is_exemplar) {
     const VoxelSet& exemplar = ex.patches().voxels();

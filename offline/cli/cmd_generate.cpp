@@ -19,7 +19,7 @@ int cmd_generate(int argc, char** argv) {
   Args args;
   Status st = args.parse(argc, argv,
                          {"volume", "seed", "out", "threads", "render", "steps", "mode-steps", "patch-iterations",
-                          "vote-iterations", "translate", "yaw", "scale", "budget-mb"},
+                          "vote-iterations", "translate", "yaw", "scale", "budget-mb", "source-balance"},
                          {"stats", "exact", "fast", "strict-vote"});
   if (!st.ok()) return fail("generate", st.message());
   if (args.positional().size() != 1) return fail("generate", "expected one BUNDLE argument");
@@ -42,6 +42,15 @@ int cmd_generate(int argc, char** argv) {
   params.patch.fast.seed = static_cast<uint64_t>(seed);
   params.keep_coverage = !args.has("strict-vote");
   params.memory_budget_bytes = static_cast<size_t>(budget_mb) << 20;
+  std::vector<float> balance;
+  st = args.get_floats("source-balance", 1, balance);
+  if (!st.ok()) return fail("generate", st.message());
+  if (!balance.empty()) {
+    if (!(balance[0] >= 0 && balance[0] <= 1000))
+      return fail("generate", "--source-balance must be in [0, 1000] (0: plain nearest neighbour)");
+    params.balance_sources = balance[0] > 0;
+    params.patch.source_balance = balance[0];
+  }
   std::vector<float> translate, yaw, scale;
   for (const Status& s : {args.get_floats("translate", 3, translate), args.get_floats("yaw", 1, yaw),
                           args.get_floats("scale", 1, scale)})
@@ -86,7 +95,7 @@ int cmd_generate(int argc, char** argv) {
     std::printf("splats: %zu\n", stats.splats);
     std::printf("coherence: %.4f\n", stats.coherence);
     std::printf("gca_ms: %.1f\n", stats.gca_ms);
-    std::printf("patch_ms: %.1f\n", stats.patch_ms);
+    std::printf("patch_ms: %.1f (source balancing %.1f)\n", stats.patch_ms, stats.balance_ms);
     std::printf("assemble_ms: %.1f\n", stats.assemble_ms);
     std::printf("total_ms: %.1f\n", stats.total_ms);
   }

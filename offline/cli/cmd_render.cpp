@@ -21,7 +21,7 @@ int cmd_render(int argc, char** argv) {
   Args args;
   Status st = args.parse(argc, argv, {"out", "width", "height", "view", "backend", "threads", "background", "sh-degree", "frames"}, {"pale-stats"});
   if (!st.ok()) return fail("render", st.message());
-  if (args.positional().size() != 1) return fail("render", "expected one FILE argument");
+  if (args.positional().empty()) return fail("render", "expected a FILE argument");
   if (!args.has("out")) return fail("render", "missing --out X.png");
   long width, height, view, threads, sh_degree, frames;
   for (const Status& s : {args.get_int("width", 1, 16384, 1280, width), args.get_int("height", 1, 16384, 720, height),
@@ -40,19 +40,44 @@ int cmd_render(int argc, char** argv) {
     for (int c = 0; c < 3; ++c) settings.background[c] = bg[static_cast<size_t>(c)];
   settings.max_sh_degree = static_cast<int>(sh_degree);
 
-  const auto t0 = std::chrono::steady_clock::now();
   // A bundle renders its de-quantised Gaussian bank (canonical space, +y up).
-  GaussianScene scene;
-  const std::string& path = args.positional()[0];
-  if (looks_like_bundle(path)) {
+  auto load = [](const std::string& path, GaussianScene& scene) {
+    if (!looks_like_bundle(path)) return io::read_scene_file(path, scene);
     Bundle bundle;
-    st = Bundle::load_file(path, BundleLoadOptions(), bundle);
-    if (!st.ok()) return fail("render", st.message());
+    EXG_RETURN_IF_ERROR(Bundle::load_file(path, BundleLoadOptions(), bundle));
     decode_bank(bundle, scene);
-  } else {
-    st = io::read_scene_file(path, scene);
+    return Status();
+  };
+  if (args.positional().size() > 1) {
+    // Several scenes side by side, each framed on itself from the same view:
+    // a capture next to results generated from it.
+    if (backend != "cpu" || frames != 1) return fail("render", "several FILEs render with --backend cpu, one frame");
+    ThreadPool pool(static_cast<int>(threads));
+    const size_t n = args.positional().size(), w = static_cast<size_t>(width), h = static_cast<size_t>(height);
+    std::vector<uint8_t> row(n * w * h * 3);
+    for (size_t k = 0; k < n; ++k) {
+      GaussianScene scene;
+      st = load(args.positional()[k], scene);
+      Image image;
+      if (st.ok())
+        st = render_reference(scene, orbit_view(robust_bounds(scene), scene.axes, static_cast<int>(view), static_cast<int>(width),
+                                                static_cast<int>(height)),
+                              settings, pool.parallel(), image);
+      if (!st.ok()) return fail("render", st.message());
+      for (size_t y = 0; y < h; ++y)
+        for (size_t x = 0; x < w; ++x)
+          for (size_t c = 0; c < 3; ++c) row[(y * n * w + k * w + x) * 3 + c] = to_unorm8(image.rgba[(y * w + x) * 4 + c]);
+    }
+    st = write_png(args.get("out"), static_cast<int>(n * w), static_cast<int>(height), 3, row.data());
     if (!st.ok()) return fail("render", st.message());
+    std::printf("view: %ld (%s)\nwrote: %s (%zu scenes side by side)\n", view, orbit_view_name(static_cast<int>(view)),
+                args.get("out").c_str(), n);
+    return 0;
   }
+  const auto t0 = std::chrono::steady_clock::now();
+  GaussianScene scene;
+  st = load(args.positional()[0], scene);
+  if (!st.ok()) return fail("render", st.message());
   const auto t1 = std::chrono::steady_clock::now();
 
   const Camera cam = orbit_view(robust_bounds(scene), scene.axes, static_cast<int>(view), static_cast<int>(width),

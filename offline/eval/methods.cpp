@@ -105,7 +105,9 @@ Status run_method(Method m, const PreparedExemplar& ex, const VoxelSet& cond, co
   const auto t0 = std::chrono::steady_clock::now();
   out = MethodResult();
   if (m == Method::patch_only) {
-    EXG_RETURN_IF_ERROR(patch_only(ex, cond, gp.seed, pp, par, out));
+    patch::PatchParams p = pp;
+    p.source_balance = 0;
+    EXG_RETURN_IF_ERROR(patch_only(ex, cond, gp.seed, p, par, out));
   } else {
     VoxelSet gca_out;
     EXG_RETURN_IF_ERROR(gca::generate(ex.weights(), cond, ex.fine_resolution(), gp, par, gca_out));
@@ -122,6 +124,7 @@ Status run_method(Method m, const PreparedExemplar& ex, const VoxelSet& cond, co
       // full: the product's coverage guard, as generate_scene sets it; full-strict: METHOD's vote alone.
       if (m == Method::full && p.keep_coverage_cell == 0) p.keep_coverage_cell = ex.fine_resolution() / ex.coarse_resolution();
       if (m == Method::full_strict) p.keep_coverage_cell = 0;
+      if (m != Method::full) p.source_balance = 0;  // the paper's variants match plainly
       EXG_RETURN_IF_ERROR(patch::patch_consistency(ex.patches(), gca_out, p, par, out.voxels, out.source));
     }
   }

@@ -73,10 +73,13 @@ Status generate_scene(const PreparedExemplar& ex, const VoxelSet& cond, const Sc
   patch::PatchStats ps;
   patch::PatchParams pp = p.patch;
   if (p.keep_coverage && pp.keep_coverage_cell == 0) pp.keep_coverage_cell = ex.fine_resolution() / ex.coarse_resolution();
+  if (p.balance_sources && pp.source_balance == 0) pp.source_balance = patch::kDefaultSourceBalance;
+  if (!p.balance_sources) pp.source_balance = 0;
   EXG_RETURN_IF_ERROR(patch::patch_consistency(ex.patches(), gca_out, pp, par, voxels, source, &ps, &ws.patch));
   const auto t2 = std::chrono::steady_clock::now();
   st.voxels = static_cast<uint32_t>(voxels.size());
   st.coherence = ps.mean_distance;
+  st.balance_ms = ps.balance_ms;
 
   size_t total = 0;
   for (uint32_t s : source) total += bank.cell_offsets()->Get(s + 1) - bank.cell_offsets()->Get(s);

@@ -40,6 +40,9 @@ struct SceneGenerateParams {
   // patch.keep_coverage_cell to the fine/coarse ratio); false: METHOD's strict
   // majority alone, as in the paper.
   bool keep_coverage = true;
+  // Final sources balanced against hub patches (patch.source_balance set to
+  // kDefaultSourceBalance when 0); false: METHOD's plain nearest neighbour.
+  bool balance_sources = true;
   Similarity placement;             // canonical -> world
   float max_scale_voxels = 2.0f;    // exported Gaussian scales are clamped to this many fine voxels
   size_t memory_budget_bytes = 0;   // 0: no limit; else refuse (out_of_memory) a result larger than this
@@ -47,6 +50,7 @@ struct SceneGenerateParams {
 
 struct SceneGenerateStats {
   double gca_ms = 0, patch_ms = 0, assemble_ms = 0, total_ms = 0;
+  double balance_ms = 0;  // of patch_ms: source balancing
   uint32_t conditioning_cells = 0, gca_voxels = 0, voxels = 0;
   size_t splats = 0;
   double coherence = 0;  // mean patch distance of the final matching

@@ -1,5 +1,7 @@
 #include "patch/patch_consistency.h"
 
+#include "patch/source_balance.h"
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -196,6 +198,7 @@ Status validate_patch_params(const PatchParams& p) {
   if (p.vote_iterations > p.iterations) return bad("vote_iterations must not exceed iterations");
   if (!(p.feature_weight >= 0 && p.feature_weight <= 1)) return bad("feature_weight must be in [0, 1]");
   if (!(p.geometry_limit_sq >= 1 && p.geometry_limit_sq <= 27)) return bad("geometry_limit_sq must be in [1, 27]");
+  if (!(p.source_balance >= 0 && p.source_balance <= 1000)) return bad("source_balance must be in [0, 1000]");
   if (p.keep_coverage_cell > static_cast<uint32_t>(kMaxResolution))
     return bad("keep_coverage_cell must be at most " + std::to_string(kMaxResolution));
   if (p.mode == SearchMode::fast && (p.fast.rounds == 0 || p.fast.rounds > 64 || p.fast.cold_rounds == 0 ||
@@ -309,6 +312,21 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
     build_patch_table(gen, ws.gen_index, par, gp.table);
     EXG_RETURN_IF_ERROR(patchmatch_hints(ex.patches(), ex.index(), gp, ws.gen_index, params.feature_weight, par, hint));
     EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search, nullptr, &hint));
+  }
+  if (params.source_balance > 0 && gen.size() > 0) {
+    ws.gen_index.build(gen);
+    PatchSet gp;
+    gp.set = &gen;
+    gp.max_half_norm = max_feature_half_norm(gen);
+    build_patch_table(gen, ws.gen_index, par, gp.table);
+    const auto tb = std::chrono::steady_clock::now();
+    EXG_RETURN_IF_ERROR(balance_sources(ex.patches(), ex.index(), gp, ws.gen_index, params.feature_weight,
+                                        params.source_balance, params.mode, params.fast, par, match, dist));
+    if (params.vote_iterations < params.iterations) {
+      const float* ef = ex.voxels().features.data();
+      for (size_t g = 0; g < gen.size(); ++g) std::copy_n(ef + 8 * static_cast<size_t>(match[g]), 8, &gen.features[8 * g]);
+    }
+    st.balance_ms = ms_since(tb);
   }
   double sum = 0;
   for (float d : dist) sum += d;

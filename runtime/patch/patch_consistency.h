@@ -8,7 +8,8 @@
 //     strict majority of them is occupied there (optionally never emptying a
 //     coarse cell, see keep_coverage_cell);
 //   remaining iterations: geometry frozen, each voxel takes its match's centre feature.
-// The last matching is the result's source table.
+// The last matching is the result's source table (balanced when source_balance > 0:
+// then frozen-geometry voxels take their balanced source's centre feature).
 #pragma once
 
 #include <memory>
@@ -19,6 +20,10 @@
 #include "patch/search.h"
 
 namespace exg::patch {
+
+// The product's source-balance strength (generate_scene, eval's `full`);
+// PatchParams itself defaults to METHOD's plain nearest neighbour.
+constexpr float kDefaultSourceBalance = 0.5f;
 
 struct PatchParams {
   uint32_t iterations = 7;
@@ -33,6 +38,9 @@ struct PatchParams {
   // would drop them all, the cell with the largest occupied share of its votes
   // (at least one) stays. Keeps thin parts a level designer painted; 0 = off.
   uint32_t keep_coverage_cell = 0;
+  // Beyond METHOD: when > 0, the final sources are balanced (patch/source_balance.h)
+  // with this strength, so a few hub patches do not supply most of the result.
+  float source_balance = 0;
 };
 
 struct PatchStats {
@@ -42,6 +50,7 @@ struct PatchStats {
   SearchStats search;
   uint64_t patches_reused = 0;  // exact mode: patches unchanged since the last iteration keep their match
   double mean_distance = 0;   // of the last matching: the coherence of the result
+  double balance_ms = 0;      // source balancing, of ms (0 when off)
   double exact_share = -1;    // compare_fast_to_exact: fraction of fast matches that are exactly optimal
   double mean_excess = -1;    //   and their mean distance above the optimum
 };

@@ -47,9 +47,12 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
 
 // PatchMatch search. `match` holds the warm start on entry (gen's size; entries
 // >= the exemplar's size mean "none"), or is empty for a cold start; `call` keys
-// the random draws (use the iteration number).
+// the random draws (use the iteration number). With `scale` (one positive
+// factor per exemplar voxel) candidates rank by d * scale[e] (source balancing);
+// `dist` still gets the plain d of each match.
 Status search_fast(const PatchSet& ex, const DenseIndex& ex_index, const PatchSet& gen, const DenseIndex& gen_index,
                    float w, const FastSearchParams& params, uint32_t call, const Parallel& par,
-                   std::vector<uint32_t>& match, std::vector<float>& dist, SearchStats* stats = nullptr);
+                   std::vector<uint32_t>& match, std::vector<float>& dist, SearchStats* stats = nullptr,
+                   const std::vector<float>* scale = nullptr);
 
 }  // namespace exg::patch

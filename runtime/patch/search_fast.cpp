@@ -23,13 +23,18 @@ struct Candidate {
 
 Status search_fast(const PatchSet& ex, const DenseIndex& ex_index, const PatchSet& gen, const DenseIndex& gen_index,
                    float w, const FastSearchParams& params, uint32_t call, const Parallel& par,
-                   std::vector<uint32_t>& match, std::vector<float>& dist, SearchStats* stats) {
+                   std::vector<uint32_t>& match, std::vector<float>& dist, SearchStats* stats,
+                   const std::vector<float>* scale) {
   if (ex.set == nullptr || gen.set == nullptr || ex.table.size() != ex.set->size() || gen.table.size() != gen.set->size())
     return Status(StatusCode::invalid_argument, "patch search: patch tables do not match their sets");
   if (ex.set->size() == 0) return Status(StatusCode::invalid_argument, "patch search: the exemplar has no voxels");
   if (!(w >= 0 && w <= 1)) return Status(StatusCode::invalid_argument, "patch search: weight w must be in [0, 1]");
   if (!match.empty() && match.size() != gen.set->size())
     return Status(StatusCode::invalid_argument, "patch search: the warm start needs one entry per generated voxel");
+  if (scale != nullptr && scale->size() != ex.set->size())
+    return Status(StatusCode::invalid_argument, "patch search: one scale per exemplar voxel");
+  // Candidates rank by d * scale[e] (1 without scales: the same bits as d).
+  auto scale_of = [scale](size_t e) { return scale != nullptr ? (*scale)[e] : 1.0f; };
   const size_t G = gen.set->size();
   const uint32_t E = static_cast<uint32_t>(ex.set->size());
   const uint32_t R = gen.set->resolution;
@@ -53,7 +58,7 @@ Status search_fast(const PatchSet& ex, const DenseIndex& ex_index, const PatchSe
                       : static_cast<uint32_t>(draw(params.seed, call, 0xFFFF, gen.set->keys[g], 0) % E);
       }
       cur[g].e = e;
-      cur[g].d = patch_distance(ex, e, gen, g, w);
+      cur[g].d = patch_distance(ex, e, gen, g, w) * scale_of(e);
     }
   });
 
@@ -69,9 +74,10 @@ Status search_fast(const PatchSet& ex, const DenseIndex& ex_index, const PatchSe
           if (e < 0 || static_cast<uint32_t>(e) == best.e) return;
           ++local_bounded;
           const int co = co_occupied(ex, static_cast<size_t>(e), gen, g);
-          if (distance_lower_bound(co, w, feature_bound) > best.d + kBoundSlack) return;
+          const float sc = scale_of(static_cast<size_t>(e));
+          if (distance_lower_bound(co, w, feature_bound) * sc > best.d + kBoundSlack) return;
           ++local_scored;
-          const float d = patch_distance(ex, static_cast<size_t>(e), gen, g, w);
+          const float d = patch_distance(ex, static_cast<size_t>(e), gen, g, w) * sc;
           if (better_match(d, static_cast<uint32_t>(e), best.d, best.e)) best.d = d, best.e = static_cast<uint32_t>(e);
         };
         uint32_t gc[3];
@@ -112,6 +118,11 @@ Status search_fast(const PatchSet& ex, const DenseIndex& ex_index, const PatchSe
   match.resize(G);
   dist.resize(G);
   for (size_t g = 0; g < G; ++g) match[g] = cur[g].e, dist[g] = cur[g].d;
+  if (scale != nullptr)  // report plain distances
+    par.for_each(blocks, [&](uint32_t b) {
+      const size_t end = std::min(G, static_cast<size_t>(b + 1) * kBlock);
+      for (size_t g = static_cast<size_t>(b) * kBlock; g < end; ++g) dist[g] = patch_distance(ex, match[g], gen, g, w);
+    });
   if (stats) {
     stats->pairs_bounded += bounded.load() + G;
     stats->pairs_scored += scored.load() + G;

@@ -27,6 +27,10 @@ $exg bake "$plant" --out out/plant.exgb --selection "$selection" --preset "${EXG
 $exg info out/plant.exgb
 $exg generate out/plant.exgb --volume exemplar --seed 1 --out out/plant_generated.ply --stats \
   --render out/plant_generated.png
+$exg generate out/plant.exgb --volume exemplar --seed 2 --out out/plant_generated_seed2.ply
+# The capture's foliage next to two seeds' results, the same view of each.
+$exg render out/plant_foliage_selection.ply out/plant_generated.ply out/plant_generated_seed2.ply --view 0 \
+  --width 640 --height 360 --out out/plant_vs_generated.png
 $exg eval out/plant.exgb --volume exemplar --seeds 1,2 --fast
 ./build/bin/make_sample_level --terrain "$data/meshes/terrain.glb" --bundle plant.exgb \
   --out out/sample_level.gltf
@@ -38,4 +42,5 @@ echo "foliage selected: $root/out/plant_foliage_selection.png ($root/out/plant_f
 echo "training curve:   $root/out/plant.exgb.loss.png"
 echo "bundle:           $root/out/plant.exgb"
 echo "generated plant:  $root/out/plant_generated.png ($root/out/plant_generated.ply)"
+echo "capture vs two seeds: $root/out/plant_vs_generated.png"
 echo "sample level:     $root/out/sample_level.png (load timings above: volume lines and load_ms)"

@@ -9,6 +9,7 @@
 
 #include "core/random.h"
 #include "grid/voxel_set.h"
+#include "patch/patch_distance.h"
 
 namespace exg::test {
 
@@ -76,6 +77,20 @@ inline VoxelSet dense_lawn(uint32_t r, uint64_t seed, uint32_t mean_height = 4) 
     v.features.insert(v.features.end(), c.second.begin(), c.second.end());
   }
   return v;
+}
+
+}  // namespace exg::test
+
+namespace exg::test {
+
+// A set's patch table and index, as the searches take them (`index` must outlive it).
+inline patch::PatchSet patch_set_of(const VoxelSet& s, patch::DenseIndex& index) {
+  patch::PatchSet p;
+  p.set = &s;
+  index.build(s);
+  p.max_half_norm = patch::max_feature_half_norm(s);
+  patch::build_patch_table(s, index, Parallel{}, p.table);
+  return p;
 }
 
 }  // namespace exg::test

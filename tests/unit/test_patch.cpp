@@ -75,14 +75,6 @@ void oracle_argmin(const Oracle& e, const Oracle& g, size_t ig, float w, uint32_
   }
 }
 
-PatchSet patch_set_of(const VoxelSet& s, DenseIndex& index) {
-  PatchSet p;
-  p.set = &s;
-  index.build(s);
-  p.max_half_norm = max_feature_half_norm(s);
-  build_patch_table(s, index, Parallel{}, p.table);
-  return p;
-}
 
 const VoxelSet& plant_fine() {
   static VoxelSet fine = [] {
@@ -128,7 +120,7 @@ TEST_CASE("patch: the exact search equals brute force on random small cases, tie
     const VoxelSet ex = random_voxels(10, 0.25f + 0.1f * static_cast<float>(seed % 3), seed, seed == 4);
     const VoxelSet gen = random_voxels(10, 0.3f, seed + 100, false);
     DenseIndex ei, gi;
-    const PatchSet ep = patch_set_of(ex, ei), gp = patch_set_of(gen, gi);
+    const PatchSet ep = test::patch_set_of(ex, ei), gp = test::patch_set_of(gen, gi);
     std::vector<uint32_t> match;
     std::vector<float> dist;
     SearchStats stats;
@@ -159,7 +151,7 @@ TEST_CASE("patch: the exact search equals brute force on the plant (sampled quer
   REQUIRE(ex.size() > 5000);
   const VoxelSet gen = perturbed(ex);
   DenseIndex ei, gi;
-  const PatchSet ep = patch_set_of(ex, ei), gp = patch_set_of(gen, gi);
+  const PatchSet ep = test::patch_set_of(ex, ei), gp = test::patch_set_of(gen, gi);
   ThreadPool pool(2);
   std::vector<uint32_t> match;
   std::vector<float> dist;
@@ -200,7 +192,7 @@ TEST_CASE("patch: voting follows the majority and mean rule (independent recompu
   REQUIRE(patch_consistency(patches, gen, p, Parallel{}, out, source).ok());
   // The matches of the first iteration, then a scatter-style vote over std::map.
   DenseIndex ei, gi;
-  const PatchSet ep = patch_set_of(ex, ei), gp = patch_set_of(gen, gi);
+  const PatchSet ep = test::patch_set_of(ex, ei), gp = test::patch_set_of(gen, gi);
   std::vector<uint32_t> match;
   std::vector<float> dist;
   REQUIRE(search_exact(ep, gp, 0.5f, Parallel{}, match, dist).ok());
