@@ -164,6 +164,7 @@ Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, cons
     row.spill += spill(r.voxels, cond);
     row.iou_exemplar += iou(r.voxels, exemplar);
     row.mean_d += mean_distance(r.voxels, exemplar);
+    row.cov_d += cov_distance(r.voxels, exemplar);
     const VoxelSet rnd = random_features(r.voxels, seed);
     row.mean_r += mean_distance(rnd, exemplar);
     row.cov_r += cov_distance(rnd, exemplar);

@@ -28,8 +28,9 @@ exg_result translate_desc(const exg_context* ctx, const exg_generate_desc& d, ex
   const exg::Status pst = exg::patch::validate_patch_params(p.patch);
   if (!pst.ok()) return bad(pst.message());
   p.memory_budget_bytes = d.memory_budget_bytes;
-  if (d.flags & ~EXG_GENERATE_STRICT_VOTE) return bad("unknown flag bits in flags");
+  if (d.flags & ~(EXG_GENERATE_STRICT_VOTE | EXG_GENERATE_PLAIN_SOURCES)) return bad("unknown flag bits in flags");
   p.keep_coverage = (d.flags & EXG_GENERATE_STRICT_VOTE) == 0;
+  p.balance_sources = (d.flags & EXG_GENERATE_PLAIN_SOURCES) == 0;
   bool zero = true;
   for (float v : d.placement.rotation) zero = zero && v == 0;
   if (!zero) {

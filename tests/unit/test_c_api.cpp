@@ -251,6 +251,15 @@ TEST_CASE("c api: generation is bit-identical with 1, 2 and 4 threads; budgets a
   REQUIRE(exg_generate(serial, b, &g, &s3) == EXG_OK);
   CHECK(hash_splats(s3) != h1);  // on this box the coverage guard keeps cells the strict vote drops
   exg_splats_destroy(s3);
+  // The same seed with plain sources: the same voxels, other matches, other splats.
+  g.flags = 0;
+  REQUIRE(exg_generate(serial, b, &g, &s3) == EXG_OK);
+  const uint64_t balanced = hash_splats(s3);
+  exg_splats_destroy(s3);
+  g.flags = EXG_GENERATE_PLAIN_SOURCES;
+  REQUIRE(exg_generate(serial, b, &g, &s3) == EXG_OK);
+  CHECK(hash_splats(s3) != balanced);
+  exg_splats_destroy(s3);
   g.flags = 0;
   exg_splats_destroy(s1);
   exg_conditioning_destroy(c);

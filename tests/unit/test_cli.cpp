@@ -97,6 +97,7 @@ TEST_CASE("cli: eval names a bad volume; a trained bundle generates inside the c
     REQUIRE_MESSAGE(k != std::string::npos, name);
     return std::stod(r.out.substr(k + name.size() + 3));
   };
+  CHECK(value("feature_cov_distance") > 0.0);  // a result's feature covariance is never the exemplar's to the bit
   for (const std::string prefix : {"", "gca_"}) {
     for (const char* name : {"chamfer_result_to_exemplar", "chamfer_result_to_exemplar_random_fill",
                              "chamfer_exemplar_to_result", "chamfer_exemplar_to_result_random_fill"}) {

@@ -175,6 +175,10 @@ typedef struct exg_generate_desc {
 /* Voting keeps only strict majorities, as in the paper, and may empty coarse
  * cells of the conditioning; by default such a cell keeps its best-supported voxel. */
 #define EXG_GENERATE_STRICT_VOTE 0x1u
+/* Each generated voxel copies its plain nearest exemplar patch, as in the paper;
+ * by default sources are balanced so a few exemplar patches do not supply most
+ * of the result (see README, "Source balancing"). */
+#define EXG_GENERATE_PLAIN_SOURCES 0x2u
 
 typedef struct exg_generate_stats {
   uint32_t struct_size;
