@@ -53,8 +53,6 @@ Status parse_options(const Args& args, SelectOptions& o) {
 
 // One line per step: what it does and how many Gaussians it flipped.
 void print_steps(const SelectionSpec& spec, const std::vector<size_t>& changed) {
-  static const char* const kOp[] = {"keep", "drop", "add"};
-  static const char* const kShape[] = {"box", "sphere", "half_space"};
   for (size_t k = 0; k < spec.steps.size(); ++k) {
     const SelectionStep& s = spec.steps[k];
     std::string what;
@@ -62,9 +60,9 @@ void print_steps(const SelectionSpec& spec, const std::vector<size_t>& changed) 
       what = "clusters";
       for (uint32_t c : s.clusters) what += " " + std::to_string(c);
     } else {
-      what = kShape[static_cast<int>(s.region.kind)];
+      what = region_kind_name(s.region.kind);
     }
-    std::printf("step %zu: %s %s: %zu Gaussians changed\n", k, kOp[static_cast<int>(s.op)], what.c_str(), changed[k]);
+    std::printf("step %zu: %s %s: %zu Gaussians changed\n", k, selection_op_name(s.op), what.c_str(), changed[k]);
   }
 }
 

@@ -111,7 +111,9 @@ Status parse_step(const Context& ctx, const json& step, size_t index, SelectionS
 
 json vec3(const float v[3]) { return json::array({v[0], v[1], v[2]}); }
 
-const char* op_name(SelectionOp op) {
+}  // namespace
+
+const char* selection_op_name(SelectionOp op) {
   switch (op) {
     case SelectionOp::keep: return "keep";
     case SelectionOp::drop: return "drop";
@@ -120,7 +122,14 @@ const char* op_name(SelectionOp op) {
   return "keep";
 }
 
-}  // namespace
+const char* region_kind_name(SelectionRegion::Kind kind) {
+  switch (kind) {
+    case SelectionRegion::Kind::box: return "box";
+    case SelectionRegion::Kind::sphere: return "sphere";
+    case SelectionRegion::Kind::half_space: return "half_space";
+  }
+  return "box";
+}
 
 bool SelectionRegion::contains(const float p[3]) const {
   switch (kind) {
@@ -203,7 +212,7 @@ std::string selection_spec_json(const SelectionSpec& spec) {
   json steps = json::array();
   for (const SelectionStep& s : spec.steps) {
     json j;
-    j["op"] = op_name(s.op);
+    j["op"] = selection_op_name(s.op);
     if (s.by_clusters) {
       j["clusters"] = s.clusters;
     } else if (s.region.kind == SelectionRegion::Kind::box) {

@@ -56,6 +56,10 @@ struct SelectionSpec {
   std::vector<SelectionStep> steps;
 };
 
+// "keep", "drop", "add"; "box", "sphere", "half_space" (the file's words).
+const char* selection_op_name(SelectionOp op);
+const char* region_kind_name(SelectionRegion::Kind kind);
+
 // Parses the JSON text; `origin` (a file name) starts every error message.
 Status parse_selection_spec(const std::string& text, const std::string& origin, SelectionSpec& out);
 Status read_selection_file(const std::string& path, SelectionSpec& out);

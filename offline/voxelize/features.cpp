@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "render/orbit_views.h"
-#include "scene/scene_bounds.h"
 
 namespace exg {
 
@@ -163,66 +161,6 @@ void standardize_descriptors(std::vector<float>& d, LinearBasis& model, bool fit
     model.project(&d[4 * i], tmp);
     for (int c = 0; c < 4; ++c) d[4 * i + c] = tmp[c];
   }
-}
-
-Status compute_gaussian_features(const GaussianScene& scene, float opacity_threshold, const Parallel& par,
-                                 std::vector<float>& features8) {
-  features8.clear();
-  const size_t n = scene.size();
-  if (n == 0) return Status(StatusCode::invalid_argument, "scene has no Gaussians");
-  const uint32_t K3 = 3 * static_cast<uint32_t>(scene.sh_coeffs());
-  std::vector<size_t> opaque;
-  for (size_t i = 0; i < n; ++i)
-    if (sigmoid(scene.opacity_logits[i]) > opacity_threshold) opaque.push_back(i);
-  if (opaque.empty()) return Status(StatusCode::invalid_argument, "no Gaussian has opacity above the threshold");
-
-  std::vector<float> rows(opaque.size() * K3);
-  for (size_t r = 0; r < opaque.size(); ++r)
-    std::copy_n(&scene.sh[opaque[r] * K3], K3, &rows[r * K3]);
-  const LinearBasis color = fit_pca(rows, K3, 4);
-  features8.assign(n * 8, 0.0f);
-  for (size_t i = 0; i < n; ++i) color.project(&scene.sh[i * K3], &features8[8 * i]);
-
-  const size_t F = scene.feature_count();
-  if (F > 0) {
-    std::vector<float> frows(opaque.size() * F);
-    for (size_t r = 0; r < opaque.size(); ++r) std::copy_n(&scene.features[opaque[r] * F], F, &frows[r * F]);
-    const LinearBasis sem = fit_pca(frows, static_cast<uint32_t>(F), 4);
-    for (size_t i = 0; i < n; ++i) sem.project(&scene.features[i * F], &features8[8 * i + 4]);
-  } else {
-    // Substitute: local geometry on a 128^3 grid over the bounding cube.
-    constexpr uint32_t R = 128;
-    const SceneBounds b = full_bounds(scene);
-    float lo[3], size = 0;
-    for (int a = 0; a < 3; ++a) size = std::max(size, b.max[a] - b.min[a]);
-    size = std::max(size * 1.001f, 1e-6f);
-    for (int a = 0; a < 3; ++a) lo[a] = 0.5f * (b.min[a] + b.max[a]) - 0.5f * size;
-    auto cell_of = [&](size_t i) {
-      uint32_t c[3];
-      for (int a = 0; a < 3; ++a) {
-        const float t = (scene.positions[3 * i + a] - lo[a]) / size * static_cast<float>(R);
-        c[a] = static_cast<uint32_t>(std::min(std::max(t, 0.0f), static_cast<float>(R - 1)));
-      }
-      return c[0] + R * (c[1] + R * c[2]);
-    };
-    std::vector<uint32_t> keys;
-    keys.reserve(opaque.size());
-    for (size_t i : opaque) keys.push_back(cell_of(i));
-    std::sort(keys.begin(), keys.end());
-    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-    float up[3];
-    up_vector(scene.axes, up);
-    std::vector<float> desc = local_geometry_descriptors(keys, R, up, par);
-    LinearBasis model;
-    standardize_descriptors(desc, model, true);
-    for (size_t i = 0; i < n; ++i) {
-      const uint32_t k = cell_of(i);
-      auto it = std::lower_bound(keys.begin(), keys.end(), k);
-      if (it != keys.end() && *it == k) std::copy_n(&desc[4 * static_cast<size_t>(it - keys.begin())], 4, &features8[8 * i + 4]);
-    }
-  }
-  for (size_t i = 0; i < n; ++i) normalize_halves(&features8[8 * i]);
-  return Status();
 }
 
 }  // namespace exg

@@ -61,11 +61,4 @@ struct FeatureModel {
 // Substitute descriptors standardised by `model` (fitted when `fit` is true).
 void standardize_descriptors(std::vector<float>& descriptors, LinearBasis& model, bool fit);
 
-// 8-d features for every Gaussian of a scene (for k-means selection): colour PCA
-// and semantic half fitted over the Gaussians with opacity above the threshold;
-// the substitute uses a 128^3 grid over the scene's bounding cube. Gaussians in
-// cells without an opaque Gaussian get a zero semantic half.
-Status compute_gaussian_features(const GaussianScene& scene, float opacity_threshold, const Parallel& par,
-                                 std::vector<float>& features8);
-
 }  // namespace exg
