@@ -6,7 +6,7 @@ Status training_preset(const std::string& name, gca::TrainOptions& o) {
   if (name == "paper") {
     o.iterations = 10000, o.batch = 32, o.learning_rate = 5e-5f;
   } else if (name == "default") {
-    o.iterations = 1500, o.batch = 16, o.learning_rate = 3e-4f;
+    o.iterations = 4000, o.batch = 16, o.learning_rate = 3e-4f;
   } else if (name == "tiny") {
     o.iterations = 60, o.batch = 4, o.learning_rate = 1e-3f, o.buffer = 16;
   } else {

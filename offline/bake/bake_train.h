@@ -12,7 +12,7 @@ namespace exg {
 
 // Presets (measured on the 2-core development machine, see README):
 //   paper    10,000 iterations, batch 32, lr 5e-5 (the paper's schedule)
-//   default   1,500 iterations, batch 16, lr 3e-4 (fits this machine in minutes)
+//   default   4,000 iterations, batch 16, lr 3e-4 (about 3.5 minutes on a 2-core machine)
 //   tiny        60 iterations, batch  4, lr 1e-3 (tests and smoke runs)
 Status training_preset(const std::string& name, gca::TrainOptions& out);
 
