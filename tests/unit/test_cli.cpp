@@ -6,8 +6,11 @@
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "support/run_cli.h"
+#include "support/trained_bundle.h"
+#include "util/file.h"
 
 namespace {
 
@@ -128,4 +131,32 @@ TEST_CASE("cli: eval names a bad volume; a trained bundle generates inside the c
   CHECK(r.exit_code == 1);
   std::remove(ply.c_str());
   for (const char* suffix : {"", ".ckpt", ".loss.csv", ".loss.png"}) std::remove((bundle + suffix).c_str());
+}
+
+TEST_CASE("cli: source balance and several-file renders name bad options; several files render side by side") {
+  const std::string bundle = exg::test::tiny_trained_bundle();
+  RunResult r = run("generate " + bundle + " --volume exemplar --out /tmp/exg_cli_sb.ply --source-balance -1");
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("--source-balance must be in [0, 1000]") != std::string::npos);
+  r = run("eval " + bundle + " --volume exemplar --source-balance abc");
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("--source-balance") != std::string::npos);
+  r = run("generate " + bundle + " --volume box:-0.3,-0.3,-0.3,0.3,0.3,0.3 --fast --out /tmp/exg_cli_sb.ply --source-balance 0");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  r = run("render " + kPlant + " /tmp/exg_cli_sb.ply --out /tmp/exg_cli_sb.png --width 40 --height 30 --backend vulkan");
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("several FILEs render with --backend cpu") != std::string::npos);
+  r = run("render " + kPlant + " /nonexistent.ply --out /tmp/exg_cli_sb.png --width 40 --height 30");
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("/nonexistent.ply") != std::string::npos);
+  r = run("render " + kPlant + " /tmp/exg_cli_sb.ply " + kPlant + " --out /tmp/exg_cli_sb.png --width 40 --height 30");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  CHECK(r.out.find("3 scenes side by side") != std::string::npos);
+  std::vector<uint8_t> png;
+  REQUIRE(exg::read_file_bytes("/tmp/exg_cli_sb.png", png).ok());
+  REQUIRE(png.size() > 24);
+  const uint32_t width = (uint32_t{png[16]} << 24) | (uint32_t{png[17]} << 16) | (uint32_t{png[18]} << 8) | png[19];
+  CHECK(width == 120);  // the IHDR width: three 40-pixel tiles
+  std::remove("/tmp/exg_cli_sb.ply");
+  std::remove("/tmp/exg_cli_sb.png");
 }
