@@ -4,6 +4,7 @@ project(excellgen VERSION 0.1.0 LANGUAGES C CXX)
 option(EXG_BUILD_OFFLINE "Build the offline toolchain and the excellgen CLI" ON)
 option(EXG_BUILD_TESTS "Build the doctest suite and benchmarks" ON)
 option(EXG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(EXG_TSAN "Build with ThreadSanitizer (the concurrency suite; not with EXG_SANITIZE)" OFF)
 option(EXG_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; implies the sanitizers)" OFF)
 
 # The Vulkan splat renderer needs the Vulkan headers (the runtime never links
@@ -51,6 +52,14 @@ if(EXG_SANITIZE)
   # -O0 they take ten times longer for no extra checking.
   add_compile_options(-O1 -fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(EXG_TSAN)
+  if(EXG_SANITIZE)
+    message(FATAL_ERROR "EXG_TSAN and EXG_SANITIZE (ASan) cannot be combined: use separate build trees")
+  endif()
+  add_compile_options(-O1 -g -fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 function(exg_target_defaults target)

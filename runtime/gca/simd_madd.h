@@ -13,21 +13,9 @@
 #include <immintrin.h>
 #endif
 
-#define EXG_ALWAYS_INLINE inline __attribute__((always_inline))
+#include "core/cpu_dispatch.h"  // EXG_TARGET_BEGIN_AVX2 / AVX512 / END
 
-// A region of code compiled for a wider target (every function in it, template
-// instantiations included): GCC's push_options / target pragmas, or clang's
-// attribute pragma, which the fuzz build uses.
-#if defined(__clang__)
-#define EXG_TARGET_BEGIN_AVX2 _Pragma("clang attribute push (__attribute__((target(\"avx2,fma\"))), apply_to = function)")
-#define EXG_TARGET_BEGIN_AVX512 \
-  _Pragma("clang attribute push (__attribute__((target(\"avx512f,fma\"))), apply_to = function)")
-#define EXG_TARGET_END _Pragma("clang attribute pop")
-#else
-#define EXG_TARGET_BEGIN_AVX2 _Pragma("GCC push_options") _Pragma("GCC target(\"avx2,fma\")")
-#define EXG_TARGET_BEGIN_AVX512 _Pragma("GCC push_options") _Pragma("GCC target(\"avx512f,fma\")")
-#define EXG_TARGET_END _Pragma("GCC pop_options")
-#endif
+#define EXG_ALWAYS_INLINE inline __attribute__((always_inline))
 
 namespace exg::gca::simd {
 

@@ -362,7 +362,7 @@ int cpu_simd_level() {
   return 0;
 }
 
-std::atomic<int> g_simd_level{-1};
+KernelLevel g_simd_level(cpu_simd_level);
 
 using ConvBlockFn = void (*)(const BlockLists&, const ConvArgs&);
 ConvBlockFn conv_block_fn() {
@@ -681,19 +681,8 @@ KernelMap up_map(const CoordSet& coarse, const CoordSet& fine) {
 
 // ================================================================= conv
 
-int conv_simd_level() {
-  int level = g_simd_level.load(std::memory_order_relaxed);
-  if (level < 0) {
-    level = cpu_simd_level();
-    g_simd_level.store(level, std::memory_order_relaxed);
-  }
-  return level;
-}
-
-void set_conv_simd_level(int level) {
-  const int cpu = cpu_simd_level();
-  g_simd_level.store(level < 0 ? cpu : std::min(level, cpu), std::memory_order_relaxed);
-}
+int conv_simd_level() { return g_simd_level.get(); }
+void set_conv_simd_level(int level) { g_simd_level.set(level); }
 
 void conv_forward(const KernelMap& map, const float* x, uint32_t cin, const float* W, const float* bias,
                   uint32_t cout, float* y, const Parallel& par) {

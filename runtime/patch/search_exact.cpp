@@ -79,56 +79,27 @@ struct BlockScratch {
   Query queries[kQueryBlock];
 };
 
-// The first candidate of a query without a hint: the most co-occupied exemplar patch.
-EXG_HOT_KERNEL uint32_t most_co_occupied(const PatchSet& ex, const uint64_t* mask) {
-  uint32_t arg = 0;
-  int most = -1;
-  const uint64_t* em = ex.table.mask.data();
-  for (uint32_t e = 0; e < ex.table.size(); ++e) {
-    const int co = __builtin_popcountll(em[2 * e] & mask[0]) + __builtin_popcountll(em[2 * e + 1] & mask[1]);
-    if (co > most) most = co, arg = e;
-  }
-  return arg;
-}
+namespace kernel_base {
+#include "patch/search_exact_kernels.inc"
+}  // namespace kernel_base
+#ifdef EXG_CPU_DISPATCH
+EXG_TARGET_BEGIN_HOT
+namespace kernel_hot {
+#include "patch/search_exact_kernels.inc"
+}  // namespace kernel_hot
+EXG_TARGET_END
+#else
+namespace kernel_hot = kernel_base;
+#endif
 
-// Every exemplar patch against the block's queries: co-occupancy bound, then a
-// screen on the centre cell alone (always co-occupied: S <= centre dot + 2 Kq
-// per other cell), then the distance with a cut-off at the query's best so far.
-// The centre dots of all the block's queries come from one vector pass per
-// exemplar patch over the queries' centre features laid out channel-major.
-// Returns the pairs scored.
-EXG_HOT_KERNEL uint64_t scan_exemplar(const PatchSet& ex, float w, Query* queries, uint32_t n, const float* dense) {
-  constexpr uint32_t kVectors = kQueryBlock / 8;
-  Float8 centres[8][kVectors];
-  for (int c = 0; c < 8; ++c)
-    for (uint32_t k = 0; k < kQueryBlock; ++k)
-      centres[c][k / 8][k % 8] = k < n ? dense[static_cast<size_t>(k) * kPatchCells * 8 + 8 * kPatchCentre + c] : 0.0f;
-  uint64_t scored = 0;
-  const size_t E = ex.set->size();
-  const uint64_t* em = ex.table.mask.data();
-  const float* fe = ex.set->features.data();
-  for (uint32_t e = 0; e < E; ++e) {
-    const uint64_t* a = em + 2 * static_cast<size_t>(e);
-    const int32_t* ce = ex.table.cells(e);
-    const float* centre = fe + 8 * static_cast<size_t>(e);
-    Float8 dots[kVectors];
-    for (uint32_t v = 0; v < kVectors; ++v) {
-      dots[v] = centre[0] * centres[0][v];
-      for (int c = 1; c < 8; ++c) dots[v] += centre[c] * centres[c][v];
-    }
-    for (uint32_t k = 0; k < n; ++k) {
-      Query& q = queries[k];
-      const int co = __builtin_popcountll(a[0] & q.mask[0]) + __builtin_popcountll(a[1] & q.mask[1]);
-      if (dots[k / 8][k % 8] < q.need[co]) continue;  // the bounds say it cannot win or tie
-      ++scored;
-      const float* qf = dense + static_cast<size_t>(k) * kPatchCells * 8;
-      const float d = distance_cutoff(
-          a, q.mask, [&](int c) { return fe + 8 * static_cast<size_t>(ce[c]); }, [&](int c) { return qf + 8 * c; }, w,
-          co, q.top, q.s_needed[co]);
-      if (better_match(d, e, q.best, q.best_e)) q.set_best(d, e, w);
-    }
-  }
-  return scored;
+// The kernels' form, picked once per search from the CPU check.
+struct Kernels {
+  uint32_t (*most_co_occupied)(const PatchSet&, const uint64_t*);
+  uint64_t (*scan_exemplar)(const PatchSet&, float, Query*, uint32_t, const float*);
+};
+Kernels kernels() {
+  if (hot_kernel_level() >= 1) return {kernel_hot::most_co_occupied, kernel_hot::scan_exemplar};
+  return {kernel_base::most_co_occupied, kernel_base::scan_exemplar};
 }
 
 }  // namespace
@@ -152,6 +123,7 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
   HalfNorms ex_norms;
   for (size_t e = 0; e < E; ++e) ex_norms.include(&ex.set->features[8 * e]);
   const uint32_t blocks = static_cast<uint32_t>((G + kQueryBlock - 1) / kQueryBlock);
+  const Kernels kernel = kernels();
   std::atomic<uint64_t> scored{0}, bounded{0};
   par.for_each(blocks, [&](uint32_t b) {
     // Dense copies of the block's query patches: cell c's features at 8 c (zeros where empty).
@@ -192,11 +164,11 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
       // A good first candidate (the previous iteration's or PatchMatch's match)
       // tightens the bound and the cut-off from the start; it cannot change the
       // result, which is the argmin over every exemplar patch either way.
-      uint32_t first = hint != nullptr && (*hint)[g] < E ? (*hint)[g] : most_co_occupied(ex, q.mask);
+      uint32_t first = hint != nullptr && (*hint)[g] < E ? (*hint)[g] : kernel.most_co_occupied(ex, q.mask);
       q.set_best(patch_distance(ex, first, gen, g, w), first, w);
       ++n;
     }
-    const uint64_t local_scored = scan_exemplar(ex, w, queries, n, dense);
+    const uint64_t local_scored = kernel.scan_exemplar(ex, w, queries, n, dense);
     for (uint32_t k = 0; k < n; ++k) {
       match[queries[k].g] = queries[k].best_e;
       dist[queries[k].g] = queries[k].best;

@@ -3,6 +3,7 @@
 # project builds with, then configures and builds into build/ (Release).
 #   sdk/scripts/setup.sh              install + build Release into build/
 #   sdk/scripts/setup.sh --sanitize   also build the ASan+UBSan Debug tree build-asan/
+#   sdk/scripts/setup.sh --tsan       also build the ThreadSanitizer tree build-tsan/ (no sample host or benchmarks)
 #   sdk/scripts/setup.sh --fuzz       also install clang and its libFuzzer runtime
 #                                     (tests/fuzz/run.sh builds build-fuzz/); flags combine
 set -euo pipefail
@@ -21,11 +22,13 @@ packages=(
   libglfw3-dev xvfb xauth  # sample host (window, headless X for CI)
 )
 sanitize=0
+tsan=0
 for arg in "$@"; do
   case "$arg" in
     --sanitize) sanitize=1 ;;
+    --tsan) tsan=1 ;;
     --fuzz) packages+=(clang libclang-rt-14-dev) ;;  # libFuzzer + sanitizer runtimes (a Recommends of clang)
-    *) echo "setup: unknown option $arg (--sanitize, --fuzz)" >&2; exit 2 ;;
+    *) echo "setup: unknown option $arg (--sanitize, --tsan, --fuzz)" >&2; exit 2 ;;
   esac
 done
 
@@ -48,4 +51,9 @@ cmake --build build -j"$jobs"
 if ((sanitize)); then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DEXG_SANITIZE=ON -DEXG_SHARED_DATA="$data" >/dev/null
   cmake --build build-asan -j"$jobs"
+fi
+if ((tsan)); then
+  cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug -DEXG_TSAN=ON -DEXG_BUILD_SAMPLE=OFF -DEXG_BUILD_BENCH=OFF \
+    -DEXG_SHARED_DATA="$data" >/dev/null
+  cmake --build build-tsan -j"$jobs"
 fi

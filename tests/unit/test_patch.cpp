@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <map>
 #include <set>
 
 #include "bake/bundle_writer.h"
+#include "core/cpu_dispatch.h"
 #include "core/random.h"
 #include "gca/bundle_weights.h"
 #include "patch/patch_consistency.h"
@@ -176,6 +178,33 @@ TEST_CASE("patch: the exact search equals brute force on the plant (sampled quer
   }
   CHECK(wrong == 0);
   CHECK(stats.pairs_scored < stats.pairs_bounded / 10);  // the co-occupancy bound prunes most pairs
+}
+
+TEST_CASE("patch: the exact search's baseline and AVX2-class kernels give the same bits on the plant") {
+  const VoxelSet& ex = plant_fine();
+  const VoxelSet gen = perturbed(ex);
+  DenseIndex ei, gi;
+  const PatchSet ep = test::patch_set_of(ex, ei), gp = test::patch_set_of(gen, gi);
+  ThreadPool pool(2);
+  std::vector<std::vector<uint32_t>> matches;
+  std::vector<std::vector<float>> dists;
+  std::vector<int> levels;
+  for (int level : {0, 1}) {
+    set_hot_kernel_level(level);
+    if (hot_kernel_level() != level) continue;  // the CPU lacks that form
+    levels.push_back(level);
+    matches.emplace_back();
+    dists.emplace_back();
+    REQUIRE(search_exact(ep, gp, 0.5f, pool.parallel(), matches.back(), dists.back()).ok());
+  }
+  set_hot_kernel_level(-1);
+  MESSAGE("kernel forms this CPU runs: " << levels.size());
+  REQUIRE(!levels.empty());
+  CHECK(levels[0] == 0);
+  for (size_t i = 1; i < levels.size(); ++i) {
+    CHECK(matches[i] == matches[0]);
+    CHECK(std::memcmp(dists[i].data(), dists[0].data(), dists[0].size() * sizeof(float)) == 0);
+  }
 }
 
 TEST_CASE("patch: voting follows the majority and mean rule (independent recomputation)") {

@@ -9,6 +9,15 @@
  *    zero-initialised by the host: 0 means "default" for every field.
  *  - No hidden threads: parallel work goes through the host's parallel_for hook
  *    (serial when absent). Results are bit-identical for any thread count.
+ *  - Threads: a context may be used from several threads at once; then its
+ *    allocator, logger and parallel_for hooks must be safe to call from any of
+ *    them (parallel_for may be entered by several callers at once). Bundles,
+ *    conditionings and splats are immutable once made: any number of threads
+ *    may read them and generate from them at once. Destroying an object must
+ *    not overlap any use of it; objects made through a context are destroyed
+ *    before it. The library keeps no global mutable state (its CPU kernel
+ *    choice is made once from a CPU check, with no loader-time resolvers, so
+ *    it works in hosts built with ThreadSanitizer or MemorySanitizer).
  *  - Coordinates of conditioning are in the bundle's canonical space: the
  *    exemplar's region cube mapped to [-1, 1)^3, +y up. The placement maps
  *    canonical space to the host's world.
