@@ -24,7 +24,7 @@ add_custom_command(OUTPUT ${EXG_HOST_SPIRV_DIR}/host_spirv.cpp
           -P ${PROJECT_SOURCE_DIR}/shaders/embed_spirv.cmake
   DEPENDS ${EXG_HOST_SPIRV} ${PROJECT_SOURCE_DIR}/shaders/embed_spirv.cmake VERBATIM)
 
-add_library(exg_sample_level STATIC level.cpp)
+add_library(exg_sample_level STATIC level.cpp level_paths.cpp)
 target_include_directories(exg_sample_level PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # Levels carry no images the host needs: tinygltf without its stb image code.
 target_compile_definitions(exg_sample_level PUBLIC TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)

@@ -55,10 +55,46 @@ struct Job {
   exg_context* ctx;
   GenerationOptions options;
   VolumeResult* result;
+  exg_conditioning* conditioning;  // owned: the job destroys it
+  uint32_t cells;
 };
 
 std::string describe(exg_result r) {
   return std::string(exg_result_string(r)) + (last_sdk_message.empty() ? "" : " (" + last_sdk_message + ")");
+}
+
+// The volume's conditioning in its node frame (box or mesh, scaled by the
+// node's aspect); nullptr with the reason when the node cannot be a volume.
+exg_conditioning* make_conditioning(exg_context* ctx, const exg_bundle* bundle, const level::Volume& volume,
+                                    std::string& error) {
+  exg_placement placement;
+  float axis[3];
+  bool mirrored = false;
+  placement_of(volume.world, placement, axis, mirrored);
+  if (mirrored) return error = "the node's transform mirrors (negative determinant)", nullptr;
+  if (!(placement.scale > 0) || axis[0] <= 0 || axis[1] <= 0 || axis[2] <= 0)
+    return error = "the node's transform is degenerate (zero scale)", nullptr;
+  exg_conditioning* cond = nullptr;
+  exg_result r;
+  if (volume.is_mesh) {
+    std::vector<float> p = volume.local_positions;
+    float reach = 0;
+    for (size_t i = 0; i < p.size(); ++i) {
+      p[i] *= axis[i % 3];
+      reach = std::fmax(reach, std::fabs(p[i]));
+    }
+    if (reach > 1.001f)
+      return error = "the volume is too large for the grid: its mesh reaches " + std::to_string(reach) +
+                     " (node-local units, after its aspect), the grid is [-1, 1]^3",
+             nullptr;
+    r = exg_conditioning_from_mesh(ctx, bundle, p.data(), p.size() / 3, volume.indices.data(), volume.indices.size(),
+                                   EXG_MESH_SURFACE, &cond);
+  } else {
+    const float centre[3] = {0, 0, 0};
+    r = exg_conditioning_from_box(ctx, bundle, centre, axis, nullptr, &cond);
+  }
+  if (r != EXG_OK) return error = "conditioning: " + describe(r), nullptr;
+  return cond;
 }
 
 void run_job(Job& j) {
@@ -68,32 +104,9 @@ void run_job(Job& j) {
   float axis[3];
   bool mirrored = false;
   placement_of(j.volume->world, placement, axis, mirrored);
-  if (mirrored) return void(out.error = "the node's transform mirrors (negative determinant)");
-  if (!(placement.scale > 0) || axis[0] <= 0 || axis[1] <= 0 || axis[2] <= 0)
-    return void(out.error = "the node's transform is degenerate (zero scale)");
-  exg_conditioning* cond = nullptr;
+  exg_conditioning* cond = j.conditioning;
+  out.conditioning_cells = j.cells;
   exg_result r;
-  if (j.volume->is_mesh) {
-    std::vector<float> p = j.volume->local_positions;
-    float reach = 0;
-    for (size_t i = 0; i < p.size(); ++i) {
-      p[i] *= axis[i % 3];
-      reach = std::fmax(reach, std::fabs(p[i]));
-    }
-    if (reach > 1.001f)
-      return void(out.error = "the volume is too large for the grid: its mesh reaches " + std::to_string(reach) +
-                              " (node-local units, after its aspect), the grid is [-1, 1]^3");
-    r = exg_conditioning_from_mesh(j.ctx, j.bundle, p.data(), p.size() / 3, j.volume->indices.data(),
-                                   j.volume->indices.size(), EXG_MESH_SURFACE, &cond);
-  } else {
-    const float centre[3] = {0, 0, 0};
-    r = exg_conditioning_from_box(j.ctx, j.bundle, centre, axis, nullptr, &cond);
-  }
-  if (r != EXG_OK) return void(out.error = "conditioning: " + describe(r));
-  const uint32_t* cells = nullptr;
-  size_t count = 0;
-  exg_conditioning_cells(cond, &cells, &count);
-  out.conditioning_cells = static_cast<uint32_t>(count);
   exg_generate_desc g;
   std::memset(&g, 0, sizeof g);
   g.struct_size = sizeof g;
@@ -131,6 +144,7 @@ void run_job(Job& j) {
 void Generator::generate(const level::Level& level, const GenerationOptions& options, std::vector<VolumeResult>& results) {
   if (results.size() != level.volumes.size()) results.resize(level.volumes.size());
   std::vector<Job> jobs;
+  size_t total_cells = 0;
   for (size_t i = 0; i < level.volumes.size(); ++i) {
     if (options.only >= 0 && static_cast<size_t>(options.only) != i) continue;
     exg_splats_destroy(results[i].splats);
@@ -142,7 +156,24 @@ void Generator::generate(const level::Level& level, const GenerationOptions& opt
       results[i].error = error;
       continue;
     }
-    jobs.push_back({&level.volumes[i], b, ctx_, options, &results[i]});
+    // Conditioning first, in node order, so the level's cell total is capped
+    // the same way whatever the thread count.
+    exg_conditioning* cond = make_conditioning(ctx_, b, level.volumes[i], error);
+    if (!cond) {
+      results[i].error = error;
+      continue;
+    }
+    const uint32_t* cells = nullptr;
+    size_t count = 0;
+    exg_conditioning_cells(cond, &cells, &count);
+    if (total_cells + count > options.max_level_cells) {
+      results[i].error = "refused: its " + std::to_string(count) + " coarse cells would take the level past " +
+                         std::to_string(options.max_level_cells) + " (the host's limit, --max-level-cells)";
+      exg_conditioning_destroy(cond);
+      continue;
+    }
+    total_cells += count;
+    jobs.push_back({&level.volumes[i], b, ctx_, options, &results[i], cond, static_cast<uint32_t>(count)});
   }
   struct Shared {
     std::vector<Job>* jobs;
@@ -181,15 +212,7 @@ std::vector<float> Generator::conditioning_centres(const level::Volume& volume, 
   float axis[3];
   bool mirrored;
   placement_of(volume.world, p, axis, mirrored);
-  exg_conditioning* c = nullptr;
-  if (volume.is_mesh) {
-    std::vector<float> q = volume.local_positions;
-    for (size_t i = 0; i < q.size(); ++i) q[i] *= axis[i % 3];
-    exg_conditioning_from_mesh(ctx_, b, q.data(), q.size() / 3, volume.indices.data(), volume.indices.size(), EXG_MESH_SURFACE, &c);
-  } else {
-    const float centre[3] = {0, 0, 0};
-    exg_conditioning_from_box(ctx_, b, centre, axis, nullptr, &c);
-  }
+  exg_conditioning* c = make_conditioning(ctx_, b, volume, error);
   if (!c) return out;
   const uint32_t* cells = nullptr;
   size_t n = 0;

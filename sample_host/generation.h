@@ -33,6 +33,9 @@ struct GenerationOptions {
   bool exact = false;         // the sample host's default is the fast search (load time)
   uint64_t seed_offset = 0;   // added to every volume's seed (regenerate with new seeds)
   int only = -1;              // >= 0: regenerate just that volume, keep the other results
+  // Coarse conditioning cells over all volumes (a full volume of a 16^3 grid
+  // is 4,096; the sample level, 5,024): volumes past it are refused, in node order.
+  size_t max_level_cells = 65536;
 };
 
 class Generator {

@@ -5,6 +5,8 @@
 
 #include <tiny_gltf.h>
 
+#include "level_paths.h"
+
 namespace level {
 
 void Mat4::apply(const float p[3], float out[3]) const {
@@ -127,13 +129,14 @@ bool mesh_triangles(const tinygltf::Model& m, int mesh, std::vector<float>& posi
 }
 
 bool parse_volume(const tinygltf::Model& m, const tinygltf::Node& node, const std::string& name, const std::string& folder,
-                  Volume& v, std::string& why) {
+                  const PathRoot& root, Volume& v, std::string& why) {
   const tinygltf::Value& e = node.extras.Get("excellgen");
   if (!e.IsObject()) return why = "extras.excellgen is not an object", false;
   const tinygltf::Value& bundle = e.Get("bundle");
   if (!bundle.IsString() || bundle.Get<std::string>().empty()) return why = "extras.excellgen.bundle must be a file path", false;
-  const std::string b = bundle.Get<std::string>();
-  v.bundle = b[0] == '/' ? b : folder + b;
+  std::string path_why;
+  if (!root.resolve(folder, bundle.Get<std::string>(), v.bundle, path_why))
+    return why = "bundle \"" + bundle.Get<std::string>() + "\": " + path_why, false;
   const tinygltf::Value& seed = e.Get("seed");
   if (seed.IsInt()) v.seed = static_cast<uint64_t>(seed.Get<int>());
   else if (seed.IsNumber()) v.seed = static_cast<uint64_t>(seed.Get<double>());
@@ -163,13 +166,56 @@ void grow(Level& l, const float p[3], bool& first) {
 
 namespace {
 
-bool build_level(const tinygltf::Model& m, const std::string& folder, Level& out);
+bool build_level(const tinygltf::Model& m, const std::string& folder, const PathRoot& root, const LoadLimits& limits,
+                 Level& out);
+
+// tinygltf's file access (external buffers), held to the level root; the
+// level file itself is the one file outside that rule. No path expansion
+// (tinygltf's default runs wordexp, which expands ~ and $VARIABLES).
+struct FsGuard {
+  const PathRoot* root;
+  std::string level_file;
+  std::vector<std::string> refusals;
+};
+bool guarded_exists(const std::string& path, void* user) {
+  FsGuard& g = *static_cast<FsGuard*>(user);
+  std::string resolved, why;
+  if (path == g.level_file || g.root->check(path, resolved, why)) return true;
+  g.refusals.push_back(path + " refused: " + why);
+  return false;
+}
+std::string no_expansion(const std::string& path, void*) { return path; }
+bool guarded_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
+  FsGuard& g = *static_cast<FsGuard*>(user);
+  std::string resolved = path, why;
+  if (path != g.level_file && !g.root->check(path, resolved, why)) {
+    if (err) *err += path + " refused: " + why + "\n";
+    g.refusals.push_back(path + " refused: " + why);
+    return false;
+  }
+  return tinygltf::ReadWholeFile(out, err, resolved, nullptr);
+}
+bool refuse_writes(std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }
+
+void guard(tinygltf::TinyGLTF& loader, FsGuard& g) {
+  tinygltf::FsCallbacks fs;
+  fs.FileExists = guarded_exists;
+  fs.ExpandFilePath = no_expansion;
+  fs.ReadWholeFile = guarded_read;
+  fs.WriteWholeFile = refuse_writes;
+  fs.user_data = &g;
+  loader.SetFsCallbacks(fs);
+}
 
 }  // namespace
 
-bool load_level(const std::string& path, Level& out, std::string& error) {
+bool load_level(const std::string& path, Level& out, std::string& error, const LoadLimits& limits) {
+  const std::string folder = folder_of(path);
+  const PathRoot root(limits.root.empty() ? (folder.empty() ? "." : folder) : limits.root);
+  FsGuard g{&root, path, {}};
   tinygltf::Model m;
   tinygltf::TinyGLTF loader;
+  guard(loader, g);
   std::string err, warn;
   const bool binary = path.size() > 4 && path.compare(path.size() - 4, 4, ".glb") == 0;
   bool ok = false;
@@ -180,15 +226,19 @@ bool load_level(const std::string& path, Level& out, std::string& error) {
   }
   if (!ok) {
     error = path + ": not a readable glTF level" + (err.empty() ? "" : ": " + err);
+    for (const std::string& r : g.refusals) error += "; " + r;
     return false;
   }
-  const size_t slash = path.find_last_of('/');
-  return build_level(m, slash == std::string::npos ? "" : path.substr(0, slash + 1), out);
+  return build_level(m, folder, root, limits, out);
 }
 
-bool load_level_memory(const uint8_t* bytes, size_t size, const std::string& folder, Level& out, std::string& error) {
+bool load_level_memory(const uint8_t* bytes, size_t size, const std::string& folder, Level& out, std::string& error,
+                       const LoadLimits& limits) {
+  const PathRoot root(limits.root.empty() ? (folder.empty() ? "." : folder) : limits.root);
+  FsGuard g{&root, std::string(), {}};
   tinygltf::Model m;
   tinygltf::TinyGLTF loader;
+  guard(loader, g);
   std::string err, warn;
   const bool binary = size >= 4 && std::memcmp(bytes, "glTF", 4) == 0;
   bool ok = false;
@@ -201,15 +251,18 @@ bool load_level_memory(const uint8_t* bytes, size_t size, const std::string& fol
   }
   if (!ok) {
     error = "not a readable glTF level" + (err.empty() ? "" : ": " + err);
+    for (const std::string& r : g.refusals) error += "; " + r;
     return false;
   }
-  return build_level(m, folder, out);
+  return build_level(m, folder, root, limits, out);
 }
 
 namespace {
 
-bool build_level(const tinygltf::Model& m, const std::string& folder, Level& out) {
+bool build_level(const tinygltf::Model& m, const std::string& folder, const PathRoot& root, const LoadLimits& limits,
+                 Level& out) {
   out = Level();
+  size_t visited = 0;
   bool first = true;
   // Depth-first over the default scene (or every root), with world matrices.
   std::vector<std::pair<int, Mat4>> stack;
@@ -218,7 +271,8 @@ bool build_level(const tinygltf::Model& m, const std::string& folder, Level& out
     roots = m.scenes[static_cast<size_t>(m.defaultScene)].nodes;
   else if (!m.scenes.empty())
     roots = m.scenes[0].nodes;
-  for (int r : roots) stack.push_back({r, Mat4()});
+  // Pushed in reverse so nodes are visited (and volumes listed) in document order.
+  for (auto r = roots.rbegin(); r != roots.rend(); ++r) stack.push_back({*r, Mat4()});
   // glTF nodes form a forest: a node reached twice (a cycle, or a child shared by
   // two parents) is visited once and reported, never expanded again.
   std::vector<char> seen(m.nodes.size(), 0);
@@ -234,15 +288,25 @@ bool build_level(const tinygltf::Model& m, const std::string& folder, Level& out
       continue;
     }
     seen[static_cast<size_t>(index)] = 1;
+    if (++visited > limits.max_nodes) {
+      out.warnings.push_back("level: nodes past " + std::to_string(limits.max_nodes) +
+                             " not visited (the host's limit on nodes); the first ones loaded");
+      break;
+    }
     const tinygltf::Node& node = m.nodes[static_cast<size_t>(index)];
     const Mat4 world = multiply(parent, node_matrix(node));
-    for (int c : node.children) stack.push_back({c, world});
+    for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) stack.push_back({*c, world});
     const std::string name = node.name.empty() ? "node " + std::to_string(index) : node.name;
     if (node.extras.Has("excellgen")) {
       Volume v;
       std::string why;
       v.world = world;
-      if (!parse_volume(m, node, name, folder, v, why)) {
+      if (out.volumes.size() >= limits.max_volumes) {
+        out.warnings.push_back("volume " + name + ": refused: the level has more than " +
+                               std::to_string(limits.max_volumes) + " volumes (the host's limit)");
+        continue;
+      }
+      if (!parse_volume(m, node, name, folder, root, v, why)) {
         out.warnings.push_back("volume " + name + ": skipped: " + why);
         continue;
       }

@@ -3,6 +3,9 @@
 // "volume": "mesh" | "box"}. A volume's mesh (or the unit box [-1, 1]^3) is in
 // the node's local frame, which maps to the bundle's canonical cube; the node's
 // world transform is the placement.
+// Levels may come from untrusted sources (mods, downloaded maps): the files a
+// level names stay inside a root (level_paths.h) and its size is capped
+// (LoadLimits); what breaks a rule is refused node by node, the rest loads.
 #pragma once
 
 #include <array>
@@ -27,7 +30,7 @@ struct OpaqueVertex {
 
 struct Volume {
   std::string name;        // the node's name (or "node N")
-  std::string bundle;      // resolved against the level file's folder
+  std::string bundle;      // canonical path, inside the level root
   uint64_t seed = 1;
   bool is_mesh = false;
   Mat4 world;              // node -> world
@@ -50,10 +53,20 @@ struct Level {
   float bounds_min[3] = {0, 0, 0}, bounds_max[3] = {0, 0, 0};  // of the opaque meshes and volumes
 };
 
+// What a host lets a level do. The defaults suit a level made of a few hundred
+// volumes; a host raises them for larger worlds.
+struct LoadLimits {
+  std::string root;              // bundle and buffer paths stay inside it (empty: the level file's folder)
+  size_t max_volumes = 1024;     // volume nodes past this many are refused
+  size_t max_nodes = 1u << 20;   // nodes past this many are not visited
+};
+
 // Loads a .gltf/.glb level. false with `error` when the file itself cannot be
 // read; problems with single nodes go to level.warnings and the rest loads.
-bool load_level(const std::string& path, Level& out, std::string& error);
-// The same from bytes (.glb or .gltf JSON); external buffers resolve against `folder`.
-bool load_level_memory(const uint8_t* bytes, size_t size, const std::string& folder, Level& out, std::string& error);
+bool load_level(const std::string& path, Level& out, std::string& error, const LoadLimits& limits = LoadLimits());
+// The same from bytes (.glb or .gltf JSON); paths resolve against `folder`
+// (the root, unless limits.root names one).
+bool load_level_memory(const uint8_t* bytes, size_t size, const std::string& folder, Level& out, std::string& error,
+                       const LoadLimits& limits = LoadLimits());
 
 }  // namespace level

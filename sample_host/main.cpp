@@ -32,7 +32,11 @@ void log_to_stderr(void*, exg_log_level level, uint32_t id, const char* message)
 int usage() {
   std::fprintf(stderr,
                "usage: sample_host --level FILE.gltf|.glb [--screenshot OUT.png] [--width 1280 --height 720]\n"
-               "                   [--camera yaw,pitch,distance] [--no-generate] [--threads T] [--exact]\n");
+               "                   [--camera yaw,pitch,distance] [--no-generate] [--threads T] [--exact]\n"
+               "                   [--root DIR] [--max-volumes N] [--max-level-cells N]\n"
+               "  --root DIR           files the level names must stay inside DIR (default: the level's folder)\n"
+               "  --max-volumes N      volume nodes past N are refused (default 1024)\n"
+               "  --max-level-cells N  coarse cells over all volumes; volumes past it are refused (default 65536)\n");
   return 2;
 }
 
@@ -50,6 +54,7 @@ int main(int argc, char** argv) {
   bool generate = true, have_camera = false;
   float camera[3] = {35, 28, 0};
   host::GenerationOptions options;
+  level::LoadLimits limits;
   options.threads = std::max(1u, std::thread::hardware_concurrency());
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -65,6 +70,15 @@ int main(int argc, char** argv) {
     else if (a == "--width") width = static_cast<uint32_t>(std::strtoul(value("--width"), nullptr, 10));
     else if (a == "--height") height = static_cast<uint32_t>(std::strtoul(value("--height"), nullptr, 10));
     else if (a == "--threads") options.threads = static_cast<unsigned>(std::strtoul(value("--threads"), nullptr, 10));
+    else if (a == "--root") limits.root = value("--root");
+    else if (a == "--max-volumes" || a == "--max-level-cells") {
+      const char* v = value(a.c_str());
+      char* end = nullptr;
+      const unsigned long long n = std::strtoull(v, &end, 10);
+      if (end == v || *end != '\0' || v[0] == '-' || n == 0 || n > (1ull << 40))
+        return std::fprintf(stderr, "sample_host: %s needs a whole number in 1..2^40, not \"%s\"\n", a.c_str(), v), 2;
+      (a == "--max-volumes" ? limits.max_volumes : options.max_level_cells) = static_cast<size_t>(n);
+    }
     else if (a == "--no-generate") generate = false;
     else if (a == "--exact") options.exact = true;
     else if (a == "--camera") {
@@ -93,7 +107,7 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   level::Level lvl;
   std::string error;
-  if (!level::load_level(level_path, lvl, error)) {
+  if (!level::load_level(level_path, lvl, error, limits)) {
     std::fprintf(stderr, "sample_host: %s\n", error.c_str());
     exg_context_destroy(ctx);
     return 1;

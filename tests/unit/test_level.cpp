@@ -1,45 +1,210 @@
-// The sample host's level loader: regressions found by fuzz_level and the
-// node-graph rules (a node reached twice is reported, not expanded again).
+// The sample host's level loader: regressions found by fuzz_level, the
+// node-graph rules (a node reached twice is reported, not expanded again), and
+// levels from untrusted sources: paths held to the level root, sizes capped,
+// every refusal naming its node and the reason while the rest loads.
 #include <doctest/doctest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <string>
+#include <vector>
 
 #include "level.h"
+
+namespace {
+
+bool load_json(const std::string& json, const std::string& folder, level::Level& lvl, std::string& error,
+               const level::LoadLimits& limits = level::LoadLimits()) {
+  return level::load_level_memory(reinterpret_cast<const uint8_t*>(json.data()), json.size(), folder, lvl, error, limits);
+}
+
+// A scratch tree: ROOT/levels/ holds the level's files, ROOT/ one more.
+struct Tree {
+  std::string root;
+  Tree() {
+    char tmpl[] = "/tmp/exg_level_XXXXXX";
+    REQUIRE(::mkdtemp(tmpl) != nullptr);
+    root = tmpl;
+    REQUIRE(::mkdir((root + "/levels").c_str(), 0755) == 0);
+    REQUIRE(::mkdir((root + "/levels/dir.exgb").c_str(), 0755) == 0);
+    write(root + "/levels/ok.exgb", "bundle bytes");
+    write(root + "/above.exgb", "bundle bytes");
+    write(root + "/levels/buffer.bin", std::string(36, '\0'));
+    write(root + "/above.bin", std::string(36, '\0'));
+    REQUIRE(::symlink("/etc/hostname", (root + "/levels/escape.exgb").c_str()) == 0);
+    REQUIRE(::symlink("/dev/null", (root + "/levels/device.exgb").c_str()) == 0);
+    REQUIRE(::symlink("ok.exgb", (root + "/levels/alias.exgb").c_str()) == 0);
+  }
+  ~Tree() { std::system(("rm -rf '" + root + "'").c_str()); }
+  static void write(const std::string& path, const std::string& bytes) {
+    std::ofstream(path, std::ios::binary) << bytes;
+  }
+  std::string levels() const { return root + "/levels/"; }
+};
+
+std::string volume_node(const std::string& name, const std::string& bundle) {
+  return R"({"name": ")" + name + R"(", "extras": {"excellgen": {"bundle": ")" + bundle + R"("}}})";
+}
+
+std::string level_of(const std::vector<std::string>& nodes) {
+  std::string list, roots;
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    list += (i ? ", " : "") + nodes[i];
+    roots += (i ? ", " : "") + std::to_string(i);
+  }
+  return R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [)" + roots + R"(]}], "nodes": [)" + list + "]}";
+}
+
+bool warned(const level::Level& lvl, const std::string& text) {
+  for (const std::string& w : lvl.warnings)
+    if (w.find(text) != std::string::npos) return true;
+  return false;
+}
+
+}  // namespace
 
 TEST_CASE("level: a node graph with a cycle loads in bounded time and reports the repeat (fuzz_level finding)") {
   // tests/fuzz/regressions/level/cyclic_children.gltf: node 1 lists itself and node 0 as children.
   const std::string bytes =
     "{\042asset\042: {\042version\042: \0422.0\042}, \042scene\042: 0, \042scenes\042: [{\042nodes\042: ["
     "0, 1]}],\012 \042nodes\042: [{\042name\042: \042shrub\042, \042translation\042: [1, 0, 2], \042sca`e"
-    "\042: [0.5, 0.3, 0.5],\012            \042extras\042: {\042excellgen\042: {\042bundle\042: \042plant"
+    "\042: [0.5, 0.3, 0.5],\012            \042extras\042: {\042excellgen\042: {\042bundle\042: \042ok"
     ".exgb\042, \042seed\042: 3, \042volume\042: \042box\042}}},\012           {\042nam%\042: \042group\042"
     ", \042children\042: [20, 0, 1],\012            \042extras\042: {\042excellgen\042: {\042bundle\042: "
     "\042/abs/plant.exgb\042, \042volume\042: \042box\042}}}]} ";
+  Tree tree;
   level::Level lvl;
   std::string error;
-  REQUIRE(level::load_level_memory(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), "/nonexistent/", lvl, error));
-  CHECK(lvl.volumes.size() == 2);
-  bool reported = false;
-  for (const std::string& w : lvl.warnings) reported = reported || w.find("reached twice") != std::string::npos;
-  CHECK(reported);
+  REQUIRE(load_json(bytes, tree.levels(), lvl, error));
+  REQUIRE(lvl.volumes.size() == 1);
+  CHECK(lvl.volumes[0].name == "shrub");
+  CHECK(warned(lvl, "reached twice"));
+  CHECK(warned(lvl, "volume node 1: skipped: bundle \"/abs/plant.exgb\": absolute paths are refused"));
 }
 
 TEST_CASE("level: volume extras are validated and named") {
+  Tree tree;
   const std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1, 2]}],
-    "nodes": [{"name": "ok", "extras": {"excellgen": {"bundle": "b.exgb", "seed": 4}}},
+    "nodes": [{"name": "ok", "extras": {"excellgen": {"bundle": "ok.exgb", "seed": 4}}},
               {"name": "no_bundle", "extras": {"excellgen": {"seed": 4}}},
-              {"name": "bad_kind", "extras": {"excellgen": {"bundle": "b.exgb", "volume": "sphere"}}}]})";
+              {"name": "bad_kind", "extras": {"excellgen": {"bundle": "ok.exgb", "volume": "sphere"}}}]})";
   level::Level lvl;
   std::string error;
-  REQUIRE(level::load_level_memory(reinterpret_cast<const uint8_t*>(json.data()), json.size(), "/levels/", lvl, error));
+  REQUIRE(load_json(json, tree.levels(), lvl, error));
   REQUIRE(lvl.volumes.size() == 1);
-  CHECK(lvl.volumes[0].bundle == "/levels/b.exgb");
+  char canonical_root[4096];
+  REQUIRE(::realpath(tree.root.c_str(), canonical_root) != nullptr);
+  CHECK(lvl.volumes[0].bundle == std::string(canonical_root) + "/levels/ok.exgb");
   CHECK(lvl.volumes[0].seed == 4);
   CHECK(!lvl.volumes[0].is_mesh);
   REQUIRE(lvl.warnings.size() == 2);
-  const std::string all = lvl.warnings[0] + "\n" + lvl.warnings[1];
-  CHECK(all.find("volume no_bundle: skipped: extras.excellgen.bundle must be a file path") != std::string::npos);
-  CHECK(all.find("volume bad_kind: skipped: extras.excellgen.volume must be \"mesh\" or \"box\"") != std::string::npos);
+  CHECK(warned(lvl, "volume no_bundle: skipped: extras.excellgen.bundle must be a file path"));
+  CHECK(warned(lvl, "volume bad_kind: skipped: extras.excellgen.volume must be \"mesh\" or \"box\""));
   CHECK(!level::load_level_memory(reinterpret_cast<const uint8_t*>("{"), 1, "", lvl, error));
   CHECK(error.find("not a readable glTF level") != std::string::npos);
+}
+
+TEST_CASE("level: bundle paths stay inside the level root; each refusal names the node and the reason") {
+  Tree tree;
+  const std::string json = level_of({volume_node("good", "ok.exgb"), volume_node("dotted", "./sub/../ok.exgb"),
+                                     volume_node("absolute", "/etc/passwd"), volume_node("climb", "../above.exgb"),
+                                     volume_node("deep_climb", "../../../../../../etc/passwd"),
+                                     volume_node("escape_link", "escape.exgb"), volume_node("device", "device.exgb"),
+                                     volume_node("folder", "dir.exgb"), volume_node("missing", "none.exgb"),
+                                     volume_node("alias", "alias.exgb"), volume_node("url", "http://host/b.exgb")});
+  level::Level lvl;
+  std::string error;
+  REQUIRE(load_json(json, tree.levels(), lvl, error));
+  std::vector<std::string> loaded;
+  for (const level::Volume& v : lvl.volumes) loaded.push_back(v.name);
+  // "./sub/../ok.exgb" normalises inside the folder; a symlink that stays inside the root is fine.
+  CHECK(loaded == std::vector<std::string>{"good", "dotted", "alias"});
+  for (const level::Volume& v : lvl.volumes) CHECK(v.bundle.find("/levels/ok.exgb") != std::string::npos);
+  CHECK(warned(lvl, "volume absolute: skipped: bundle \"/etc/passwd\": absolute paths are refused"));
+  CHECK(warned(lvl, "volume climb: skipped: bundle \"../above.exgb\": \"..\" leads outside the level root"));
+  CHECK(warned(lvl, "volume deep_climb: skipped: bundle \"../../../../../../etc/passwd\": \"..\" leads outside"));
+  CHECK(warned(lvl, "volume escape_link: skipped: bundle \"escape.exgb\":"));
+  CHECK(warned(lvl, "is a symlink to /etc/hostname, outside the level root"));
+  CHECK(warned(lvl, "volume device: skipped: bundle \"device.exgb\":"));
+  CHECK(warned(lvl, "is not a regular file (a device, pipe or socket)"));
+  CHECK(warned(lvl, "volume folder: skipped: bundle \"dir.exgb\":"));
+  CHECK(warned(lvl, "dir.exgb is a directory, not a file"));
+  CHECK(warned(lvl, "volume missing: skipped: bundle \"none.exgb\": no such file"));
+  CHECK(warned(lvl, "volume url: skipped: bundle \"http://host/b.exgb\": URLs are refused"));
+  CHECK(lvl.warnings.size() == 8);
+
+  // A host that gives a wider root lets the level reach up to it, no further.
+  level::LoadLimits wide;
+  wide.root = tree.root;
+  REQUIRE(load_json(json, tree.levels(), lvl, error, wide));
+  loaded.clear();
+  for (const level::Volume& v : lvl.volumes) loaded.push_back(v.name);
+  CHECK(loaded == std::vector<std::string>{"good", "dotted", "climb", "alias"});
+  CHECK(warned(lvl, "volume deep_climb: skipped"));
+}
+
+TEST_CASE("level: external glTF buffers obey the same root") {
+  Tree tree;
+  auto with_buffer = [](const std::string& uri) {
+    return R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+      "buffers": [{"uri": ")" + uri + R"(", "byteLength": 36}],
+      "bufferViews": [{"buffer": 0, "byteLength": 36}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0]}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}]})";
+  };
+  level::Level lvl;
+  std::string error;
+  CHECK(load_json(with_buffer("buffer.bin"), tree.levels(), lvl, error));
+  for (const std::string uri : {"../above.bin", "/etc/passwd", "escape.exgb"}) {
+    error.clear();
+    CHECK_MESSAGE(!load_json(with_buffer(uri), tree.levels(), lvl, error), uri);
+    CHECK_MESSAGE(error.find("refused") != std::string::npos, error);
+  }
+  // The same level file from disk: it may be read itself, its buffers follow the rule.
+  Tree::write(tree.levels() + "bad.gltf", with_buffer("../above.bin"));
+  CHECK(!level::load_level(tree.levels() + "bad.gltf", lvl, error));
+  CHECK(error.find("bad.gltf") != std::string::npos);
+  CHECK(error.find("refused") != std::string::npos);
+}
+
+TEST_CASE("level: hostile sizes load what the host's limits allow and refuse the rest by name") {
+  Tree tree;
+  {  // 10,000 volume nodes against the default limit of 1,024.
+    std::vector<std::string> nodes;
+    for (int i = 0; i < 10000; ++i) nodes.push_back(volume_node("v" + std::to_string(i), "ok.exgb"));
+    level::Level lvl;
+    std::string error;
+    const auto t0 = std::chrono::steady_clock::now();
+    REQUIRE(load_json(level_of(nodes), tree.levels(), lvl, error));
+    MESSAGE("10,000 volume nodes: " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s");
+    CHECK(lvl.volumes.size() == level::LoadLimits().max_volumes);
+    CHECK(lvl.warnings.size() == 10000 - level::LoadLimits().max_volumes);
+    CHECK(warned(lvl, "volume v9999: refused: the level has more than 1024 volumes (the host's limit)"));
+  }
+  {  // A chain of 100,000 nested nodes ending in a volume scaled by 1e3 per axis (1e9 cells' worth of world).
+    std::string nodes;
+    const int depth = 100000;
+    for (int i = 0; i + 1 < depth; ++i) nodes += R"({"children": [)" + std::to_string(i + 1) + "]}, ";
+    nodes += R"({"name": "huge", "scale": [1000, 1000, 1000], "extras": {"excellgen": {"bundle": "ok.exgb"}}})";
+    const std::string json =
+      R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [)" + nodes + "]}";
+    level::Level lvl;
+    std::string error;
+    const auto t0 = std::chrono::steady_clock::now();
+    REQUIRE(load_json(json, tree.levels(), lvl, error));
+    MESSAGE("100,000 nested nodes: " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s");
+    REQUIRE(lvl.volumes.size() == 1);
+    CHECK(lvl.volumes[0].world.m[0] == 1000.0f);
+    // A host's node limit stops the walk, and says so.
+    level::LoadLimits few;
+    few.max_nodes = 1000;
+    REQUIRE(load_json(json, tree.levels(), lvl, error, few));
+    CHECK(lvl.volumes.empty());
+    CHECK(warned(lvl, "nodes past 1000 not visited"));
+  }
 }

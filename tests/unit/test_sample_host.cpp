@@ -42,10 +42,14 @@ double field(const std::string& out, const std::string& prefix, const std::strin
 }  // namespace
 
 TEST_CASE("sample host: the sample level generates at load, composites, and survives broken volumes") {
+  // The level names its bundle relative to its own folder (/tmp), as level paths must.
+  const std::string& bundle = exg::test::tiny_trained_bundle();
+  REQUIRE(bundle.rfind("/tmp/", 0) == 0);
+  const std::string bundle_name = bundle.substr(5);
   const std::string level = "/tmp/exg_test_level.gltf", shot = "/tmp/exg_test_level.png", plain = "/tmp/exg_test_level_plain.png";
   exg::test::RunResult r = run_program(EXG_MAKE_LEVEL_PATH, "--terrain " + std::string(EXG_SHARED_DATA) +
                                                                 "/meshes/terrain.glb --bundle " +
-                                                                exg::test::tiny_trained_bundle() + " --out " + level + " --bad-volumes");
+                                                                bundle_name + " --out " + level + " --bad-volumes");
   REQUIRE_MESSAGE(r.exit_code == 0, r.out);
   r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + level + " --screenshot " + shot + " --width 320 --height 180 --threads 2");
   REQUIRE_MESSAGE(r.exit_code == 0, r.out);
@@ -55,7 +59,7 @@ TEST_CASE("sample host: the sample level generates at load, composites, and surv
     CHECK_MESSAGE(field(r.out, prefix, "splats") > 0, name);
     CHECK_MESSAGE(field(r.out, prefix, "inside") >= 0.95, name);
   }
-  CHECK(r.out.find("volume bad_missing_bundle: failed: bundle") != std::string::npos);
+  CHECK(r.out.find("volume bad_missing_bundle: skipped: bundle \"missing.exgb\": no such file") != std::string::npos);
   CHECK(r.out.find("volume bad_degenerate_mesh: failed: conditioning: invalid argument (exg_conditioning_from_mesh: all 1 triangles of the mesh are degenerate") != std::string::npos);
   CHECK(r.out.find("volume bad_too_large: failed: the volume is too large for the grid") != std::string::npos);
   CHECK(r.out.find("load_ms: ") != std::string::npos);
