@@ -27,9 +27,22 @@ set_target_properties(exg_c99_api_user PROPERTIES C_STANDARD 99 C_STANDARD_REQUI
 target_compile_options(exg_c99_api_user PRIVATE -Wall -Wextra -pedantic -Werror)
 target_include_directories(exg_c99_api_user PRIVATE ${PROJECT_SOURCE_DIR}/sdk/include)
 # The fuzz targets' C shim (enum arguments as raw bits), for the fuzz regression tests.
+# The bundle schema one minor version ahead, for the forward-compatibility test.
+set(EXG_NEXT_DIR ${CMAKE_BINARY_DIR}/generated/next)
+add_custom_command(OUTPUT ${EXG_NEXT_DIR}/bundle_next_generated.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${EXG_NEXT_DIR}
+  COMMAND ${CMAKE_COMMAND} -DIN=${PROJECT_SOURCE_DIR}/sdk/schema/bundle.fbs -DOUT=${EXG_NEXT_DIR}/bundle_next.fbs
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/data/next_schema.cmake
+  COMMAND ${FLATC} --cpp --scoped-enums --gen-object-api -o ${EXG_NEXT_DIR} ${EXG_NEXT_DIR}/bundle_next.fbs
+  DEPENDS ${PROJECT_SOURCE_DIR}/sdk/schema/bundle.fbs ${CMAKE_CURRENT_SOURCE_DIR}/data/next_schema.cmake
+  COMMENT "flatc: bundle schema, next minor version (tests)" VERBATIM)
+add_custom_target(exg_next_schema DEPENDS ${EXG_NEXT_DIR}/bundle_next_generated.h)
+
 add_executable(exg_tests ${EXG_UNIT_TESTS} $<TARGET_OBJECTS:exg_c99_api_user> ${PROJECT_SOURCE_DIR}/tests/fuzz/c_api_shim.c)
 target_include_directories(exg_tests SYSTEM PRIVATE ${DOCTEST_INCLUDE_DIR})
 target_include_directories(exg_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(exg_tests SYSTEM PRIVATE ${EXG_NEXT_DIR})
+add_dependencies(exg_tests exg_next_schema)
 target_link_libraries(exg_tests PRIVATE exg_offline)
 target_compile_definitions(exg_tests PRIVATE
   EXG_SHARED_DATA="${EXG_SHARED_DATA}"
@@ -43,16 +56,31 @@ if(TARGET sample_host)
   target_compile_definitions(exg_tests PRIVATE EXG_SAMPLE_HOST_PATH="$<TARGET_FILE:sample_host>"
                                                EXG_MAKE_LEVEL_PATH="$<TARGET_FILE:make_sample_level>")
 endif()
-add_test(NAME unit COMMAND exg_tests)
-if(EXG_WITH_VULKAN AND NOT EXG_SANITIZE)
+if(EXG_TSAN)
+  # ThreadSanitizer: what runs threads or is called from them (generation, the
+  # C API, the renderer, the shared-bundle concurrency test); the rest of the
+  # suite is single-threaded parsing and training, which the ASan tree covers.
+  # Training and the plant-sized searches are left to the ASan tree (minutes here).
+  set(EXG_TSAN_CASES "concurrency*,c api*,C API*,vulkan*,patch: exact mode is identical*,patch: the exact search equals brute force on random*,patch: golden hash*,source balance*,gca network: generation is identical*,assemble*,kmeans: bit-identical*")
+  add_test(NAME unit_tsan COMMAND exg_tests "--test-case=${EXG_TSAN_CASES}")
+  set_tests_properties(unit_tsan PROPERTIES ENVIRONMENT
+    "TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")
+else()
+  add_test(NAME unit COMMAND exg_tests)
+endif()
+if(EXG_WITH_VULKAN AND NOT EXG_SANITIZE AND NOT EXG_TSAN)
   # The layer is not built with the sanitizers: its run is the Release build's.
   add_test(NAME vulkan_validation COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/validation/run.sh $<TARGET_FILE:exg_tests>)
 endif()
 
 # Benchmarks are built with the tests but never run by ctest.
+option(EXG_BUILD_BENCH "Build the benchmarks in tests/bench" ON)
 file(GLOB EXG_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
 if(NOT EXG_WITH_VULKAN)
   list(FILTER EXG_BENCH_SOURCES EXCLUDE REGEX "bench_vulkan\\.cpp$")
+endif()
+if(NOT EXG_BUILD_BENCH)
+  set(EXG_BENCH_SOURCES)
 endif()
 foreach(src ${EXG_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)

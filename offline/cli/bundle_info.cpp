@@ -20,7 +20,7 @@ void print_bundle_info(const std::string& path, const Bundle& b) {
   const schema::Metadata& m = b.metadata();
   auto str = [](const flatbuffers::String* s) { return s ? s->str() : std::string(); };
   std::printf("file: %s\n", path.c_str());
-  std::printf("format: excellgen bundle v%u\n", b.format_version());
+  std::printf("format: excellgen bundle v%u.%u\n", b.format_version(), b.minor_version());
   std::printf("bytes: %zu\n", b.size());
   std::printf("source: %s\n", str(m.source_name()).c_str());
   std::printf("trained: %s\n", b.trained() ? "yes" : "no");

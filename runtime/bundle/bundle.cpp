@@ -213,8 +213,9 @@ Status Bundle::verify(const std::string& name, const BundleLoadOptions& options)
   if (std::memcmp(h.magic, bundle::kMagic, 4) != 0) return malformed("not an excellgen bundle (bad magic)");
   if (h.format_version != bundle::kFormatVersion)
     return make_error(StatusCode::version_mismatch, name,
-                      "bundle format version " + std::to_string(h.format_version) + " is not supported by this runtime (it reads version " +
-                          std::to_string(bundle::kFormatVersion) + "); re-bake the exemplar");
+                      "bundle format version " + std::to_string(h.format_version) + "." + std::to_string(h.minor_version) +
+                          " is not supported by this runtime (it reads version " + std::to_string(bundle::kFormatVersion) +
+                          ".x); " + (h.format_version > bundle::kFormatVersion ? "use a newer runtime" : "re-bake the exemplar"));
   if (h.section_count < bundle::kRequiredSectionKinds || h.section_count > bundle::kMaxSections)
     return malformed("header: section count " + std::to_string(h.section_count) + " outside 4..16");
   const size_t table_end = sizeof(BundleHeader) + h.section_count * sizeof(SectionEntry);
@@ -241,9 +242,16 @@ Status Bundle::verify(const std::string& name, const BundleLoadOptions& options)
   for (size_t i = 0; i < entries.size(); ++i) {
     const SectionEntry& e = entries[i];
     const std::string what = "section " + std::to_string(i) + " (" + section_name(e.kind) + ")";
-    if (e.kind < 1 || e.kind > 4) return malformed(what + ": unknown kind " + std::to_string(e.kind));
-    if (by_kind[e.kind]) return malformed(what + ": appears twice");
-    if (e.flags != 0 || e.reserved != 0) return malformed(what + ": unknown flags");
+    const bool known = e.kind >= 1 && e.kind <= 4;
+    if ((e.flags & ~static_cast<uint32_t>(bundle::kSectionOptional)) != 0 || e.reserved != 0)
+      return malformed(what + ": unknown flags");
+    if (!known && !(e.flags & bundle::kSectionOptional))
+      return make_error(StatusCode::version_mismatch, name,
+                        what + ": kind " + std::to_string(e.kind) + " is required by bundle version " +
+                            std::to_string(h.format_version) + "." + std::to_string(h.minor_version) +
+                            " and unknown to this runtime (it reads " + std::to_string(bundle::kFormatVersion) + "." +
+                            std::to_string(bundle::kFormatMinorVersion) + "); use a newer runtime");
+    if (known && by_kind[e.kind]) return malformed(what + ": appears twice");
     if (e.offset % bundle::kSectionAlignment != 0 || e.offset < table_end || e.offset > size_ || e.size > size_ - e.offset)
       return malformed(what + ": offset " + std::to_string(e.offset) + " size " + std::to_string(e.size) +
                        " outside the file or misaligned");
@@ -251,7 +259,7 @@ Status Bundle::verify(const std::string& name, const BundleLoadOptions& options)
       const SectionEntry& o = entries[j];
       if (e.offset < o.offset + o.size && o.offset < e.offset + e.size) return malformed(what + ": overlaps another section");
     }
-    by_kind[e.kind] = &entries[i];
+    if (known) by_kind[e.kind] = &entries[i];
   }
   for (uint32_t k = 1; k <= 4; ++k)
     if (!by_kind[k]) return malformed(std::string("missing the ") + section_name(k) + " section");
@@ -302,15 +310,17 @@ Status Bundle::verify(const std::string& name, const BundleLoadOptions& options)
   }
 
   // Tier 4: checksums of the section bytes.
+  // Skipped sections too: a damaged file must not load as intact.
   if (options.verify_checksums) {
-    for (uint32_t k = 1; k <= 4; ++k) {
-      const SectionEntry& e = *by_kind[k];
+    for (const SectionEntry& e : entries) {
       if (crc32(data_ + e.offset, static_cast<size_t>(e.size)) != e.crc32) {
         metadata_ = nullptr;
-        return make_error(StatusCode::corrupt, name, std::string(section_name(k)) + " section checksum mismatch (damaged file)");
+        return make_error(StatusCode::corrupt, name,
+                          std::string(section_name(e.kind)) + " section checksum mismatch (damaged file)");
       }
     }
   }
+  minor_version_ = h.minor_version;
   return Status();
 }
 

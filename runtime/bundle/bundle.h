@@ -42,6 +42,7 @@ class Bundle {
   bool loaded() const { return metadata_ != nullptr; }
   bool trained() const { return (flags_ & bundle::kFlagTrained) != 0; }
   uint32_t format_version() const { return bundle::kFormatVersion; }
+  uint32_t minor_version() const { return minor_version_; }  // as written (may exceed this runtime's)
   const uint8_t* data() const { return data_; }
   size_t size() const { return size_; }
 
@@ -57,6 +58,7 @@ class Bundle {
   const uint8_t* data_ = nullptr;
   size_t size_ = 0;
   uint32_t flags_ = 0;
+  uint32_t minor_version_ = 0;
   const schema::Metadata* metadata_ = nullptr;
   const schema::ExemplarVoxels* voxels_ = nullptr;
   const schema::GaussianBank* bank_ = nullptr;
