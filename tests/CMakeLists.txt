@@ -60,8 +60,10 @@ if(EXG_TSAN)
   # ThreadSanitizer: what runs threads or is called from them (generation, the
   # C API, the renderer, the shared-bundle concurrency test); the rest of the
   # suite is single-threaded parsing and training, which the ASan tree covers.
-  # Training and the plant-sized searches are left to the ASan tree (minutes here).
-  set(EXG_TSAN_CASES "concurrency*,c api*,C API*,vulkan*,patch: exact mode is identical*,patch: the exact search equals brute force on random*,patch: golden hash*,source balance*,gca network: generation is identical*,assemble*,kmeans: bit-identical*")
+  # Training, the plant-sized searches and the 1/2/4-thread C API sweep (3 min
+  # here; the concurrency test runs the same calls from 4 threads at once) are
+  # left to the Release and ASan trees.
+  set(EXG_TSAN_CASES "concurrency*,c api: context*,c api: bad*,C API*,vulkan*,patch: exact mode is identical*,patch: the exact search equals brute force on random*,patch: golden hash*,source balance*,gca network: generation is identical*,assemble*,kmeans: bit-identical*")
   add_test(NAME unit_tsan COMMAND exg_tests "--test-case=${EXG_TSAN_CASES}")
   set_tests_properties(unit_tsan PROPERTIES ENVIRONMENT
     "TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")

@@ -54,7 +54,9 @@ Status generate_scene(const PreparedExemplar& ex, const VoxelSet& cond, const Sc
     return Status(StatusCode::invalid_argument, "max_scale_voxels must be positive");
   if (!(p.placement.scale > 0 && std::isfinite(p.placement.scale)))
     return Status(StatusCode::invalid_argument, "the placement's scale must be positive and finite");
-  // A bound on the result before any work: the GCA grows at most max_voxels voxels.
+  // Working memory is bounded by the GCA's max_voxels; the result's size is
+  // known exactly once the sources are (below), and checked against the
+  // budget before any splat of it is allocated.
   const schema::GaussianBank& bank = ex.bundle().bank();
   SceneWorkspace local;
   SceneWorkspace& ws = workspace ? *workspace : local;

@@ -49,7 +49,8 @@ data="$(bash sdk/scripts/find_shared_data.sh)"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DEXG_SHARED_DATA="$data" >/dev/null
 cmake --build build -j"$jobs"
 if ((sanitize)); then
-  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DEXG_SANITIZE=ON -DEXG_SHARED_DATA="$data" >/dev/null
+  # No benchmarks in the sanitizer trees: nothing runs them there.
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DEXG_SANITIZE=ON -DEXG_BUILD_BENCH=OFF -DEXG_SHARED_DATA="$data" >/dev/null
   cmake --build build-asan -j"$jobs"
 fi
 if ((tsan)); then

@@ -177,7 +177,8 @@ typedef struct exg_generate_desc {
   uint32_t patch_vote_iterations; /* 0: 5 (must not exceed patch_iterations) */
   float patch_feature_weight;   /* w of the patch distance; 0: 0.5 */
   exg_search_mode search;       /* 0: exact */
-  size_t memory_budget_bytes;   /* 0: no limit; else EXG_ERROR_OVER_BUDGET beyond it */
+  size_t memory_budget_bytes;   /* 0: no limit; else EXG_ERROR_OVER_BUDGET (the log names the bytes needed) for a
+                                   result larger than this, refused before its splats are allocated */
   uint32_t flags;               /* EXG_GENERATE_* bits; 0: defaults */
 } exg_generate_desc;
 
