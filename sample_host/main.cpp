@@ -15,6 +15,8 @@
 #include <string>
 #include <thread>
 
+#include <sys/stat.h>
+
 #include "generation.h"
 #include "host_pool.h"
 #include "level.h"
@@ -33,10 +35,11 @@ int usage() {
   std::fprintf(stderr,
                "usage: sample_host --level FILE.gltf|.glb [--screenshot OUT.png] [--width 1280 --height 720]\n"
                "                   [--camera yaw,pitch,distance] [--no-generate] [--threads T] [--exact]\n"
-               "                   [--root DIR] [--max-volumes N] [--max-level-cells N]\n"
+               "                   [--root DIR] [--max-volumes N] [--max-level-cells N] [--cache DIR]\n"
                "  --root DIR           files the level names must stay inside DIR (default: the level's folder)\n"
                "  --max-volumes N      volume nodes past N are refused (default 1024)\n"
-               "  --max-level-cells N  coarse cells over all volumes; volumes past it are refused (default 65536)\n");
+               "  --max-level-cells N  coarse cells over all volumes; volumes past it are refused (default 65536)\n"
+               "  --cache DIR          reuse generated volumes stored in DIR (made if missing); new ones are stored there\n");
   return 2;
 }
 
@@ -49,7 +52,7 @@ struct Frame {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string level_path, screenshot;
+  std::string level_path, screenshot, cache_dir;
   uint32_t width = 1280, height = 720;
   bool generate = true, have_camera = false;
   float camera[3] = {35, 28, 0};
@@ -71,6 +74,7 @@ int main(int argc, char** argv) {
     else if (a == "--height") height = static_cast<uint32_t>(std::strtoul(value("--height"), nullptr, 10));
     else if (a == "--threads") options.threads = static_cast<unsigned>(std::strtoul(value("--threads"), nullptr, 10));
     else if (a == "--root") limits.root = value("--root");
+    else if (a == "--cache") cache_dir = value("--cache");
     else if (a == "--max-volumes" || a == "--max-level-cells") {
       const char* v = value(a.c_str());
       char* end = nullptr;
@@ -103,6 +107,18 @@ int main(int argc, char** argv) {
   cd.parallel.workers = options.threads;
   exg_context* ctx = nullptr;
   if (exg_context_create(&cd, &ctx) != EXG_OK) return std::fprintf(stderr, "sample_host: cannot create the context\n"), 1;
+  if (!cache_dir.empty()) {
+    ::mkdir(cache_dir.c_str(), 0755);  // an existing folder is fine; the SDK checks what is there
+    exg_cache_desc cache;
+    std::memset(&cache, 0, sizeof cache);
+    cache.struct_size = sizeof cache;
+    cache.folder = cache_dir.c_str();
+    if (exg_context_set_cache(ctx, &cache) != EXG_OK) {
+      std::fprintf(stderr, "sample_host: --cache %s: %s\n", cache_dir.c_str(), host::last_sdk_message.c_str());
+      exg_context_destroy(ctx);
+      return 2;
+    }
+  }
 
   const auto t0 = std::chrono::steady_clock::now();
   level::Level lvl;

@@ -1,14 +1,18 @@
 // `excellgen generate`: the runtime's whole generation (GCA -> patch
-// consistency -> assembly -> placement) for one volume, written as a scene file.
+// consistency -> assembly -> placement) for one volume, written as a scene file;
+// with --cache DIR, through the generation cache (generate/generation_cache.h).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 
+#include <sys/stat.h>
+
 #include "bake/bank_quality.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/volume_spec.h"
+#include "generate/generation_cache.h"
 #include "generate/scene_generator.h"
 #include "io/scene_io.h"
 #include "util/thread_pool.h"
@@ -19,7 +23,7 @@ int cmd_generate(int argc, char** argv) {
   Args args;
   Status st = args.parse(argc, argv,
                          {"volume", "seed", "out", "threads", "render", "steps", "mode-steps", "patch-iterations",
-                          "vote-iterations", "translate", "yaw", "scale", "budget-mb", "source-balance"},
+                          "vote-iterations", "translate", "yaw", "scale", "budget-mb", "source-balance", "cache"},
                          {"stats", "exact", "fast", "strict-vote"});
   if (!st.ok()) return fail("generate", st.message());
   if (args.positional().size() != 1) return fail("generate", "expected one BUNDLE argument");
@@ -67,9 +71,14 @@ int cmd_generate(int argc, char** argv) {
   st = Bundle::load_file(args.positional()[0], BundleLoadOptions(), bundle);
   if (!st.ok()) return fail("generate", st.message());
   ThreadPool pool(static_cast<int>(threads));
+  // Prepared on demand: a cache hit needs no preparation.
   PreparedExemplar exemplar;
-  st = exemplar.prepare(bundle, pool.parallel());
-  if (!st.ok()) return fail("generate", args.positional()[0] + ": " + st.message());
+  auto prepare = [&](const PreparedExemplar*& p) -> Status {
+    p = &exemplar;
+    if (exemplar.fine_resolution() != 0) return Status();
+    const Status ps = exemplar.prepare(bundle, pool.parallel());
+    return ps.ok() ? ps : Status(ps.code(), args.positional()[0] + ": " + ps.message());
+  };
   VoxelSet cond;
   bool is_exemplar = false;
   st = parse_volume(args.get("volume", "exemplar"), bundle, cond, is_exemplar);
@@ -78,7 +87,24 @@ int cmd_generate(int argc, char** argv) {
 
   GaussianScene scene;
   SceneGenerateStats stats;
-  st = generate_scene(exemplar, cond, params, pool.parallel(), scene, &stats);
+  if (args.has("cache")) {
+    const std::string dir = args.get("cache");
+    ::mkdir(dir.c_str(), 0755);
+    struct stat folder;
+    if (::stat(dir.c_str(), &folder) != 0 || !S_ISDIR(folder.st_mode))
+      return fail("generate", "--cache " + dir + ": not a folder and cannot be made");
+    CacheOutcome outcome;
+    st = generate_scene_cached(bundle, prepare, cond, params, pool.parallel(), FolderCacheStore(dir), scene, &stats,
+                               outcome);
+    if (!outcome.problem.empty()) std::fprintf(stderr, "generate: cache: %s\n", outcome.problem.c_str());
+    if (st.ok())
+      std::printf("cache: %s (%s/%s.exgc)\n", outcome.hit ? "hit" : "miss, stored", dir.c_str(),
+                  generation_cache_key(bundle, cond, params).name().c_str());
+  } else {
+    const PreparedExemplar* ex = nullptr;
+    st = prepare(ex);
+    if (st.ok()) st = generate_scene(*ex, cond, params, pool.parallel(), scene, &stats);
+  }
   if (!st.ok()) return fail("generate", st.message());
   const std::string out = args.get("out");
   st = out.size() > 4 && out.compare(out.size() - 4, 4, ".spz") == 0 ? io::write_spz_file(scene, out)

@@ -36,6 +36,7 @@ static void usage(FILE* to) {
                "  generate BUNDLE --volume exemplar|box:...|mesh:FILE.glb --seed N --out scene.ply|.spz [--stats]\n"
                "       [--render G.png] [--threads T] [--exact | --fast] [--strict-vote] [--steps 7 --mode-steps 1]\n"
                "       [--patch-iterations 7 --vote-iterations 5] [--translate x,y,z --yaw DEG --scale S] [--budget-mb M]\n"
+               "       [--cache DIR]    (reuse or store the result in the generation cache DIR)\n"
                "                                 generate splats for a volume (GCA, patch consistency, assembly)\n"
                "  convert IN --out OUT [--spz-version 3|4]\n"
                "                                 rewrite a scene as .ply, .spz or .compressed.ply (by OUT's extension)\n"

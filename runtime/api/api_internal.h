@@ -5,18 +5,21 @@
 #include <excellgen/excellgen.h>
 
 #include <cstring>
+#include <memory>
 #include <new>
 #include <string>
 #include <vector>
 
 #include "bundle/bundle.h"
 #include "core/parallel.h"
+#include "generate/generation_cache.h"
 #include "generate/scene_generator.h"
 #include "grid/voxel_set.h"
 
 struct exg_context {
   exg_context_desc desc;
   exg::Parallel parallel;
+  std::unique_ptr<exg::CacheStore> cache;  // exg_context_set_cache; none when null
 
   void log(exg_log_level level, exg_message_id id, const std::string& message) const;
   // Logs at error level and returns `result`.

@@ -112,8 +112,9 @@ exg_result exg_context_create(const exg_context_desc* desc, exg_context** out) {
 
 void exg_context_destroy(exg_context* ctx) {
   if (!ctx) return;
-  const exg_context copy = *ctx;
-  copy.destroy(ctx);
+  exg_context allocator_of;  // the allocator must outlive the context it frees
+  allocator_of.desc = ctx->desc;
+  allocator_of.destroy(ctx);
 }
 
 }  // extern "C"

@@ -83,7 +83,17 @@ exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_ge
   try {
     exg::GaussianScene scene;
     exg::SceneGenerateStats st;
-    const exg::Status gs = exg::generate_scene(bundle->prepared, cells, params, ctx->parallel, scene, &st);
+    exg::CacheOutcome cached;
+    const exg::Status gs =
+        ctx->cache ? exg::generate_scene_cached(
+                         bundle->bundle,
+                         [&](const exg::PreparedExemplar*& p) {
+                           p = &bundle->prepared;
+                           return exg::Status();
+                         },
+                         cells, params, ctx->parallel, *ctx->cache, scene, &st, cached)
+                   : exg::generate_scene(bundle->prepared, cells, params, ctx->parallel, scene, &st);
+    if (!cached.problem.empty()) ctx->log(EXG_LOG_WARNING, EXG_MSG_CACHE_PROBLEM, "exg_generate: " + cached.problem);
     if (!gs.ok()) {
       if (gs.code() == exg::StatusCode::out_of_memory)
         return ctx->fail(EXG_ERROR_OVER_BUDGET, EXG_MSG_OVER_BUDGET, "exg_generate: " + gs.message());
@@ -120,9 +130,14 @@ exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_ge
     splats->stats.gca_voxels = st.gca_voxels;
     splats->stats.voxels = st.voxels;
     splats->stats.splats = st.splats;
-    ctx->log(EXG_LOG_INFO, EXG_MSG_GENERATED,
-             "exg_generate: " + std::to_string(n) + " splats from " + std::to_string(st.voxels) + " voxels in " +
-                 std::to_string(static_cast<int>(st.total_ms + 0.5)) + " ms");
+    if (cached.hit)
+      ctx->log(EXG_LOG_INFO, EXG_MSG_CACHE_HIT,
+               "exg_generate: " + std::to_string(n) + " splats from the generation cache in " +
+                   std::to_string(static_cast<int>(st.total_ms + 0.5)) + " ms");
+    else
+      ctx->log(EXG_LOG_INFO, EXG_MSG_GENERATED,
+               "exg_generate: " + std::to_string(n) + " splats from " + std::to_string(st.voxels) + " voxels in " +
+                   std::to_string(static_cast<int>(st.total_ms + 0.5)) + " ms");
     *out = splats;
     return EXG_OK;
   } catch (const std::bad_alloc&) {

@@ -321,6 +321,8 @@ Status Bundle::verify(const std::string& name, const BundleLoadOptions& options)
     }
   }
   minor_version_ = h.minor_version;
+  content_id_ = 1469598103934665603ull;  // FNV-1a over header and section table
+  for (size_t i = 0; i < table_end; ++i) content_id_ = (content_id_ ^ data_[i]) * 1099511628211ull;
   return Status();
 }
 

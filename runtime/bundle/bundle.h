@@ -43,6 +43,10 @@ class Bundle {
   bool trained() const { return (flags_ & bundle::kFlagTrained) != 0; }
   uint32_t format_version() const { return bundle::kFormatVersion; }
   uint32_t minor_version() const { return minor_version_; }  // as written (may exceed this runtime's)
+  // A 64-bit digest of the header and section table, which hold every
+  // section's size and CRC-32: it changes whenever the bundle's content does
+  // (the generation cache keys on it).
+  uint64_t content_id() const { return content_id_; }
   const uint8_t* data() const { return data_; }
   size_t size() const { return size_; }
 
@@ -59,6 +63,7 @@ class Bundle {
   size_t size_ = 0;
   uint32_t flags_ = 0;
   uint32_t minor_version_ = 0;
+  uint64_t content_id_ = 0;
   const schema::Metadata* metadata_ = nullptr;
   const schema::ExemplarVoxels* voxels_ = nullptr;
   const schema::GaussianBank* bank_ = nullptr;

@@ -41,8 +41,9 @@ Status assemble_gaussians(const Bundle& bundle, const VoxelSet& generated, const
   return Status();
 }
 
-Status generate_scene(const PreparedExemplar& ex, const VoxelSet& cond, const SceneGenerateParams& p,
-                      const Parallel& par, GaussianScene& out, SceneGenerateStats* stats, SceneWorkspace* workspace) {
+Status generate_canonical_scene(const PreparedExemplar& ex, const VoxelSet& cond, const SceneGenerateParams& p,
+                                const Parallel& par, GaussianScene& out, SceneGenerateStats* stats,
+                                SceneWorkspace* workspace) {
   const auto t0 = std::chrono::steady_clock::now();
   if (ex.fine_resolution() == 0) return Status(StatusCode::invalid_argument, "the exemplar is not prepared");
   if (cond.resolution != ex.coarse_resolution())
@@ -91,13 +92,25 @@ Status generate_scene(const PreparedExemplar& ex, const VoxelSet& cond, const Sc
                                                  std::to_string(bytes) + " bytes) is over the memory budget of " +
                                                  std::to_string(p.memory_budget_bytes) + " bytes");
   EXG_RETURN_IF_ERROR(assemble_gaussians(ex.bundle(), voxels, source, p.max_scale_voxels, out));
-  transform_scene(p.placement, out);
   const auto t3 = std::chrono::steady_clock::now();
   st.splats = out.size();
   st.gca_ms = ms_between(t0, t1);
   st.patch_ms = ms_between(t1, t2);
   st.assemble_ms = ms_between(t2, t3);
   st.total_ms = ms_between(t0, t3);
+  if (stats) *stats = st;
+  return Status();
+}
+
+Status generate_scene(const PreparedExemplar& ex, const VoxelSet& cond, const SceneGenerateParams& p,
+                      const Parallel& par, GaussianScene& out, SceneGenerateStats* stats, SceneWorkspace* workspace) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SceneGenerateStats st;
+  EXG_RETURN_IF_ERROR(generate_canonical_scene(ex, cond, p, par, out, &st, workspace));
+  transform_scene(p.placement, out);
+  const double placed_ms = ms_between(t0, std::chrono::steady_clock::now()) - st.total_ms;
+  st.assemble_ms += placed_ms;
+  st.total_ms += placed_ms;
   if (stats) *stats = st;
   return Status();
 }

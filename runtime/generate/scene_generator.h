@@ -64,6 +64,11 @@ struct SceneWorkspace {
 // Bytes a result of n Gaussians at an SH degree takes (what the budget counts).
 size_t scene_bytes(size_t gaussians, int sh_degree);
 
+// Everything but the placement: the scene in the bundle's canonical space (what
+// the generation cache stores; generate_scene = this, then transform_scene).
+Status generate_canonical_scene(const PreparedExemplar& exemplar, const VoxelSet& conditioning,
+                                const SceneGenerateParams& params, const Parallel& par, GaussianScene& out,
+                                SceneGenerateStats* stats = nullptr, SceneWorkspace* workspace = nullptr);
 Status generate_scene(const PreparedExemplar& exemplar, const VoxelSet& conditioning, const SceneGenerateParams& params,
                       const Parallel& par, GaussianScene& out, SceneGenerateStats* stats = nullptr,
                       SceneWorkspace* workspace = nullptr);

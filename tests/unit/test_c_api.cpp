@@ -12,12 +12,15 @@
 #include <iterator>
 #include <vector>
 
+#include "support/splat_hash.h"
 #include "support/trained_bundle.h"
 #include "util/thread_pool.h"
 
 extern "C" int exg_c99_generate(const char* bundle_path, uint64_t seed, size_t* splats_out);
 
 namespace {
+
+using exg::test::hash_splats;
 
 struct Host {
   std::vector<uint32_t> ids;
@@ -73,23 +76,6 @@ bool logged(const Host& h, exg_message_id id) {
   for (uint32_t i : h.ids)
     if (i == static_cast<uint32_t>(id)) return true;
   return false;
-}
-
-uint64_t hash_splats(const exg_splats* s) {
-  exg_splats_data d;
-  REQUIRE(exg_splats_view(s, &d) == EXG_OK);
-  uint64_t h = 1469598103934665603ull;
-  auto eat = [&](const float* p, size_t n) {
-    const uint8_t* b = reinterpret_cast<const uint8_t*>(p);
-    for (size_t i = 0; i < n * sizeof(float); ++i) h = (h ^ b[i]) * 1099511628211ull;
-  };
-  const size_t k = 3 * (d.sh_degree + 1) * (d.sh_degree + 1);
-  eat(d.positions, 3 * d.count);
-  eat(d.log_scales, 3 * d.count);
-  eat(d.rotations, 4 * d.count);
-  eat(d.opacity_logits, d.count);
-  eat(d.sh, k * d.count);
-  return h;
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 // The C API's threading contract (excellgen.h, "Threads"): one context and one
 // bundle shared by several generating threads at once, while another thread
 // loads, inspects and destroys other bundles of the same context. Every result
-// must equal the serial one bit for bit, and every allocation must come back.
+// must equal the serial one bit for bit, and every allocation must come back;
+// then the same threads through one generation cache folder.
 // The ThreadSanitizer build (sdk/scripts/test.sh) runs this test to prove the
 // library race-free; in the Release build it checks the results.
 #include <doctest/doctest.h>
@@ -10,6 +11,7 @@
 
 #include <atomic>
 #include <cstdlib>
+#include <unistd.h>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -18,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "support/splat_hash.h"
 #include "support/trained_bundle.h"
 #include "util/thread_pool.h"
 
@@ -48,24 +51,6 @@ void parallel_shared(void* user, uint32_t count, exg_task_fn task, void* data) {
   static_cast<SharedHost*>(user)->pool->run(count, task, data);
 }
 
-uint64_t fnv(uint64_t h, const float* p, size_t n) {
-  const unsigned char* b = reinterpret_cast<const unsigned char*>(p);
-  for (size_t i = 0; i < n * sizeof(float); ++i) h = (h ^ b[i]) * 1099511628211ull;
-  return h;
-}
-
-uint64_t splats_hash(const exg_splats* s) {
-  exg_splats_data d;
-  if (exg_splats_view(s, &d) != EXG_OK) return 0;
-  const size_t k = 3 * (d.sh_degree + 1) * (d.sh_degree + 1);
-  uint64_t h = 1469598103934665603ull;
-  h = fnv(h, d.positions, 3 * d.count);
-  h = fnv(h, d.log_scales, 3 * d.count);
-  h = fnv(h, d.rotations, 4 * d.count);
-  h = fnv(h, d.opacity_logits, d.count);
-  return fnv(h, d.sh, k * d.count);
-}
-
 // One generation of a box (fast search keeps the sanitizer build's run short).
 uint64_t generate_hash(exg_context* ctx, const exg_bundle* b, uint64_t seed, exg_result& result) {
   const float center[3] = {0, -0.2f, 0}, half[3] = {0.3f, 0.3f, 0.3f};
@@ -82,7 +67,7 @@ uint64_t generate_hash(exg_context* ctx, const exg_bundle* b, uint64_t seed, exg
   g.patch_vote_iterations = 2;
   exg_splats* s = nullptr;
   result = exg_generate(ctx, b, &g, &s);
-  const uint64_t h = result == EXG_OK ? splats_hash(s) : 0;
+  const uint64_t h = result == EXG_OK ? exg::test::hash_splats(s) : 0;
   exg_splats_destroy(s);
   exg_conditioning_destroy(c);
   return h;
@@ -167,6 +152,33 @@ TEST_CASE("concurrency: 4 threads generate from one shared bundle while another 
   MESSAGE("bundle loads beside the generations: " << loads.load());
   CHECK(loads.load() >= 3);
   CHECK(load_failures.load() == 0);
+
+  // The same through a generation cache folder: the threads race to store the
+  // same entries (each an atomic rename) and then read them.
+  char folder[] = "/tmp/exg_concurrency_cache_XXXXXX";
+  REQUIRE(mkdtemp(folder) != nullptr);
+  exg_cache_desc cache;
+  std::memset(&cache, 0, sizeof cache);
+  cache.struct_size = sizeof cache;
+  cache.folder = folder;
+  REQUIRE(exg_context_set_cache(ctx, &cache) == EXG_OK);
+  std::vector<std::thread> cached;
+  for (int t = 0; t < kGenerators; ++t)
+    cached.emplace_back([&, t] {
+      for (int round = 0; round < kRounds; ++round) {
+        const size_t slot = static_cast<size_t>(t * kRounds + round);
+        got[slot] = generate_hash(ctx, shared, static_cast<uint64_t>(t % 2 + 1), results[slot]);
+      }
+    });
+  for (std::thread& g : cached) g.join();
+  for (int t = 0; t < kGenerators; ++t)
+    for (int round = 0; round < kRounds; ++round) {
+      const size_t slot = static_cast<size_t>(t * kRounds + round);
+      CHECK(results[slot] == EXG_OK);
+      CHECK(got[slot] == serial[t % 2]);
+    }
+  REQUIRE(exg_context_set_cache(ctx, nullptr) == EXG_OK);
+  std::system((std::string("rm -rf '") + folder + "'").c_str());
   exg_bundle_destroy(shared);
   exg_context_destroy(ctx);
   CHECK(host.live_allocations.load() == 0);

@@ -71,6 +71,8 @@ typedef enum exg_message_id {
   EXG_MSG_GENERATED = 1300,
   EXG_MSG_OVER_BUDGET = 1301,
   EXG_MSG_GENERATION_FAILED = 1302,
+  EXG_MSG_CACHE_HIT = 1303,      /* info: a result read from the generation cache */
+  EXG_MSG_CACHE_PROBLEM = 1304,  /* warning: a damaged cache entry was regenerated, or an entry could not be stored */
   EXG_MSG_ALLOCATION_FAILED = 1401,
   EXG_MSG_RENDERER_FAILED = 1501
 } exg_message_id;
@@ -198,6 +200,32 @@ typedef struct exg_generate_stats {
 } exg_generate_stats;
 
 exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_generate_desc* desc, exg_splats** out);
+
+/* --- generation cache (level loads) ---------------------------------------- */
+/* With a cache set, exg_generate first looks for a stored result of the same
+ * bundle content, conditioning, seed and parameters (and library version) and
+ * returns it, placed, with the bytes a fresh generation gives; otherwise it
+ * generates and stores the result. The placement is not part of the key: one
+ * entry serves every placement. A damaged or truncated entry is detected by its
+ * checksums, logged (EXG_MSG_CACHE_PROBLEM) and regenerated; hits are logged as
+ * EXG_MSG_CACHE_HIT. Entries are a few tens of bytes a splat. */
+typedef struct exg_cache_desc {
+  uint32_t struct_size; /* sizeof(exg_cache_desc) */
+  /* Entries as files NAME.exgc in this existing folder, written atomically.
+   * NULL: the host's storage through the two calls below. */
+  const char* folder;
+  /* read: copies up to capacity bytes of entry `name` into buffer and returns
+   * the entry's full size (0: no such entry); called with capacity 0 to learn
+   * the size first. write: stores the bytes under name, returns 1 on success.
+   * Both may be called from several threads at once. */
+  size_t (*read)(void* user, const char* name, void* buffer, size_t capacity);
+  int (*write)(void* user, const char* name, const void* bytes, size_t size);
+  void* user;
+} exg_cache_desc;
+
+/* Sets the context's cache (desc NULL: none). The folder string is copied. Must
+ * not overlap an exg_generate on the same context. */
+exg_result exg_context_set_cache(exg_context* ctx, const exg_cache_desc* desc);
 
 /* Splats in the host's world (placement applied), structure of arrays, the
  * 3DGS trainer's conventions: log scales, logit opacity, w-first quaternions,

@@ -1,0 +1,74 @@
+// A cache of generation results, for level loads: the second load of a level
+// reads each volume's splats instead of generating them. An entry is keyed by
+// everything that decides its bytes: the bundle's content (Bundle::content_id),
+// the conditioning cells, every generation parameter and the generator's
+// version. The placement is not in the key: entries hold the canonical scene
+// and the placement is applied on reading, so the bytes equal an uncached
+// generation's and one entry serves every placement of a volume.
+//
+// Entry file (little-endian): "EXGC", format 1, the key, SH degree, splat
+// count, CRC-32 of the payload, CRC-32 of this header; then positions,
+// log-scales, rotations, opacity logits and SH as float arrays. A damaged,
+// truncated or foreign entry is detected, reported and regenerated.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "generate/scene_generator.h"
+
+namespace exg {
+
+// Bumped whenever generation would give other bytes for the same inputs.
+constexpr uint32_t kGeneratorVersion = 1;
+
+struct CacheKey {
+  uint64_t a = 0, b = 0;
+  std::string name() const;  // 32 hex digits: the entry's file name stem
+  bool operator==(const CacheKey& o) const { return a == o.a && b == o.b; }
+};
+
+CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& conditioning, const SceneGenerateParams& params);
+
+// Where entries live: a folder (files NAME.exgc, written atomically), or the
+// host's own storage.
+class CacheStore {
+ public:
+  virtual ~CacheStore() = default;
+  // false when there is no such entry (or it cannot be read).
+  virtual bool read(const std::string& name, std::vector<uint8_t>& bytes) const = 0;
+  virtual Status write(const std::string& name, const std::vector<uint8_t>& bytes) const = 0;
+};
+
+class FolderCacheStore final : public CacheStore {
+ public:
+  explicit FolderCacheStore(std::string folder) : folder_(std::move(folder)) {}
+  bool read(const std::string& name, std::vector<uint8_t>& bytes) const override;
+  Status write(const std::string& name, const std::vector<uint8_t>& bytes) const override;
+
+ private:
+  std::string folder_;
+};
+
+std::vector<uint8_t> encode_cache_entry(const CacheKey& key, const GaussianScene& canonical);
+// The canonical scene of an entry; an error naming what is wrong when the bytes
+// are not a whole, intact entry for this key.
+Status decode_cache_entry(const CacheKey& key, const std::vector<uint8_t>& bytes, GaussianScene& canonical);
+
+struct CacheOutcome {
+  bool hit = false;
+  std::string problem;  // an entry that was refused (and regenerated) or could not be stored, for the log
+};
+
+// generate_scene through the cache. `prepared` yields the prepared exemplar and
+// is called only on a miss (preparing a bundle is itself work a hit avoids).
+// The budget applies to hits too.
+Status generate_scene_cached(const Bundle& bundle, const std::function<Status(const PreparedExemplar*&)>& prepared,
+                             const VoxelSet& conditioning, const SceneGenerateParams& params, const Parallel& par,
+                             const CacheStore& store, GaussianScene& out, SceneGenerateStats* stats,
+                             CacheOutcome& outcome);
+
+}  // namespace exg
