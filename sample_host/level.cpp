@@ -134,9 +134,6 @@ bool parse_volume(const tinygltf::Model& m, const tinygltf::Node& node, const st
   if (!e.IsObject()) return why = "extras.excellgen is not an object", false;
   const tinygltf::Value& bundle = e.Get("bundle");
   if (!bundle.IsString() || bundle.Get<std::string>().empty()) return why = "extras.excellgen.bundle must be a file path", false;
-  std::string path_why;
-  if (!root.resolve(folder, bundle.Get<std::string>(), v.bundle, path_why))
-    return why = "bundle \"" + bundle.Get<std::string>() + "\": " + path_why, false;
   const tinygltf::Value& seed = e.Get("seed");
   if (seed.IsInt()) v.seed = static_cast<uint64_t>(seed.Get<int>());
   else if (seed.IsNumber()) v.seed = static_cast<uint64_t>(seed.Get<double>());
@@ -151,6 +148,10 @@ bool parse_volume(const tinygltf::Model& m, const tinygltf::Node& node, const st
     if (!mesh_triangles(m, node.mesh, v.local_positions, v.indices, nullptr, why)) return false;
     if (v.indices.empty()) return why = "the volume's mesh has no triangles", false;
   }
+  // The path last: every other field is checked (and reported) whatever the file system holds.
+  std::string path_why;
+  if (!root.resolve(folder, bundle.Get<std::string>(), v.bundle, path_why))
+    return why = "bundle \"" + bundle.Get<std::string>() + "\": " + path_why, false;
   return true;
 }
 

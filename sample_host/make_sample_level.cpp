@@ -3,12 +3,13 @@
 // and sizes standing on it (boxes, a long hedge, a sphere and a cone mesh), each
 // beside one of the terrain's props (its trees), sized in their median height and
 // based on the lowest ground under its footprint; one self-contained .gltf.
-//   make_sample_level --terrain terrain.glb --bundle plant.exgb --out level.gltf [--bad-volumes]
+//   make_sample_level --terrain terrain.glb --bundle plant.exgb --out level.gltf [--volumes N] [--bad-volumes]
 // --bad-volumes adds three broken volumes (missing bundle, degenerate mesh, a mesh
 // too large for the grid) to test that a level with them still loads.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -168,13 +169,20 @@ float median_height(std::vector<Prop> props, float fallback) {
 int main(int argc, char** argv) {
   std::string terrain, bundle = "plant.exgb", out;
   bool bad = false;
+  long volumes = 5;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--terrain" && i + 1 < argc) terrain = argv[++i];
     else if (a == "--bundle" && i + 1 < argc) bundle = argv[++i];
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
     else if (a == "--bad-volumes") bad = true;
-    else return std::fprintf(stderr, "usage: make_sample_level --terrain T.glb --bundle B.exgb --out L.gltf [--bad-volumes]\n"), 2;
+    else if (a == "--volumes" && i + 1 < argc) {
+      char* end = nullptr;
+      volumes = std::strtol(argv[++i], &end, 10);
+      if (*end != '\0' || volumes < 1 || volumes > 1000)
+        return std::fprintf(stderr, "make_sample_level: --volumes needs a whole number in 1..1000\n"), 2;
+    } else
+      return std::fprintf(stderr, "usage: make_sample_level --terrain T.glb --bundle B.exgb --out L.gltf [--volumes N] [--bad-volumes]\n"), 2;
   }
   if (terrain.empty() || out.empty()) return std::fprintf(stderr, "make_sample_level: --terrain and --out are required\n"), 2;
   level::Level ground;
@@ -207,14 +215,27 @@ int main(int argc, char** argv) {
 
   // Half-extents in tree heights; each volume stands next to one of the spread-out props.
   struct Spot { const char* name; const char* kind; float hx, hy, hz, yaw_deg; int seed; int mesh; };
-  std::vector<Spot> spots = {
+  const std::vector<Spot> kinds = {
       {"shrub_box", "box", 0.4f, 0.25f, 0.3f, 0, 1, -1},
       {"hedge_long", "box", 0.9f, 0.22f, 0.22f, 30, 2, -1},
       {"bush_sphere", "mesh", 0.3f, 0.3f, 0.3f, 0, 3, sphere},
       {"tall_cone", "mesh", 0.2f, 0.45f, 0.2f, 0, 4, cone},
       {"small_box", "box", 0.25f, 0.12f, 0.18f, 15, 5, -1},
   };
-  std::vector<Prop> sites = spread_props(props, spots.size());
+  // --volumes N: the five kinds in turn (the first five as named above, then
+  // NAME_K with seed K + 1), around the props again when there are fewer props.
+  std::vector<Spot> spots;
+  std::vector<std::string> names;
+  names.reserve(static_cast<size_t>(volumes));
+  for (long k = 0; k < volumes; ++k) {
+    Spot s = kinds[static_cast<size_t>(k) % kinds.size()];
+    names.push_back(k < static_cast<long>(kinds.size()) ? std::string(s.name) : s.name + std::string("_") + std::to_string(k));
+    s.name = names.back().c_str();
+    s.seed = static_cast<int>(k + 1);
+    spots.push_back(s);
+  }
+  std::vector<Prop> sites = spread_props(props, std::min(spots.size(), std::max<size_t>(props.size(), 1)));
+  for (size_t k = 0; !sites.empty() && sites.size() < spots.size() && !props.empty(); ++k) sites.push_back(sites[k]);
   while (sites.size() < spots.size())  // no props: a ring around the terrain's middle
     sites.push_back({lo[0] + (0.5f + 0.15f * std::cos(static_cast<float>(sites.size()))) * (hi[0] - lo[0]),
                      lo[2] + (0.5f + 0.15f * std::sin(static_cast<float>(sites.size()))) * (hi[2] - lo[2]), tree});
@@ -225,7 +246,7 @@ int main(int argc, char** argv) {
     spots.push_back({"bad_degenerate_mesh", "mesh", 0.3f, 0.3f, 0.3f, 0, 7, add_mesh(m, p, idx, "degenerate")});
     p = {-3, -1, -1, 3, -1, -1, 0, 2, 1};
     spots.push_back({"bad_too_large", "mesh", 0.3f, 0.3f, 0.3f, 0, 8, add_mesh(m, p, idx, "too_large")});
-    for (int k = 0; k < 3; ++k) sites.push_back(sites[static_cast<size_t>(k)]);
+    for (size_t k = 0; k < 3; ++k) sites.push_back(sites[k % sites.size()]);
   }
   for (size_t i = 0; i < spots.size(); ++i) {
     const Spot& s = spots[i];

@@ -1,6 +1,7 @@
 #include "generate/generation_cache.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -103,14 +104,25 @@ CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& cond, const 
 
 bool FolderCacheStore::read(const std::string& name, std::vector<uint8_t>& bytes) const {
   bytes.clear();
-  FILE* f = std::fopen((folder_ + "/" + name + ".exgc").c_str(), "rb");
-  if (!f) return false;
-  uint8_t buffer[1 << 16];
-  size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, f)) > 0) bytes.insert(bytes.end(), buffer, buffer + n);
-  const bool ok = std::ferror(f) == 0;
-  std::fclose(f);
-  return ok;
+  const int fd = open((folder_ + "/" + name + ".exgc").c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  struct stat st;
+  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    close(fd);
+    return false;
+  }
+  // One read of the size the file has now; a shorter read (a file cut while
+  // being read) leaves fewer bytes, which the entry's checks then refuse.
+  bytes.resize(static_cast<size_t>(st.st_size));
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t r = ::read(fd, bytes.data() + done, bytes.size() - done);
+    if (r <= 0) break;
+    done += static_cast<size_t>(r);
+  }
+  close(fd);
+  bytes.resize(done);
+  return true;
 }
 
 Status FolderCacheStore::write(const std::string& name, const std::vector<uint8_t>& bytes) const {

@@ -12,7 +12,7 @@ target_sources(fuzz_c_api PRIVATE c_api_shim.c)
 # The sample host's glTF level loader (tinygltf + the excellgen volume extras).
 find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED)
 find_path(NLOHMANN_JSON_INCLUDE_DIR nlohmann/json.hpp REQUIRED)
-add_executable(fuzz_level fuzz_level.cpp ${PROJECT_SOURCE_DIR}/sample_host/level.cpp
+add_executable(fuzz_level fuzz_level.cpp ${PROJECT_SOURCE_DIR}/sample_host/level.cpp ${PROJECT_SOURCE_DIR}/sample_host/level_paths.cpp
                ${PROJECT_SOURCE_DIR}/sample_host/tinygltf_impl.cpp)
 target_include_directories(fuzz_level PRIVATE ${PROJECT_SOURCE_DIR}/sample_host)
 target_include_directories(fuzz_level SYSTEM PRIVATE ${TINYGLTF_INCLUDE_DIR} ${NLOHMANN_JSON_INCLUDE_DIR})

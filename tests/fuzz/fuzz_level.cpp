@@ -3,14 +3,34 @@
 // with a message; whatever loads must be self-consistent.
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
 
 #include "level.h"
+
+namespace {
+
+// The level root: a scratch folder holding the bundle name the seeds use (so
+// volumes can load) and nothing a buffer URI could name.
+const std::string& level_root() {
+  static const std::string root = [] {
+    char tmpl[] = "/tmp/exg_fuzz_level_XXXXXX";
+    const char* made = mkdtemp(tmpl);
+    if (!made) __builtin_trap();
+    const std::string r = std::string(made) + "/";
+    if (FILE* f = std::fopen((r + "plant.exgb").c_str(), "wb")) std::fclose(f);
+    return r;
+  }();
+  return root;
+}
+
+}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   level::Level lvl;
   std::string error;
-  // No folder: external buffer URIs do not resolve to files next to the fuzzer.
-  if (!level::load_level_memory(data, size, "/nonexistent/", lvl, error)) {
+  if (!level::load_level_memory(data, size, level_root(), lvl, error)) {
     if (error.empty()) __builtin_trap();
     return 0;
   }
