@@ -141,6 +141,11 @@ void run_job(Job& j) {
 
 }  // namespace
 
+void Generator::load_bundles(const level::Level& level) {
+  std::string error;
+  for (const level::Volume& v : level.volumes) bundle(v.bundle, error);
+}
+
 void Generator::generate(const level::Level& level, const GenerationOptions& options, std::vector<VolumeResult>& results) {
   if (results.size() != level.volumes.size()) results.resize(level.volumes.size());
   std::vector<Job> jobs;

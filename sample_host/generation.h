@@ -45,6 +45,9 @@ class Generator {
   Generator(const Generator&) = delete;
   Generator& operator=(const Generator&) = delete;
 
+  // Loads (and prepares) every bundle the level's volumes name, once each;
+  // generate() does it too, this lets a host time the two apart.
+  void load_bundles(const level::Level& level);
   // Generates every volume; results[i] is level.volumes[i].
   void generate(const level::Level& level, const GenerationOptions& options, std::vector<VolumeResult>& results);
   // Coarse cells of a volume's conditioning, in world space (centres), for display.

@@ -134,8 +134,14 @@ int main(int argc, char** argv) {
   std::optional<host::Generator> generator_storage;
   host::Generator& generator = generator_storage.emplace(ctx);
   std::vector<host::VolumeResult> results;
+  double bundles_ms = 0, generation_ms = 0;
   if (generate) {
+    const auto b0 = std::chrono::steady_clock::now();
+    generator.load_bundles(lvl);
+    const auto g0 = std::chrono::steady_clock::now();
     generator.generate(lvl, options, results);
+    bundles_ms = std::chrono::duration<double, std::milli>(g0 - b0).count();
+    generation_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
     for (const host::VolumeResult& r : results) {
       if (!r.error.empty()) std::printf("volume %s: failed: %s\n", r.name.c_str(), r.error.c_str());
       else std::printf("volume %s: splats %zu, ms %.1f, cells %u, inside %.3f\n", r.name.c_str(), r.count, r.ms,
@@ -143,8 +149,9 @@ int main(int argc, char** argv) {
     }
   }
   const double load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("load_ms: %.1f (%s search, %u threads%s)\n", load_ms, options.exact ? "exact" : "fast", options.threads,
-              generate ? "" : ", --no-generate");
+  std::printf("load_ms: %.1f (%s search, %u threads%s; bundles %.1f ms, generation %.1f ms)\n", load_ms,
+              options.exact ? "exact" : "fast", options.threads, generate ? "" : ", --no-generate", bundles_ms,
+              generation_ms);
 
   float centre[3], diag = 0;
   for (int a = 0; a < 3; ++a) {

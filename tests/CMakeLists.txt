@@ -62,8 +62,9 @@ if(EXG_TSAN)
   # suite is single-threaded parsing and training, which the ASan tree covers.
   # Training, the plant-sized searches and the 1/2/4-thread C API sweep (3 min
   # here; the concurrency test runs the same calls from 4 threads at once) are
-  # left to the Release and ASan trees.
-  set(EXG_TSAN_CASES "concurrency*,c api: context*,c api: bad*,C API*,vulkan*,patch: exact mode is identical*,patch: the exact search equals brute force on random*,patch: golden hash*,source balance*,gca network: generation is identical*,assemble*,kmeans: bit-identical*")
+  # left to the Release and ASan trees. (doctest filters ignore case: "C API*"
+  # would match every "c api" test.)
+  set(EXG_TSAN_CASES "concurrency*,c api: context*,c api: bad*,C API: out-of-range*,vulkan*,patch: exact mode is identical*,patch: the exact search equals brute force on random*,patch: golden hash*,source balance*,gca network: generation is identical*,assemble*,kmeans: bit-identical*")
   add_test(NAME unit_tsan COMMAND exg_tests "--test-case=${EXG_TSAN_CASES}")
   set_tests_properties(unit_tsan PROPERTIES ENVIRONMENT
     "TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")

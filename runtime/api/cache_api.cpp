@@ -10,7 +10,8 @@ namespace {
 class HostCacheStore final : public exg::CacheStore {
  public:
   explicit HostCacheStore(const exg_cache_desc& d) : d_(d) {}
-  bool read(const std::string& name, std::vector<uint8_t>& bytes) const override {
+  bool read(const std::string& name, exg::CacheBlob& blob) const override {
+    std::vector<uint8_t>& bytes = blob.owned();
     bytes.clear();
     const size_t size = d_.read(d_.user, name.c_str(), nullptr, 0);
     if (size == 0) return false;

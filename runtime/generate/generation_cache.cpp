@@ -1,6 +1,7 @@
 #include "generate/generation_cache.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -102,8 +103,11 @@ CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& cond, const 
   return CacheKey{h.a, h.b};
 }
 
-bool FolderCacheStore::read(const std::string& name, std::vector<uint8_t>& bytes) const {
-  bytes.clear();
+CacheBlob::~CacheBlob() {
+  if (map_) munmap(map_, map_size_);
+}
+
+bool FolderCacheStore::read(const std::string& name, CacheBlob& bytes) const {
   const int fd = open((folder_ + "/" + name + ".exgc").c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return false;
   struct stat st;
@@ -111,17 +115,13 @@ bool FolderCacheStore::read(const std::string& name, std::vector<uint8_t>& bytes
     close(fd);
     return false;
   }
-  // One read of the size the file has now; a shorter read (a file cut while
-  // being read) leaves fewer bytes, which the entry's checks then refuse.
-  bytes.resize(static_cast<size_t>(st.st_size));
-  size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t r = ::read(fd, bytes.data() + done, bytes.size() - done);
-    if (r <= 0) break;
-    done += static_cast<size_t>(r);
-  }
+  // An empty file maps nothing: it reads as zero bytes (refused as truncated).
+  // A file replaced while mapped keeps this mapping's inode (rename, never
+  // rewrite in place), so the bytes cannot change under the reader.
+  const size_t size = static_cast<size_t>(st.st_size);
+  void* m = size ? mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0) : MAP_FAILED;
   close(fd);
-  bytes.resize(done);
+  if (m != MAP_FAILED) bytes.map(m, size);
   return true;
 }
 
@@ -171,11 +171,11 @@ std::vector<uint8_t> encode_cache_entry(const CacheKey& key, const GaussianScene
   return out;
 }
 
-Status decode_cache_entry(const CacheKey& key, const std::vector<uint8_t>& bytes, GaussianScene& s) {
+Status decode_cache_entry(const CacheKey& key, const uint8_t* bytes, size_t size, GaussianScene& s) {
   auto bad = [&](const std::string& why) { return Status(StatusCode::malformed, "cache entry " + key.name() + ": " + why); };
-  if (bytes.size() < sizeof(EntryHeader)) return bad(std::to_string(bytes.size()) + " bytes, shorter than its header (truncated)");
+  if (size < sizeof(EntryHeader)) return bad(std::to_string(size) + " bytes, shorter than its header (truncated)");
   EntryHeader h;
-  std::memcpy(&h, bytes.data(), sizeof h);
+  std::memcpy(&h, bytes, sizeof h);
   if (std::memcmp(h.magic, kEntryMagic, 4) != 0) return bad("not a cache entry (bad magic)");
   if (h.format != kEntryFormat) return bad("entry format " + std::to_string(h.format) + ", this runtime writes " + std::to_string(kEntryFormat));
   EntryHeader zeroed = h;
@@ -184,19 +184,19 @@ Status decode_cache_entry(const CacheKey& key, const std::vector<uint8_t>& bytes
   if (h.key_a != key.a || h.key_b != key.b) return bad("holds another key");
   if (h.sh_degree > 3 || h.reserved != 0) return bad("bad SH degree or reserved field");
   const size_t per = floats_per_splat(h.sh_degree) * sizeof(float);
-  const size_t payload = bytes.size() - sizeof h;
+  const size_t payload = size - sizeof h;
   if (h.count > payload / per || h.count * per != payload)
     return bad(std::to_string(payload) + " payload bytes for " + std::to_string(h.count) + " splats (truncated?)");
-  if (crc32(bytes.data() + sizeof h, payload) != h.payload_crc) return bad("payload checksum mismatch (damaged)");
+  if (crc32(bytes + sizeof h, payload) != h.payload_crc) return bad("payload checksum mismatch (damaged)");
   const size_t n = static_cast<size_t>(h.count);
   s = GaussianScene();
   s.sh_degree = static_cast<int>(h.sh_degree);
   std::vector<float>* arrays[5] = {&s.positions, &s.log_scales, &s.rotations, &s.opacity_logits, &s.sh};
   const size_t widths[5] = {3, 3, 4, 1, 3 * static_cast<size_t>(sh_coeff_count(s.sh_degree))};
-  const uint8_t* at = bytes.data() + sizeof h;
+  const uint8_t* at = bytes + sizeof h;
   for (int i = 0; i < 5; ++i) {
-    arrays[i]->resize(n * widths[i]);
-    if (n) std::memcpy(arrays[i]->data(), at, n * widths[i] * sizeof(float));
+    const float* first = reinterpret_cast<const float*>(at);  // the format keeps every array 4-byte aligned
+    arrays[i]->assign(first, first + n * widths[i]);
     at += n * widths[i] * sizeof(float);
   }
   return Status();
@@ -211,9 +211,9 @@ Status generate_scene_cached(const Bundle& bundle, const std::function<Status(co
   if (!(p.placement.scale > 0 && std::isfinite(p.placement.scale)))
     return Status(StatusCode::invalid_argument, "the placement's scale must be positive and finite");
   const CacheKey key = generation_cache_key(bundle, cond, p);
-  std::vector<uint8_t> bytes;
+  CacheBlob bytes;
   if (store.read(key.name(), bytes)) {
-    const Status st = decode_cache_entry(key, bytes, out);
+    const Status st = decode_cache_entry(key, bytes.data(), bytes.size(), out);
     if (st.ok()) {
       const size_t count = out.size(), need = scene_bytes(count, out.sh_degree);
       if (p.memory_budget_bytes != 0 && need > p.memory_budget_bytes) {

@@ -33,20 +33,40 @@ struct CacheKey {
 
 CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& conditioning, const SceneGenerateParams& params);
 
+// An entry's bytes as read: a read-only mapping of its file (no copy, no
+// fresh pages to fault in: a hit's cost is then mostly the one copy into the
+// result), or bytes the store owns.
+class CacheBlob {
+ public:
+  CacheBlob() = default;
+  ~CacheBlob();
+  CacheBlob(const CacheBlob&) = delete;
+  CacheBlob& operator=(const CacheBlob&) = delete;
+  const uint8_t* data() const { return map_ ? static_cast<const uint8_t*>(map_) : owned_.data(); }
+  size_t size() const { return map_ ? map_size_ : owned_.size(); }
+  std::vector<uint8_t>& owned() { return owned_; }
+  void map(void* address, size_t size) { map_ = address, map_size_ = size; }
+
+ private:
+  std::vector<uint8_t> owned_;
+  void* map_ = nullptr;
+  size_t map_size_ = 0;
+};
+
 // Where entries live: a folder (files NAME.exgc, written atomically), or the
 // host's own storage.
 class CacheStore {
  public:
   virtual ~CacheStore() = default;
   // false when there is no such entry (or it cannot be read).
-  virtual bool read(const std::string& name, std::vector<uint8_t>& bytes) const = 0;
+  virtual bool read(const std::string& name, CacheBlob& bytes) const = 0;
   virtual Status write(const std::string& name, const std::vector<uint8_t>& bytes) const = 0;
 };
 
 class FolderCacheStore final : public CacheStore {
  public:
   explicit FolderCacheStore(std::string folder) : folder_(std::move(folder)) {}
-  bool read(const std::string& name, std::vector<uint8_t>& bytes) const override;
+  bool read(const std::string& name, CacheBlob& bytes) const override;
   Status write(const std::string& name, const std::vector<uint8_t>& bytes) const override;
 
  private:
@@ -56,7 +76,10 @@ class FolderCacheStore final : public CacheStore {
 std::vector<uint8_t> encode_cache_entry(const CacheKey& key, const GaussianScene& canonical);
 // The canonical scene of an entry; an error naming what is wrong when the bytes
 // are not a whole, intact entry for this key.
-Status decode_cache_entry(const CacheKey& key, const std::vector<uint8_t>& bytes, GaussianScene& canonical);
+Status decode_cache_entry(const CacheKey& key, const uint8_t* bytes, size_t size, GaussianScene& canonical);
+inline Status decode_cache_entry(const CacheKey& key, const std::vector<uint8_t>& bytes, GaussianScene& canonical) {
+  return decode_cache_entry(key, bytes.data(), bytes.size(), canonical);
+}
 
 struct CacheOutcome {
   bool hit = false;

@@ -53,7 +53,7 @@ void parallel_shared(void* user, uint32_t count, exg_task_fn task, void* data) {
 
 // One generation of a box (fast search keeps the sanitizer build's run short).
 uint64_t generate_hash(exg_context* ctx, const exg_bundle* b, uint64_t seed, exg_result& result) {
-  const float center[3] = {0, -0.2f, 0}, half[3] = {0.3f, 0.3f, 0.3f};
+  const float center[3] = {0, -0.2f, 0}, half[3] = {0.2f, 0.2f, 0.2f};
   exg_conditioning* c = nullptr;
   result = exg_conditioning_from_box(ctx, b, center, half, nullptr, &c);
   if (result != EXG_OK) return 0;
