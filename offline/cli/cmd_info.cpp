@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "io/opacity_limits.h"
 #include "cli/args.h"
 #include "cli/bundle_info.h"
 #include "cli/commands.h"
@@ -68,16 +69,19 @@ int cmd_info(int argc, char** argv) {
   print_bounds("bounds_robust", robust_bounds(scene));
 
   std::vector<float> opacity(n), scale(n);
-  size_t above = 0;
+  size_t above = 0, transparent = 0, opaque = 0;
   for (size_t i = 0; i < n; ++i) {
     opacity[i] = sigmoid(scene.opacity_logits[i]);
     above += opacity[i] > 0.1f;
+    if (io::is_saturated_opacity_logit(scene.opacity_logits[i])) ++(scene.opacity_logits[i] > 0 ? opaque : transparent);
     const float* s = &scene.log_scales[3 * i];
     scale[i] = std::exp(std::max(s[0], std::max(s[1], s[2])));
   }
   const Summary o = summarise(opacity), s = summarise(scale);
   std::printf("opacity: min %.4g median %.4g mean %.4g max %.4g\n", o.min, o.median, o.mean, o.max);
   std::printf("opacity_above_0.1: %zu (%.1f%%)\n", above, 100.0 * static_cast<double>(above) / static_cast<double>(n));
+  // Alpha 0 or 1 in the file (+-inf logits in a PLY, opacity bytes 0 / 255), read as the clamp's ends.
+  std::printf("opacity_saturated: %zu at alpha 0, %zu at alpha 1\n", transparent, opaque);
   std::printf("scale_max_axis: min %.4g median %.4g mean %.4g max %.4g\n", s.min, s.median, s.mean, s.max);
   return 0;
 }

@@ -23,6 +23,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "io/opacity_limits.h"
 #include "io/ply_header.h"
 #include "io/quaternion_codec.h"
 #include "io/scene_io.h"
@@ -32,7 +33,6 @@ namespace {
 
 constexpr uint64_t kChunkSize = 256;
 constexpr uint64_t kMaxPoints = 50000000;
-constexpr double kOpacityEps = 1e-6;
 
 // Chunk columns in the order they are stored in ChunkTable::values.
 const char* const kChunkProps[18] = {"min_x",       "min_y",       "min_z",       "max_x",       "max_y",

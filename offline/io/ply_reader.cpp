@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "io/opacity_limits.h"
 #include "io/ply_header.h"
 #include "io/scene_io.h"
 
@@ -114,6 +115,9 @@ Status read_ply(const uint8_t* data, size_t size, const std::string& name, Gauss
     float v[14];
     for (int k = 0; k < 14; ++k) {
       v[k] = values.get_float(i, static_cast<size_t>(idx[k]));
+      // +-inf opacity is alpha 1 / 0 (splat-transform writes -inf for alpha 0); NaN and
+      // any other non-finite value are refused.
+      if (k == 10 && std::isinf(v[k])) v[k] = saturated_opacity_logit(v[k] > 0);
       if (!std::isfinite(v[k])) return bad_value(i, idx[k], v[k]);
     }
     for (int c = 0; c < 3; ++c) {

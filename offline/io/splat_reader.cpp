@@ -4,13 +4,13 @@
 #include <cmath>
 #include <cstring>
 
+#include "io/opacity_limits.h"
 #include "io/scene_io.h"
 
 namespace exg::io {
 
-// Opacity bytes 0 and 255 would map to infinite logits; clamp like common
-// converters do (logit(1e-6) = -13.8155), so splat -> PLY tools agree with us.
-constexpr float kOpacityEps = 1e-6f;
+// Opacity bytes 0 and 255 would map to infinite logits: clamped (io/opacity_limits.h).
+constexpr float kOpacityEpsF = static_cast<float>(kOpacityEps);
 
 Status read_splat(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out) {
   out = GaussianScene();
@@ -42,7 +42,7 @@ Status read_splat(const uint8_t* data, size_t size, const std::string& name, Gau
       scene.log_scales[3 * i + c] = std::log(std::max(f[3 + c], 1e-30f));
       scene.sh[3 * i + c] = (static_cast<float>(rec[24 + c]) / 255.0f - 0.5f) / kShC0;
     }
-    const float a = std::min(std::max(static_cast<float>(rec[27]) / 255.0f, kOpacityEps), 1.0f - kOpacityEps);
+    const float a = std::min(std::max(static_cast<float>(rec[27]) / 255.0f, kOpacityEpsF), 1.0f - kOpacityEpsF);
     scene.opacity_logits[i] = std::log(a / (1.0f - a));
     for (int c = 0; c < 4; ++c) scene.rotations[4 * i + c] = (static_cast<float>(rec[28 + c]) - 128.0f) / 128.0f;
   }

@@ -3,6 +3,7 @@
 
 #include "io/scene_io.h"
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -27,6 +28,21 @@ TEST_CASE("cli: info prints splats and sh_degree") {
   CHECK(r.out.find("splats: 113648\n") != std::string::npos);
   CHECK(r.out.find("sh_degree: 0\n") != std::string::npos);
   CHECK(r.out.find("axes: rdf") != std::string::npos);
+}
+
+TEST_CASE("cli: info reads a PLY whose opacities are +-inf (as splat-transform writes alpha 0) and counts them") {
+  exg::GaussianScene scene;
+  REQUIRE(exg::io::read_scene_file(kPlant, scene).ok());
+  for (float& o : scene.opacity_logits) o = 0.5f;  // none saturated (the capture has 199 at alpha 0 itself)
+  for (size_t i = 0; i < 145; ++i) scene.opacity_logits[i * 7] = -INFINITY;
+  scene.opacity_logits[3] = INFINITY;
+  const std::string path = "/tmp/exg_test_inf_opacity.ply";
+  REQUIRE(exg::io::write_ply_file(scene, path).ok());
+  const RunResult r = run("info " + path);
+  CHECK_MESSAGE(r.exit_code == 0, r.out);
+  CHECK(r.out.find("splats: 113648\n") != std::string::npos);
+  CHECK(r.out.find("opacity_saturated: 145 at alpha 0, 1 at alpha 1") != std::string::npos);
+  std::remove(path.c_str());
 }
 
 TEST_CASE("cli: bad files and options exit with code 1 and a message") {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "io/opacity_limits.h"
 #include "io/scene_io.h"
 #include "support/scene_fixtures.h"
 
@@ -154,15 +155,34 @@ TEST_CASE("ply: bad input names the file, the place and the reason") {
     CHECK(!st.ok());
     CHECK(st.message().find("'x' has type uchar") != std::string::npos);
   }
-  SUBCASE("NaN and Inf values name the vertex and property") {
-    for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+  SUBCASE("NaN anywhere and Inf outside opacity name the vertex and property") {
+    const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+    struct Case { float* (*field)(GaussianScene&); float value; const char* property; };
+    const Case cases[] = {
+        {[](GaussianScene& g) { return &g.opacity_logits[2]; }, nan, "vertex 2, property 'opacity'"},
+        {[](GaussianScene& g) { return &g.positions[3 * 2 + 1]; }, inf, "vertex 2, property 'y'"},
+        {[](GaussianScene& g) { return &g.log_scales[3 * 2]; }, -inf, "vertex 2, property 'scale_0'"},
+        {[](GaussianScene& g) { return &g.rotations[4 * 2 + 3]; }, inf, "vertex 2, property 'rot_3'"},
+    };
+    for (const Case& c : cases) {
       GaussianScene g = good;
-      g.opacity_logits[2] = bad;
+      *c.field(g) = c.value;
       const auto b = io::encode_ply(g);
       const Status st = io::read_ply(b.data(), b.size(), "nan.ply", s);
       CHECK(!st.ok());
-      CHECK(st.message().find("vertex 2, property 'opacity'") != std::string::npos);
+      CHECK_MESSAGE(st.message().find(c.property) != std::string::npos, st.message());
     }
+  }
+  SUBCASE("+-inf opacity reads as alpha 1 / 0 (splat-transform writes -inf for alpha 0)") {
+    GaussianScene g = good;
+    g.opacity_logits[0] = -std::numeric_limits<float>::infinity();
+    g.opacity_logits[1] = std::numeric_limits<float>::infinity();
+    const auto b = io::encode_ply(g);
+    REQUIRE(io::read_ply(b.data(), b.size(), "inf.ply", s).ok());
+    CHECK(s.opacity_logits[0] == io::saturated_opacity_logit(false));
+    CHECK(s.opacity_logits[1] == io::saturated_opacity_logit(true));
+    CHECK(s.opacity_logits[0] == doctest::Approx(-13.8155).epsilon(1e-4));
+    CHECK(s.opacity_logits[2] == g.opacity_logits[2]);
   }
   SUBCASE("missing property, wrong SH count, big endian, empty") {
     auto b = test::bytes_of("ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nend_header\n");
