@@ -215,12 +215,10 @@ Status generate_scene_cached(const Bundle& bundle, const std::function<Status(co
   if (store.read(key.name(), bytes)) {
     const Status st = decode_cache_entry(key, bytes.data(), bytes.size(), out);
     if (st.ok()) {
-      const size_t count = out.size(), need = scene_bytes(count, out.sh_degree);
-      if (p.memory_budget_bytes != 0 && need > p.memory_budget_bytes) {
+      const Status budget = check_result_budget(out.size(), out.sh_degree, p.memory_budget_bytes);
+      if (!budget.ok()) {
         out = GaussianScene();
-        return Status(StatusCode::out_of_memory, "the result (" + std::to_string(count) + " splats, " +
-                                                     std::to_string(need) + " bytes) is over the memory budget of " +
-                                                     std::to_string(p.memory_budget_bytes) + " bytes");
+        return budget;
       }
       transform_scene(p.placement, out);
       outcome.hit = true;

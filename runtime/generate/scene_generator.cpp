@@ -33,6 +33,14 @@ size_t scene_bytes(size_t n, int sh_degree) {
   return n * sizeof(float) * (3 + 3 + 4 + 1 + 3 * static_cast<size_t>(sh_coeff_count(sh_degree)));
 }
 
+Status check_result_budget(size_t splats, int sh_degree, size_t budget_bytes) {
+  const size_t bytes = scene_bytes(splats, sh_degree);
+  if (budget_bytes == 0 || bytes <= budget_bytes) return Status();
+  return Status(StatusCode::out_of_memory, "the result (" + std::to_string(splats) + " splats, " + std::to_string(bytes) +
+                                               " bytes) is over the memory budget of " + std::to_string(budget_bytes) +
+                                               " bytes");
+}
+
 Status assemble_gaussians(const Bundle& bundle, const VoxelSet& generated, const std::vector<uint32_t>& source,
                           float max_scale_voxels, GaussianScene& out) {
   EXG_RETURN_IF_ERROR(assemble_matched(bundle, generated, source, out));
@@ -86,11 +94,7 @@ Status generate_canonical_scene(const PreparedExemplar& ex, const VoxelSet& cond
 
   size_t total = 0;
   for (uint32_t s : source) total += bank.cell_offsets()->Get(s + 1) - bank.cell_offsets()->Get(s);
-  const size_t bytes = scene_bytes(total, static_cast<int>(bank.sh_degree()));
-  if (p.memory_budget_bytes != 0 && bytes > p.memory_budget_bytes)
-    return Status(StatusCode::out_of_memory, "the result (" + std::to_string(total) + " splats, " +
-                                                 std::to_string(bytes) + " bytes) is over the memory budget of " +
-                                                 std::to_string(p.memory_budget_bytes) + " bytes");
+  EXG_RETURN_IF_ERROR(check_result_budget(total, static_cast<int>(bank.sh_degree()), p.memory_budget_bytes));
   EXG_RETURN_IF_ERROR(assemble_gaussians(ex.bundle(), voxels, source, p.max_scale_voxels, out));
   const auto t3 = std::chrono::steady_clock::now();
   st.splats = out.size();

@@ -63,6 +63,8 @@ struct SceneWorkspace {
 
 // Bytes a result of n Gaussians at an SH degree takes (what the budget counts).
 size_t scene_bytes(size_t gaussians, int sh_degree);
+// out_of_memory naming splats and bytes when such a result exceeds a budget (0: none).
+Status check_result_budget(size_t splats, int sh_degree, size_t budget_bytes);
 
 // Everything but the placement: the scene in the bundle's canonical space (what
 // the generation cache stores; generate_scene = this, then transform_scene).
