@@ -2,14 +2,14 @@
 # stages, flatbuffers and Vulkan headers): no Eigen, tinygltf, GLFW or glslang.
 file(GLOB EXG_RUNTIME_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/gca/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/scene/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/bundle/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/assemble/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/grid/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/patch/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/gca/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/patch/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/assemble/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp)
 
 # The bundle schema (sdk/schema) compiled by flatc into a header both the baker

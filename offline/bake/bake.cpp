@@ -5,7 +5,7 @@
 #include <cmath>
 #include <unordered_map>
 
-#include "assemble/transform_scene.h"
+#include "generate/assemble/transform_scene.h"
 #include "bake/bank_builder.h"
 #include "select/selection.h"
 #include "voxelize/features.h"

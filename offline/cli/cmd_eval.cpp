@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "assemble/voxel_nn.h"
+#include "generate/assemble/voxel_nn.h"
 #include "bake/bank_quality.h"
 #include "core/random.h"
 #include "bundle_generated.h"
@@ -14,8 +14,8 @@
 #include "eval/methods.h"
 #include "eval/metrics.h"
 #include "eval/structure.h"
-#include "gca/bundle_weights.h"
-#include "gca/generate.h"
+#include "generate/gca/bundle_weights.h"
+#include "generate/gca/generate.h"
 #include "grid/conditioning.h"
 #include "io/gltf_mesh.h"
 #include "render/orbit_views.h"

@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "bundle_generated.h"
-#include "gca/bundle_weights.h"
+#include "generate/gca/bundle_weights.h"
 #include "grid/conditioning.h"
 #include "io/gltf_mesh.h"
 

@@ -4,7 +4,7 @@
 #include <chrono>
 #include <map>
 
-#include "assemble/voxel_nn.h"
+#include "generate/assemble/voxel_nn.h"
 #include "core/random.h"
 #include "voxelize/features.h"
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/status.h"
-#include "gca/unet.h"
+#include "generate/gca/unet.h"
 
 namespace exg::gca {
 

@@ -4,8 +4,8 @@
 #include <cstring>
 #include <vector>
 
-#include "gca/column_pairs.h"
-#include "gca/simd_madd.h"
+#include "generate/gca/column_pairs.h"
+#include "generate/gca/simd_madd.h"
 
 namespace exg::gca {
 namespace {

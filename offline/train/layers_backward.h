@@ -1,4 +1,4 @@
-// Backward passes of the GCA network's layers (runtime/gca/sparse.h). Every
+// Backward passes of the GCA network's layers (runtime/generate/gca/sparse.h). Every
 // function ACCUMULATES (+=) into its gradient outputs (dx only while
 // `accumulate_dx`; false writes dx = the gradient, so the first contribution to
 // a buffer needs no cleared memory), and every reduction runs in a fixed order,
@@ -9,7 +9,7 @@
 #include <cstdint>
 
 #include "core/parallel.h"
-#include "gca/sparse.h"
+#include "generate/gca/sparse.h"
 
 namespace exg::gca {
 

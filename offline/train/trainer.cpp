@@ -6,7 +6,7 @@
 #include <cstdio>
 
 #include "core/random.h"
-#include "gca/state.h"
+#include "generate/gca/state.h"
 #include "train/checkpoint.h"
 #include "train/unet_backward.h"
 

@@ -12,7 +12,7 @@
 
 #include "core/parallel.h"
 #include "core/status.h"
-#include "gca/unet.h"
+#include "generate/gca/unet.h"
 #include "grid/voxel_set.h"
 
 namespace exg::gca {

@@ -1,11 +1,11 @@
 // Backward pass of the GCA U-Net over the tape its forward pass recorded
-// (runtime/gca/unet.h), so the trainer differentiates exactly the network the
+// (runtime/generate/gca/unet.h), so the trainer differentiates exactly the network the
 // runtime runs.
 #pragma once
 
 #include <vector>
 
-#include "gca/unet.h"
+#include "generate/gca/unet.h"
 
 namespace exg::gca {
 

@@ -13,7 +13,7 @@
 #include <cstring>
 #include <type_traits>
 
-#include "assemble/transform_scene.h"
+#include "generate/assemble/transform_scene.h"
 #include "core/crc32.h"
 #include "core/random.h"
 

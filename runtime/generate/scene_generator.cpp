@@ -3,10 +3,10 @@
 #include <chrono>
 #include <cmath>
 
-#include "assemble/transform_scene.h"
-#include "assemble/voxel_nn.h"
+#include "generate/assemble/transform_scene.h"
+#include "generate/assemble/voxel_nn.h"
 #include "bundle_generated.h"
-#include "gca/bundle_weights.h"
+#include "generate/gca/bundle_weights.h"
 
 namespace exg {
 namespace {

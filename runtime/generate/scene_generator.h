@@ -10,8 +10,8 @@
 
 #include "bundle/bundle.h"
 #include "core/math3.h"
-#include "gca/generate.h"
-#include "patch/patch_consistency.h"
+#include "generate/gca/generate.h"
+#include "generate/patch/patch_consistency.h"
 #include "scene/gaussian_scene.h"
 
 namespace exg {

@@ -6,8 +6,8 @@
 #include <string>
 
 #include "bundle_generated.h"
-#include "gca/bundle_weights.h"
-#include "gca/generate.h"
+#include "generate/gca/bundle_weights.h"
+#include "generate/gca/generate.h"
 #include "support/bench_timer.h"
 #include "util/thread_pool.h"
 

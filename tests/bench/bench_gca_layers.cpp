@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "gca/sparse.h"
+#include "generate/gca/sparse.h"
 #include "train/layers_backward.h"
 #include "support/bench_timer.h"
 #include "util/thread_pool.h"

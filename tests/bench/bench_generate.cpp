@@ -11,9 +11,9 @@
 #include <string>
 
 #include "bake/bake.h"
-#include "assemble/transform_scene.h"
+#include "generate/assemble/transform_scene.h"
 #include "bake/bake_train.h"
-#include "gca/bundle_weights.h"
+#include "generate/gca/bundle_weights.h"
 #include "generate/scene_generator.h"
 #include "image/plot.h"
 #include "io/scene_io.h"

@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "gca/bundle_weights.h"
+#include "generate/gca/bundle_weights.h"
 #include "generate/scene_generator.h"
 #include "support/bench_timer.h"
 #include "support/voxel_fixtures.h"

@@ -8,7 +8,7 @@
 #include "bundle/bundle.h"
 #include "bundle_generated.h"
 #include "fuzz_support.h"
-#include "gca/bundle_weights.h"
+#include "generate/gca/bundle_weights.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<uint64_t> aligned = exg::fuzz::aligned_copy(data, size);

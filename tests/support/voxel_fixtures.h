@@ -9,7 +9,7 @@
 
 #include "core/random.h"
 #include "grid/voxel_set.h"
-#include "patch/patch_distance.h"
+#include "generate/patch/patch_distance.h"
 
 namespace exg::test {
 

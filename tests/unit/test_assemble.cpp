@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "assemble/transform_scene.h"
+#include "generate/assemble/transform_scene.h"
 #include "render/cpu_rasterizer.h"
 #include "support/scene_fixtures.h"
 

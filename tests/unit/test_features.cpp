@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "assemble/sh_rotation.h"
+#include "generate/assemble/sh_rotation.h"
 #include "render/sh.h"
 #include "support/scene_fixtures.h"
 #include "voxelize/features.h"

@@ -1,4 +1,4 @@
-// GCA sparse layers (runtime/gca/sparse.h, offline/train/layers_backward.h):
+// GCA sparse layers (runtime/generate/gca/sparse.h, offline/train/layers_backward.h):
 // coordinate sets, kernel maps against brute force, convolution against a naive
 // loop (bit-exact: same summation order), finite-difference gradient checks of
 // every layer, and bit-identical results for 1 and 2 threads and every SIMD path.
@@ -12,7 +12,7 @@
 #include <tuple>
 #include <vector>
 
-#include "gca/sparse.h"
+#include "generate/gca/sparse.h"
 #include "train/layers_backward.h"
 #include "util/thread_pool.h"
 

@@ -3,9 +3,9 @@
 #include <cmath>
 #include <cstring>
 
-#include "gca/generate.h"
-#include "gca/state.h"
-#include "gca/unet.h"
+#include "generate/gca/generate.h"
+#include "generate/gca/state.h"
+#include "generate/gca/unet.h"
 #include "train/checkpoint.h"
 #include "train/trainer.h"
 #include "train/unet_backward.h"

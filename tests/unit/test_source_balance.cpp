@@ -1,4 +1,4 @@
-// Source balancing (runtime/patch/source_balance.h): the exact normalised
+// Source balancing (runtime/generate/patch/source_balance.h): the exact normalised
 // search against brute force, the reverse search against brute force, thread
 // independence, and that balancing spreads the use of the exemplar.
 #include <doctest/doctest.h>
@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "eval/structure.h"
-#include "patch/patch_consistency.h"
-#include "patch/source_balance.h"
+#include "generate/patch/patch_consistency.h"
+#include "generate/patch/source_balance.h"
 #include "support/voxel_fixtures.h"
 #include "util/thread_pool.h"
 

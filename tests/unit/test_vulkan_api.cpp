@@ -6,7 +6,7 @@
 #include <limits>
 #include <vector>
 
-#include "assemble/transform_scene.h"
+#include "generate/assemble/transform_scene.h"
 #include "support/scene_fixtures.h"
 #include "support/vulkan_fixture.h"
 

@@ -1,6 +1,6 @@
-#include "patch/patch_consistency.h"
+#include "generate/patch/patch_consistency.h"
 
-#include "patch/source_balance.h"
+#include "generate/patch/source_balance.h"
 
 #include <algorithm>
 #include <array>

@@ -1,4 +1,4 @@
-#include "gca/sparse.h"
+#include "generate/gca/sparse.h"
 
 #include <algorithm>
 #include <atomic>
@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "gca/column_pairs.h"
-#include "gca/simd_madd.h"
+#include "generate/gca/column_pairs.h"
+#include "generate/gca/simd_madd.h"
 
 namespace exg::gca {
 namespace {
@@ -331,20 +331,20 @@ using simd::v8f;
 // The kernels, compiled once per target (conv_kernel.inc): the FMA intrinsics
 // need the target on every function they inline into.
 namespace kernel_sse {
-#include "gca/conv_kernel.inc"
+#include "generate/gca/conv_kernel.inc"
 }  // namespace kernel_sse
 void conv_block_sse(const BlockLists& L, const ConvArgs& a) { kernel_sse::conv_block_t<v4f>(L, a); }
 #ifdef EXG_GCA_X86
 // Wider paths for the CPU found at run time (the build targets baseline x86-64).
 EXG_TARGET_BEGIN_AVX2
 namespace kernel_avx2 {
-#include "gca/conv_kernel.inc"
+#include "generate/gca/conv_kernel.inc"
 }  // namespace kernel_avx2
 void conv_block_avx2(const BlockLists& L, const ConvArgs& a) { kernel_avx2::conv_block_t<v8f>(L, a); }
 EXG_TARGET_END
 EXG_TARGET_BEGIN_AVX512
 namespace kernel_avx512 {
-#include "gca/conv_kernel.inc"
+#include "generate/gca/conv_kernel.inc"
 }  // namespace kernel_avx512
 void conv_block_avx512(const BlockLists& L, const ConvArgs& a) { kernel_avx512::conv_block_t<v16f>(L, a); }
 EXG_TARGET_END

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "core/status.h"
-#include "patch/patch_distance.h"
+#include "generate/patch/patch_distance.h"
 
 namespace exg::patch {
 

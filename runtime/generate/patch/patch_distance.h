@@ -11,7 +11,7 @@
 #include <cstring>
 #include <vector>
 
-#include "patch/patch_table.h"
+#include "generate/patch/patch_table.h"
 
 namespace exg::patch {
 

@@ -1,4 +1,4 @@
-#include "gca/state.h"
+#include "generate/gca/state.h"
 
 #include "core/random.h"
 

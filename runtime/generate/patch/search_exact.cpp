@@ -4,7 +4,7 @@
 #include <memory>
 
 #include "core/cpu_dispatch.h"
-#include "patch/search.h"
+#include "generate/patch/search.h"
 
 namespace exg::patch {
 namespace {
@@ -80,12 +80,12 @@ struct BlockScratch {
 };
 
 namespace kernel_base {
-#include "patch/search_exact_kernels.inc"
+#include "generate/patch/search_exact_kernels.inc"
 }  // namespace kernel_base
 #ifdef EXG_CPU_DISPATCH
 EXG_TARGET_BEGIN_HOT
 namespace kernel_hot {
-#include "patch/search_exact_kernels.inc"
+#include "generate/patch/search_exact_kernels.inc"
 }  // namespace kernel_hot
 EXG_TARGET_END
 #else

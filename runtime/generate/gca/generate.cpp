@@ -1,10 +1,10 @@
-#include "gca/generate.h"
+#include "generate/gca/generate.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
-#include "gca/state.h"
+#include "generate/gca/state.h"
 
 namespace exg::gca {
 

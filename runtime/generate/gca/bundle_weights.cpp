@@ -1,4 +1,4 @@
-#include "gca/bundle_weights.h"
+#include "generate/gca/bundle_weights.h"
 
 #include "bundle_generated.h"
 

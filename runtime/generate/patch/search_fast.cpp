@@ -2,7 +2,7 @@
 #include <atomic>
 
 #include "core/random.h"
-#include "patch/search.h"
+#include "generate/patch/search.h"
 
 namespace exg::patch {
 namespace {

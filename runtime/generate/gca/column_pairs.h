@@ -8,7 +8,7 @@
 #include <algorithm>
 #include <cstdint>
 
-#include "gca/simd_madd.h"  // EXG_GCA_X86, the intrinsics
+#include "generate/gca/simd_madd.h"  // EXG_GCA_X86, the intrinsics
 
 namespace exg::gca {
 

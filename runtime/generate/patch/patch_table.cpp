@@ -1,4 +1,4 @@
-#include "patch/patch_table.h"
+#include "generate/patch/patch_table.h"
 
 namespace exg::patch {
 

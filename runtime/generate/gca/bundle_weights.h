@@ -3,7 +3,7 @@
 #pragma once
 
 #include "bundle/bundle.h"
-#include "gca/unet.h"
+#include "generate/gca/unet.h"
 #include "grid/voxel_set.h"
 
 namespace exg::gca {

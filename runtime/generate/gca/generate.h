@@ -8,7 +8,7 @@
 #pragma once
 
 #include "core/status.h"
-#include "gca/unet.h"
+#include "generate/gca/unet.h"
 #include "grid/voxel_set.h"
 
 namespace exg::gca {

@@ -17,7 +17,7 @@
 
 #include "core/parallel.h"
 #include "core/status.h"
-#include "patch/search.h"
+#include "generate/patch/search.h"
 
 namespace exg::patch {
 

@@ -24,7 +24,7 @@
 
 #include "core/parallel.h"
 #include "core/status.h"
-#include "gca/sparse.h"
+#include "generate/gca/sparse.h"
 
 namespace exg::gca {
 

@@ -21,8 +21,8 @@
 
 #include "core/parallel.h"
 #include "core/status.h"
-#include "patch/patch_distance.h"
-#include "patch/search.h"
+#include "generate/patch/patch_distance.h"
+#include "generate/patch/search.h"
 
 namespace exg::patch {
 

@@ -1,8 +1,8 @@
-#include "assemble/transform_scene.h"
+#include "generate/assemble/transform_scene.h"
 
 #include <cmath>
 
-#include "assemble/sh_rotation.h"
+#include "generate/assemble/sh_rotation.h"
 
 namespace exg {
 

@@ -1,6 +1,6 @@
 #include <algorithm>
 
-#include "patch/patch_distance.h"
+#include "generate/patch/patch_distance.h"
 
 namespace exg::patch {
 

@@ -2,7 +2,7 @@
 // Evaluating both sides at a fixed set of generic directions gives A c' = B c;
 // M = (A^T A)^-1 A^T B is exact (up to rounding) because each band's space is
 // closed under rotation. Computed in double, stored in float.
-#include "assemble/sh_rotation.h"
+#include "generate/assemble/sh_rotation.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "patch/source_balance.h"
+#include "generate/patch/source_balance.h"
 
 #include <algorithm>
 

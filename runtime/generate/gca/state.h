@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "gca/unet.h"
+#include "generate/gca/unet.h"
 
 namespace exg::gca {
 

@@ -1,4 +1,4 @@
-#include "assemble/voxel_nn.h"
+#include "generate/assemble/voxel_nn.h"
 
 #include "bundle/bank_decode.h"
 #include "bundle_generated.h"

@@ -1,4 +1,4 @@
-#include "gca/unet.h"
+#include "generate/gca/unet.h"
 
 #include "core/random.h"
 
