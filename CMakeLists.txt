@@ -69,6 +69,7 @@ endfunction()
 find_package(Threads REQUIRED)
 
 add_subdirectory(runtime)
+add_subdirectory(offline/reference)
 if(EXG_BUILD_OFFLINE)
   add_subdirectory(offline)
 endif()

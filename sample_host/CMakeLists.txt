@@ -44,7 +44,7 @@ target_include_directories(sample_host SYSTEM PRIVATE ${TINYGLTF_INCLUDE_DIR} ${
 # Only the public SDK headers: the runtime library is linked, its internals are not included.
 target_include_directories(sample_host PRIVATE ${PROJECT_SOURCE_DIR}/sdk/include)
 target_include_directories(sample_host SYSTEM PRIVATE ${STB_INCLUDE_DIR})
-target_link_libraries(sample_host PRIVATE exg_runtime_c exg_sample_level Vulkan::Vulkan Threads::Threads)
+target_link_libraries(sample_host PRIVATE exg_runtime_c exg_headless_c exg_sample_level Vulkan::Vulkan Threads::Threads)
 if(EXG_HOST_WINDOW)
   target_link_libraries(sample_host PRIVATE glfw)
   target_compile_definitions(sample_host PRIVATE EXG_HOST_WITH_WINDOW=1)

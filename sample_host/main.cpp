@@ -4,7 +4,7 @@
 //   sample_host --level L.gltf --screenshot OUT.png [--width W --height H]
 //               [--camera yaw,pitch,distance] [--no-generate] [--threads T] [--exact]
 //   sample_host --level L.gltf            (interactive window; see README for keys)
-#include <excellgen/excellgen_vulkan.h>
+#include <excellgen/excellgen_headless.h>
 
 #include <chrono>
 #include <cmath>

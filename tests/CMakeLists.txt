@@ -71,6 +71,9 @@ if(EXG_TSAN)
 else()
   add_test(NAME unit COMMAND exg_tests)
 endif()
+# What a game links carries no tools or training code (nm over the static libraries).
+add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_runtime.sh ${PROJECT_SOURCE_DIR}
+         $<TARGET_FILE:exg_runtime> $<TARGET_FILE:exg_reference> $<TARGET_FILE:exg_offline>)
 if(EXG_WITH_VULKAN AND NOT EXG_SANITIZE AND NOT EXG_TSAN)
   # The layer is not built with the sanitizers: its run is the Release build's.
   add_test(NAME vulkan_validation COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/validation/run.sh $<TARGET_FILE:exg_tests>)

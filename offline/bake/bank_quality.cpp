@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "image/png.h"
-#include "render/cpu_rasterizer.h"
-#include "render/orbit_views.h"
+#include "reference/raster/cpu_rasterizer.h"
+#include "reference/raster/orbit_views.h"
 
 namespace exg {
 

@@ -18,6 +18,7 @@
 #include "io/scene_io.h"
 #include "util/file.h"
 #include "util/thread_pool.h"
+#include "train/weight_init.h"
 
 namespace exg::cli {
 namespace {

@@ -18,7 +18,7 @@
 #include "generate/gca/generate.h"
 #include "grid/conditioning.h"
 #include "io/gltf_mesh.h"
-#include "render/orbit_views.h"
+#include "reference/raster/orbit_views.h"
 #include "util/thread_pool.h"
 #include "voxelize/features.h"
 

@@ -11,8 +11,8 @@
 #include "cli/render_vulkan.h"
 #include "image/png.h"
 #include "io/scene_io.h"
-#include "render/cpu_rasterizer.h"
-#include "render/orbit_views.h"
+#include "reference/raster/cpu_rasterizer.h"
+#include "reference/raster/orbit_views.h"
 #include "util/thread_pool.h"
 
 namespace exg::cli {

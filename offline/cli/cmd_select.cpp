@@ -14,7 +14,7 @@
 #include "cli/commands.h"
 #include "image/png.h"
 #include "io/scene_io.h"
-#include "render/orbit_views.h"
+#include "reference/raster/orbit_views.h"
 #include "select/cluster_preview.h"
 #include "cli/selection_args.h"
 #include "select/selection.h"

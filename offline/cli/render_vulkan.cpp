@@ -5,7 +5,7 @@
 #ifdef EXG_WITH_VULKAN
 #include <vulkan/vulkan.h>
 
-#include "render/vulkan/headless.h"
+#include "reference/headless/headless.h"
 #endif
 
 namespace exg::cli {

@@ -9,7 +9,7 @@
 #include "core/parallel.h"
 #include "core/status.h"
 #include "render/camera.h"
-#include "render/cpu_rasterizer.h"
+#include "reference/raster/cpu_rasterizer.h"
 #include "scene/gaussian_scene.h"
 
 namespace exg::cli {

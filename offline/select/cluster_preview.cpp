@@ -8,8 +8,8 @@
 
 #include "image/png.h"
 #include "image/text.h"
-#include "render/cpu_rasterizer.h"
-#include "render/orbit_views.h"
+#include "reference/raster/cpu_rasterizer.h"
+#include "reference/raster/orbit_views.h"
 #include "scene/scene_bounds.h"
 
 namespace exg {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "render/orbit_views.h"
+#include "reference/raster/orbit_views.h"
 
 namespace exg {
 namespace {

@@ -6,6 +6,7 @@
 
 #include "generate/gca/column_pairs.h"
 #include "generate/gca/simd_madd.h"
+#include "train/dropout.h"
 
 namespace exg::gca {
 namespace {

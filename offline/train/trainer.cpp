@@ -8,6 +8,7 @@
 #include "core/random.h"
 #include "generate/gca/state.h"
 #include "train/checkpoint.h"
+#include "train/dropout.h"
 #include "train/unet_backward.h"
 
 namespace exg::gca {
@@ -393,7 +394,7 @@ Status train(const VoxelSet& fine, uint32_t coarse_resolution, const TrainOption
     build_network_input(inputs, in, par);
     lap(report.input_ms);
     ForwardOptions fo;
-    fo.training = true;
+    fo.dropout = dropout_forward;
     fo.dropout_seed = mix(o.seed ^ (0xD0D0ull + it));
     EXG_RETURN_IF_ERROR(forward(w, in, fo, par, tape));
     lap(report.forward_ms);

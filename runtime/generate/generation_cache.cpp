@@ -85,7 +85,7 @@ CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& cond, const 
   h.value(p.gca.mode_steps);
   h.value(p.gca.seed);
   h.value(p.gca.max_voxels);
-  static_assert(sizeof(patch::PatchParams) == 64, "new patch parameter: add it to the cache key");
+  static_assert(sizeof(patch::PatchParams) == 72, "new patch parameter: add it to the cache key");
   h.value(p.patch.iterations);
   h.value(p.patch.vote_iterations);
   h.value(p.patch.feature_weight);
@@ -96,7 +96,7 @@ CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& cond, const 
   h.value(p.patch.fast.random_global);
   h.value(p.patch.fast.seed);
   h.value(p.patch.keep_coverage_cell);
-  h.value(p.patch.source_balance);  // (compare_fast_to_exact only measures: not in the key)
+  h.value(p.patch.source_balance);  // (the match observer only measures: not in the key)
   h.value(p.keep_coverage);
   h.value(p.balance_sources);
   h.value(p.max_scale_voxels);

@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "io/scene_io.h"
-#include "render/cpu_rasterizer.h"
-#include "render/orbit_views.h"
+#include "reference/raster/cpu_rasterizer.h"
+#include "reference/raster/orbit_views.h"
 #include "util/file.h"
 #include "support/bench_timer.h"
 #include "util/thread_pool.h"

@@ -18,6 +18,7 @@
 #include "image/plot.h"
 #include "io/scene_io.h"
 #include "util/thread_pool.h"
+#include "train/weight_init.h"
 
 using namespace exg;
 

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "reference/diagnostics/fast_exact_gap.h"
 #include "generate/gca/bundle_weights.h"
 #include "generate/scene_generator.h"
 #include "support/bench_timer.h"
@@ -39,10 +40,10 @@ void run(const char* name, const VoxelSet& exemplar, const VoxelSet& generated, 
     });
     std::string per;
     for (double t : st.iteration_ms) per += (per.empty() ? "" : " ") + std::to_string(static_cast<int>(t + 0.5));
-    patch::PatchStats cmp;
+    patch::FastExactGap gap;
     if (mode == patch::SearchMode::fast) {
-      p.compare_fast_to_exact = true;
-      (void)patch::patch_consistency(ex, generated, p, pool.parallel(), out, source, &cmp, &ws);
+      p.observer = patch::fast_exact_gap_observer(gap);
+      (void)patch::patch_consistency(ex, generated, p, pool.parallel(), out, source, nullptr, &ws);
     }
     if (mode == patch::SearchMode::exact)
       std::printf("(exact: %llu patches reused their match across iterations; voxels per iteration", static_cast<unsigned long long>(st.patches_reused));
@@ -50,8 +51,8 @@ void run(const char* name, const VoxelSet& exemplar, const VoxelSet& generated, 
     if (mode == patch::SearchMode::exact) std::printf(")\n");
     std::printf("| %s | %.1f | %s | %.2f%% | %.4f | %s | %s |\n", mode == patch::SearchMode::exact ? "exact" : "fast", ms,
                 per.c_str(), 100.0 * static_cast<double>(st.search.pairs_scored) / static_cast<double>(st.search.pairs_bounded),
-                st.mean_distance, mode == patch::SearchMode::fast ? std::to_string(cmp.exact_share).c_str() : "1",
-                mode == patch::SearchMode::fast ? std::to_string(cmp.mean_excess).c_str() : "0");
+                st.mean_distance, mode == patch::SearchMode::fast ? std::to_string(gap.exact_share).c_str() : "1",
+                mode == patch::SearchMode::fast ? std::to_string(gap.mean_excess).c_str() : "0");
   }
 }
 

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "io/scene_io.h"
-#include "render/orbit_views.h"
+#include "reference/raster/orbit_views.h"
 #include "support/vulkan_fixture.h"
 #include "util/thread_pool.h"
 

@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "image/png.h"
-#include "render/cpu_rasterizer.h"
-#include "render/vulkan/headless.h"
+#include "reference/raster/cpu_rasterizer.h"
+#include "reference/headless/headless.h"
 
 namespace exg::test {
 

@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "generate/assemble/transform_scene.h"
-#include "render/cpu_rasterizer.h"
+#include "reference/raster/cpu_rasterizer.h"
 #include "support/scene_fixtures.h"
 
 using namespace exg;

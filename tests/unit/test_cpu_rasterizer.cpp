@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "render/cpu_rasterizer.h"
+#include "reference/raster/cpu_rasterizer.h"
 #include "util/thread_pool.h"
 
 namespace {

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "generate/assemble/sh_rotation.h"
-#include "render/sh.h"
+#include "reference/raster/sh.h"
 #include "support/scene_fixtures.h"
 #include "voxelize/features.h"
 

@@ -15,6 +15,7 @@
 #include "generate/gca/sparse.h"
 #include "train/layers_backward.h"
 #include "util/thread_pool.h"
+#include "train/dropout.h"
 
 using namespace exg;
 using namespace exg::gca;

@@ -11,6 +11,7 @@
 #include "train/unet_backward.h"
 #include "util/thread_pool.h"
 #include "voxelize/features.h"
+#include "train/weight_init.h"
 
 using namespace exg;
 using namespace exg::gca;

@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "render/cpu_rasterizer.h"
-#include "render/orbit_views.h"
+#include "reference/raster/cpu_rasterizer.h"
+#include "reference/raster/orbit_views.h"
 #include "scene/scene_bounds.h"
 #include "select/cluster_preview.h"
 #include "select/kmeans.h"

@@ -12,6 +12,7 @@
 #include "bake/bundle_writer.h"
 #include "core/cpu_dispatch.h"
 #include "core/random.h"
+#include "reference/diagnostics/fast_exact_gap.h"
 #include "generate/gca/bundle_weights.h"
 #include "generate/patch/patch_consistency.h"
 #include "support/plant_fixture.h"
@@ -293,20 +294,22 @@ TEST_CASE("patch: PatchMatch is close to exact on the plant and identical with 1
   REQUIRE(patches.build(ex, pool.parallel()).ok());
   PatchParams p;
   p.mode = SearchMode::fast;
-  p.compare_fast_to_exact = true;
+  FastExactGap gap;
+  p.observer = fast_exact_gap_observer(gap);
   VoxelSet a, b;
   std::vector<uint32_t> sa, sb;
   PatchStats stats;
   REQUIRE(patch_consistency(patches, gen, p, pool.parallel(), a, sa, &stats).ok());
-  p.compare_fast_to_exact = false;
+  CHECK(gap.iterations == p.iterations);
+  p.observer = MatchObserver();
   REQUIRE(patch_consistency(patches, gen, p, Parallel{}, b, sb).ok());
   CHECK(a.keys == b.keys);
   CHECK(a.features == b.features);
   CHECK(sa == sb);
-  MESSAGE("fast: exact share " << stats.exact_share << ", mean excess " << stats.mean_excess << " (mean distance "
-                               << stats.mean_distance << ")");
-  CHECK(stats.exact_share > 0.6);
-  CHECK(stats.mean_excess < 0.05 * stats.mean_distance);
+  MESSAGE("fast: exact share " << gap.exact_share << ", mean excess " << gap.mean_excess << " (mean distance "
+                                 << stats.mean_distance << ")");
+  CHECK(gap.exact_share > 0.6);
+  CHECK(gap.mean_excess < 0.05 * stats.mean_distance);
 }
 
 TEST_CASE("patch: exact mode is identical with 1 and 2 threads; bad parameters are refused") {

@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "render/sh.h"
+#include "reference/raster/sh.h"
 
 namespace {
 

@@ -2,7 +2,7 @@
 // renderer render like the CPU reference of the same splats; bad calls get codes.
 #include <doctest/doctest.h>
 
-#include <excellgen/excellgen_vulkan.h>
+#include <excellgen/excellgen_headless.h>
 
 #include <cstring>
 

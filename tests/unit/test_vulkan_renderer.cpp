@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "io/scene_io.h"
-#include "render/orbit_views.h"
+#include "reference/raster/orbit_views.h"
 #include "support/vulkan_fixture.h"
 
 namespace {

@@ -72,12 +72,12 @@ class Builder {
     return op.out;
   }
   int32_t dropout(int32_t in) {
-    if (!opt_.training || w_.config.dropout <= 0) return in;
+    if (!opt_.dropout || w_.config.dropout <= 0) return in;
     const Buffer& x = t_.buffers[static_cast<size_t>(in)];
     Op op{OpKind::dropout, in, -1, new_buffer(x.rows, x.channels), -1, -1, -1, 0,
           splitmix64(opt_.dropout_seed ^ (0x1000ull * t_.ops.size()))};
     const Buffer& xx = t_.buffers[static_cast<size_t>(in)];
-    dropout_forward(xx.data.data(), xx.data.size(), w_.config.dropout, op.seed,
+    opt_.dropout(xx.data.data(), xx.data.size(), w_.config.dropout, op.seed,
                     t_.buffers[static_cast<size_t>(op.out)].data.data(), par_);
     t_.ops.push_back(op);
     return op.out;
@@ -231,32 +231,6 @@ Weights declare_weights(const UNetConfig& c) {
   add_gn(w, "head.gn", c.width);
   add_conv(w, "head.out", static_cast<uint32_t>(offsets_l1_ball2().size()), c.width, kOutputChannels);
   return w;
-}
-
-void initialize_weights(Weights& w, uint64_t seed) {
-  for (size_t t = 0; t < w.tensors.size(); ++t) {
-    const TensorInfo& info = w.tensors[t];
-    float* d = w.data.data() + info.offset;
-    const std::string& n = info.name;
-    const bool is_w = n.size() > 2 && n.compare(n.size() - 2, 2, ".w") == 0;
-    const bool gamma = n.find(".gamma") != std::string::npos;
-    const bool zero_start = n.find(".conv2.w") != std::string::npos;
-    for (size_t i = 0; i < info.size; ++i) {
-      if (gamma) {
-        d[i] = 1.0f;
-      } else if (is_w && !zero_start) {
-        const float fan_in = static_cast<float>(info.shape[0] * info.shape[1]);
-        const float bound = std::sqrt(6.0f / fan_in) * (n == "head.out.w" ? 0.1f : 1.0f);
-        const uint64_t r = splitmix64(seed ^ splitmix64(t * 0x10000000ull + i));
-        const float u = static_cast<float>(r >> 40) / static_cast<float>(1ull << 24);  // [0, 1)
-        d[i] = (2.0f * u - 1.0f) * bound;
-      } else {
-        d[i] = 0.0f;
-      }
-    }
-  }
-  // Start with a low occupancy prior: most candidates are empty.
-  if (const TensorInfo* b = w.find("head.out.b")) w.data[b->offset] = -2.0f;
 }
 
 Status forward(const Weights& w, const NetworkInput& input, const ForwardOptions& options, const Parallel& par,

@@ -60,9 +60,6 @@ struct Weights {
 
 // Declares every tensor of the network for `config` (data zeroed).
 Weights declare_weights(const UNetConfig& config);
-// Deterministic initialisation (He-uniform convs, zero biases, unit GN scales;
-// the last conv of each residual block starts at zero so blocks start as identity).
-void initialize_weights(Weights& w, uint64_t seed);
 
 // One batch of states prepared for the network.
 struct NetworkInput {
@@ -103,8 +100,12 @@ struct Tape {
   uint32_t samples = 1;
 };
 
+// Training's dropout kernel (offline/train/dropout.h): inference passes none,
+// so the library a game links carries no training code.
+using DropoutFn = void (*)(const float* x, size_t count, float p, uint64_t seed, float* y, const Parallel& par);
+
 struct ForwardOptions {
-  bool training = false;     // dropout on
+  DropoutFn dropout = nullptr;  // set: training (dropout layers active with the config's rate)
   uint64_t dropout_seed = 0;
 };
 

@@ -261,20 +261,9 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
       if (match.size() != gen.size()) match.clear();  // geometry changed: the warm start was remapped below
       EXG_RETURN_IF_ERROR(search_fast(ex.patches(), ex.index(), gp, ws.gen_index, params.feature_weight, params.fast, it,
                                       par, match, dist, &st.search));
-      if (params.compare_fast_to_exact) {
-        std::vector<uint32_t> em;
-        std::vector<float> ed;
-        EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, em, ed));
-        size_t same = 0;
-        double excess = 0;
-        for (size_t g = 0; g < gen.size(); ++g) {
-          same += dist[g] == ed[g];
-          excess += static_cast<double>(dist[g]) - ed[g];
-        }
-        st.exact_share = static_cast<double>(same) / static_cast<double>(gen.size());
-        st.mean_excess = excess / static_cast<double>(gen.size());
-      }
     }
+    if (params.observer.on_matches)
+      EXG_RETURN_IF_ERROR(params.observer.on_matches(params.observer.user, ex, gp, params.feature_weight, match, dist, par));
     matched_current = true;
     if (it < params.vote_iterations) {
       vote(ex, gen, ws.gen_index, match, allowed, params.keep_coverage_cell, par, voted);

@@ -25,6 +25,17 @@ namespace exg::patch {
 // PatchParams itself defaults to METHOD's plain nearest neighbour.
 constexpr float kDefaultSourceBalance = 0.5f;
 
+class ExemplarPatches;
+
+// Called after every iteration's matching with the generated patches, their
+// matches and distances; a diagnostic (offline/reference/diagnostics) may run
+// its own searches on them. A failed status ends patch consistency with it.
+struct MatchObserver {
+  Status (*on_matches)(void* user, const ExemplarPatches& exemplar, const PatchSet& generated, float feature_weight,
+                       const std::vector<uint32_t>& match, const std::vector<float>& dist, const Parallel& par) = nullptr;
+  void* user = nullptr;
+};
+
 struct PatchParams {
   uint32_t iterations = 7;
   uint32_t vote_iterations = 5;
@@ -32,7 +43,7 @@ struct PatchParams {
   float geometry_limit_sq = 2.0f;   // a voted cell must be this close (squared, in voxels) to the GCA output
   SearchMode mode = SearchMode::exact;
   FastSearchParams fast;
-  bool compare_fast_to_exact = false;  // fast mode: also run exact each iteration and report the gap
+  MatchObserver observer;  // none by default; measures only, never changes the result
   // Beyond METHOD: when > 0, a vote never empties a cube of this many voxels a
   // side (the coarse cell) that held generated voxels: where the strict majority
   // would drop them all, the cell with the largest occupied share of its votes
@@ -51,8 +62,6 @@ struct PatchStats {
   uint64_t patches_reused = 0;  // exact mode: patches unchanged since the last iteration keep their match
   double mean_distance = 0;   // of the last matching: the coherence of the result
   double balance_ms = 0;      // source balancing, of ms (0 when off)
-  double exact_share = -1;    // compare_fast_to_exact: fraction of fast matches that are exactly optimal
-  double mean_excess = -1;    //   and their mean distance above the optimum
 };
 
 // The exemplar side, built once per bundle and reused by every generation.

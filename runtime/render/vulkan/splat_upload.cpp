@@ -7,7 +7,7 @@
 #include <limits>
 #include <string>
 
-#include "render/cpu_rasterizer.h"
+#include "scene/covariance.h"
 #include "render/vulkan/splat_renderer_impl.h"
 #include "splat_bindings.h"
 

@@ -6,9 +6,8 @@
  * never submits. All splat sets are depth-sorted together and drawn with one
  * instanced draw, depth-tested against the host's depth buffer (no writes).
  *
- * exg_headless is a self-contained host (own instance, device, offscreen colour
- * and depth) for tools, tests and headless game builds; a callback lets the host
- * record its opaque geometry into the frame before the splats.
+ * A self-contained headless host for tools and tests is in excellgen_headless.h
+ * (the tools library, not the runtime).
  */
 #ifndef EXCELLGEN_VULKAN_H
 #define EXCELLGEN_VULKAN_H
@@ -22,7 +21,6 @@ extern "C" {
 #endif
 
 typedef struct exg_renderer exg_renderer;
-typedef struct exg_headless exg_headless;
 
 typedef struct exg_vulkan_desc {
   uint32_t struct_size; /* sizeof(exg_vulkan_desc) */
@@ -63,45 +61,6 @@ exg_result exg_renderer_set_placement(exg_renderer* renderer, uint32_t set_id, c
 /* Outside a render pass, then inside the host's render pass in the same command buffer. */
 exg_result exg_renderer_record_preprocess(exg_renderer* renderer, VkCommandBuffer cmd, const exg_view* view);
 exg_result exg_renderer_record_draw(exg_renderer* renderer, VkCommandBuffer cmd);
-
-/* --- headless host ------------------------------------------------------- */
-typedef struct exg_headless_desc {
-  uint32_t struct_size; /* sizeof(exg_headless_desc) */
-  PFN_vkGetInstanceProcAddr get_instance_proc_addr; /* from the host's Vulkan loader */
-} exg_headless_desc;
-
-typedef struct exg_vulkan_handles {
-  VkInstance instance;
-  VkPhysicalDevice physical_device;
-  VkDevice device;
-  uint32_t queue_family;
-  VkRenderPass render_pass; /* colour RGBA8 + depth D32, subpass 0 */
-  VkFormat color_format, depth_format;
-} exg_vulkan_handles;
-
-typedef void (*exg_opaque_pass_fn)(void* user, VkCommandBuffer cmd);
-
-typedef struct exg_headless_frame {
-  float clear_color[4];
-  exg_opaque_pass_fn opaque; /* optional: recorded in the render pass before the splats */
-  void* opaque_user;
-} exg_headless_frame;
-
-typedef struct exg_frame_timings {
-  double frame_ms, sort_ms, preprocess_ms, draw_ms;
-  uint64_t splats;
-  uint32_t drawn;
-} exg_frame_timings;
-
-/* EXG_ERROR_NO_DEVICE (with a message naming what is missing) where no usable Vulkan device exists. */
-exg_result exg_headless_create(exg_context* ctx, const exg_headless_desc* desc, exg_headless** out);
-void exg_headless_destroy(exg_headless* headless);
-exg_result exg_headless_handles(const exg_headless* headless, exg_vulkan_handles* out);
-/* The headless host's renderer (owned by it). */
-exg_renderer* exg_headless_renderer(exg_headless* headless);
-/* Renders view->width x height; rgba (NULL: no readback) receives width*height*4 bytes, top row first. */
-exg_result exg_headless_render(exg_headless* headless, const exg_view* view, const exg_headless_frame* frame,
-                               uint8_t* rgba, exg_frame_timings* timings);
 
 #ifdef __cplusplus
 }

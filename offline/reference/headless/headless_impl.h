@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "render/vulkan/headless.h"
+#include "reference/headless/headless.h"
 #include "render/vulkan/vk_api.h"
 #include "render/vulkan/vk_buffer.h"
 

@@ -1,4 +1,4 @@
-#include "render/cpu_rasterizer.h"
+#include "reference/raster/cpu_rasterizer.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <limits>
 #include <string>
 
-#include "render/sh.h"
+#include "reference/raster/sh.h"
 
 namespace exg {
 namespace {
@@ -61,29 +61,6 @@ bool all_finite(const float* v, int n) {
   return true;
 }
 
-// Sigma = R S S R^T from log scales and a (normalised) w-first quaternion;
-// sigma = xx, xy, xz, yy, yz, zz. False for a zero or non-finite quaternion.
-bool covariance3d(const float* log_scale, const float* quat, float sigma[6]) {
-  const float norm = std::sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3]);
-  if (!(norm > 0.0f) || !std::isfinite(norm)) return false;
-  const float w = quat[0] / norm, x = quat[1] / norm, y = quat[2] / norm, z = quat[3] / norm;
-  const float rot[9] = {1.f - 2.f * (y * y + z * z), 2.f * (x * y - w * z),       2.f * (x * z + w * y),
-                        2.f * (x * y + w * z),       1.f - 2.f * (x * x + z * z), 2.f * (y * z - w * x),
-                        2.f * (x * z - w * y),       2.f * (y * z + w * x),       1.f - 2.f * (x * x + y * y)};
-  float m[9];  // M = R S: column k scaled by s_k
-  for (int k = 0; k < 3; ++k) {
-    const float sk = std::exp(log_scale[k]);
-    for (int r = 0; r < 3; ++r) m[r * 3 + k] = rot[r * 3 + k] * sk;
-  }
-  auto dot_rows = [&](int i, int j) { return m[i * 3] * m[j * 3] + m[i * 3 + 1] * m[j * 3 + 1] + m[i * 3 + 2] * m[j * 3 + 2]; };
-  sigma[0] = dot_rows(0, 0);
-  sigma[1] = dot_rows(0, 1);
-  sigma[2] = dot_rows(0, 2);
-  sigma[3] = dot_rows(1, 1);
-  sigma[4] = dot_rows(1, 2);
-  sigma[5] = dot_rows(2, 2);
-  return all_finite(sigma, 6);
-}
 
 // cov2d = J W Sigma W^T J^T (no low-pass yet), with the Jacobian taken at the
 // view-space point whose x/z, y/z are clamped to the widened frustum.
@@ -119,7 +96,7 @@ int tile_bound(float value, int grid) {
 // Returns false when culled (g.cull is set to the reason, non_finite by default).
 bool project_footprint(const GaussianScene& scene, size_t i, const View& v, const float pv[3], ProjectedGaussian& g) {
   float sigma[6];
-  if (!covariance3d(&scene.log_scales[3 * i], &scene.rotations[4 * i], sigma)) return false;
+  if (!gaussian_covariance3d(&scene.log_scales[3 * i], &scene.rotations[4 * i], sigma)) return false;
   float cov[3];
   covariance2d(v, pv, sigma, cov);
   const float det_raw = cov[0] * cov[2] - cov[1] * cov[1];
@@ -377,9 +354,6 @@ Status invalid(const std::string& message) { return make_error(StatusCode::inval
 
 }  // namespace
 
-bool gaussian_covariance3d(const float* log_scale, const float* quat, float sigma[6]) {
-  return covariance3d(log_scale, quat, sigma);
-}
 
 Status validate_render_inputs(const GaussianScene& scene, const Camera& cam, const RasterSettings& s) {
   if (cam.width <= 0 || cam.height <= 0 || cam.width > kMaxImageSide || cam.height > kMaxImageSide)

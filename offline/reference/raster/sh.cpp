@@ -1,4 +1,4 @@
-#include "render/sh.h"
+#include "reference/raster/sh.h"
 
 #include <algorithm>
 

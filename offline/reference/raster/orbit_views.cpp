@@ -1,4 +1,4 @@
-#include "render/orbit_views.h"
+#include "reference/raster/orbit_views.h"
 
 #include <algorithm>
 #include <cmath>

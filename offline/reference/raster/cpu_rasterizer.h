@@ -14,6 +14,7 @@
 #include "core/parallel.h"
 #include "core/status.h"
 #include "render/camera.h"
+#include "scene/covariance.h"
 #include "scene/gaussian_scene.h"
 
 namespace exg {
@@ -60,10 +61,6 @@ struct ProjectedGaussian {
   int tile_max[2] = {0, 0};
   bool visible() const { return cull == CullReason::none; }
 };
-
-// 3D covariance (xx, xy, xz, yy, yz, zz) exactly as the preprocess computes it
-// from log scales and a w-first quaternion; false for a zero or non-finite one.
-bool gaussian_covariance3d(const float* log_scale, const float* quat, float sigma[6]);
 
 // Checks camera, scene and settings; ok or invalid_argument with the reason.
 Status validate_render_inputs(const GaussianScene& scene, const Camera& cam, const RasterSettings& s);

@@ -1,11 +1,11 @@
 // The headless host: one frame per render() (initial colour and depth, the
 // renderer's passes, readback, timings).
-#include "render/vulkan/headless.h"
+#include "reference/headless/headless.h"
 
 #include <chrono>
 #include <cstring>
 
-#include "render/vulkan/headless_impl.h"
+#include "reference/headless/headless_impl.h"
 
 namespace exg {
 namespace {

@@ -1,7 +1,7 @@
 // The headless host's instance, device, render pass and offscreen target.
 #include <vector>
 
-#include "render/vulkan/headless_impl.h"
+#include "reference/headless/headless_impl.h"
 
 namespace exg {
 namespace {
