@@ -21,7 +21,7 @@ add_library(exg_offline STATIC ${EXG_OFFLINE_SOURCES})
 target_include_directories(exg_offline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(exg_offline SYSTEM PRIVATE ${ZSTD_INCLUDE_DIR} ${STB_INCLUDE_DIR}
   ${TINYGLTF_INCLUDE_DIR} ${NLOHMANN_JSON_INCLUDE_DIR})
-target_link_libraries(exg_offline PUBLIC exg_reference exg_runtime Threads::Threads PRIVATE ZLIB::ZLIB ${ZSTD_LIBRARY} Eigen3::Eigen)
+target_link_libraries(exg_offline PUBLIC exg_reference exg_bundle_writer exg_runtime Threads::Threads PRIVATE ZLIB::ZLIB ${ZSTD_LIBRARY} Eigen3::Eigen)
 exg_target_defaults(exg_offline)
 # The tools (CLI, tests, benchmarks) link the Vulkan loader and hand its
 # vkGetInstanceProcAddr to the runtime, which never links it itself.

@@ -62,6 +62,14 @@ if(EXG_WITH_VULKAN)
   target_compile_definitions(exg_runtime PUBLIC EXG_WITH_VULKAN=1 PRIVATE VK_NO_PROTOTYPES)
 endif()
 
+# The bundle writer (the format's other half, next to its reader): the baker and
+# the tests link it, a game does not.
+file(GLOB EXG_BUNDLE_WRITER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bundle/write/*.cpp)
+add_library(exg_bundle_writer STATIC ${EXG_BUNDLE_WRITER_SOURCES})
+target_link_libraries(exg_bundle_writer PUBLIC exg_runtime)
+target_compile_options(exg_bundle_writer PRIVATE -fno-rtti)
+exg_target_defaults(exg_bundle_writer)
+
 # What a host links: the library, with only the public SDK headers (sdk/include)
 # on its include path, so hosts cannot reach into the runtime's internals.
 add_library(exg_runtime_c INTERFACE)

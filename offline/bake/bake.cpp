@@ -32,8 +32,8 @@ Status check_options(const BakeOptions& o) {
   return check_selection_clusters(o.selection, o.selection.clustering.clusters);
 }
 
-schema::PcaBasisT to_schema(const LinearBasis& b) {
-  schema::PcaBasisT p;
+contents::PcaBasis to_contents(const LinearBasis& b) {
+  contents::PcaBasis p;
   p.input_dim = b.input_dim;
   p.output_dim = b.output_dim;
   p.mean = b.mean;
@@ -116,24 +116,24 @@ void voxel_features(const GaussianScene& c, const std::vector<VoxelGrid>& levels
     standardize_descriptors(semantic, sem_model, true);
     out.metadata.semantic_source = "substitute:local-geometry-v1";
   }
-  out.metadata.color_pca = std::make_unique<schema::PcaBasisT>(to_schema(color));
-  out.metadata.semantic_pca = std::make_unique<schema::PcaBasisT>(to_schema(sem_model));
+  out.metadata.color_pca = to_contents(color);
+  out.metadata.semantic_pca = to_contents(sem_model);
 
   std::unordered_map<uint32_t, uint32_t> finest_of;  // representative Gaussian -> finest voxel
   for (size_t v = 0; v < finest.keys.size(); ++v) finest_of[finest.representative[v]] = static_cast<uint32_t>(v);
   for (const VoxelGrid& level : levels) {
     if (level.resolution != out.metadata.fine_resolution && level.resolution != out.metadata.coarse_resolution) continue;
-    auto l = std::make_unique<schema::VoxelLevelT>();
-    l->resolution = level.resolution;
-    l->keys = level.keys;
-    l->features.resize(level.keys.size() * 8);
+    contents::VoxelLevel l;
+    l.resolution = level.resolution;
+    l.keys = level.keys;
+    l.features.resize(level.keys.size() * 8);
     for (size_t v = 0; v < level.keys.size(); ++v) {
       const uint32_t g = level.representative[v];
       float f[8];
       color.project(&c.sh[g * K3], f);
       std::copy_n(&semantic[4 * finest_of.at(g)], 4, f + 4);
       normalize_halves(f);
-      for (int k = 0; k < 8; ++k) l->features[8 * v + k] = to_snorm8(f[k]);
+      for (int k = 0; k < 8; ++k) l.features[8 * v + k] = to_snorm8(f[k]);
     }
     out.voxels.levels.push_back(std::move(l));
   }
@@ -179,7 +179,7 @@ Status bake_exemplar(const GaussianScene& scene, const BakeOptions& o, const Par
   out.report.bank_gaussians = order.size();
   out.report.bank_ms = since_ms(t0);
 
-  schema::MetadataT& m = out.contents.metadata;
+  contents::Metadata& m = out.contents.metadata;
   m.source_name = o.source_name;
   m.credit = o.credit;
   m.licence = o.licence;

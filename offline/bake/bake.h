@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "bake/bundle_writer.h"
+#include "bake/bundle_file.h"
 #include "core/parallel.h"
 #include "select/region.h"
 #include "select/selection_spec.h"

@@ -16,7 +16,7 @@ Status training_preset(const std::string& name, gca::TrainOptions& o) {
 }
 
 VoxelSet fine_voxels_of(const BundleContents& c) {
-  const schema::VoxelLevelT& l = *c.voxels.levels[0];
+  const contents::VoxelLevel& l = c.voxels.levels[0];
   VoxelSet v;
   v.resolution = l.resolution;
   v.keys = l.keys;
@@ -25,16 +25,16 @@ VoxelSet fine_voxels_of(const BundleContents& c) {
   return v;
 }
 
-void store_weights(const gca::Weights& w, uint32_t iterations, schema::NetworkWeightsT& out) {
-  out = schema::NetworkWeightsT();
+void store_weights(const gca::Weights& w, uint32_t iterations, contents::NetworkWeights& out) {
+  out = contents::NetworkWeights();
   out.trained = true;
   out.architecture = w.config.describe();
   out.iterations = iterations;
   for (const gca::TensorInfo& t : w.tensors) {
-    auto st = std::make_unique<schema::TensorT>();
-    st->name = t.name;
-    st->shape = t.shape;
-    st->data.assign(w.data.begin() + static_cast<std::ptrdiff_t>(t.offset),
+    contents::Tensor st;
+    st.name = t.name;
+    st.shape = t.shape;
+    st.data.assign(w.data.begin() + static_cast<std::ptrdiff_t>(t.offset),
                     w.data.begin() + static_cast<std::ptrdiff_t>(t.offset + t.size));
     out.tensors.push_back(std::move(st));
   }

@@ -5,7 +5,7 @@
 #include <functional>
 #include <string>
 
-#include "bake/bundle_writer.h"
+#include "bake/bundle_file.h"
 #include "train/trainer.h"
 
 namespace exg {
@@ -26,6 +26,6 @@ Status train_into_bundle(BundleContents& contents, gca::Weights& weights, const 
                          const std::function<void(const gca::TrainProgress&)>& progress = nullptr);
 
 // Writes weights into the schema object (trained flag, architecture, tensors).
-void store_weights(const gca::Weights& w, uint32_t iterations, schema::NetworkWeightsT& out);
+void store_weights(const gca::Weights& w, uint32_t iterations, contents::NetworkWeights& out);
 
 }  // namespace exg

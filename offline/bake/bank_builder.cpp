@@ -14,7 +14,7 @@ float max_log_scale(uint32_t fine_resolution) {
 
 }  // namespace
 
-void build_bank(const GaussianScene& s, const VoxelGrid& fine, schema::GaussianBankT& bank,
+void build_bank(const GaussianScene& s, const VoxelGrid& fine, contents::GaussianBank& bank,
                 std::vector<uint32_t>* kept_order) {
   using namespace bank_codec;
   const uint32_t R = fine.resolution;
@@ -35,7 +35,7 @@ void build_bank(const GaussianScene& s, const VoxelGrid& fine, schema::GaussianB
                    [](const auto& a, const auto& b) { return a.first < b.first; });
 
   const float ls_cap = max_log_scale(R);
-  bank = schema::GaussianBankT();
+  bank = contents::GaussianBank();
   bank.resolution = R;
   bank.sh_degree = static_cast<uint32_t>(s.sh_degree);
   bank.count = static_cast<uint32_t>(members.size());

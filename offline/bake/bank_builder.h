@@ -3,7 +3,7 @@
 // centre, only in occupied fine voxels, scales clamped to 2 fine voxels.
 #pragma once
 
-#include "bundle_generated.h"
+#include "bundle/write/bundle_contents.h"
 #include "scene/gaussian_scene.h"
 #include "voxelize/hierarchy.h"
 
@@ -14,7 +14,7 @@ constexpr float kMaxScaleVoxels = 2.0f;
 
 // `canonical`: the selected Gaussians; `fine`: the occupied fine voxels.
 // Also returns, through `kept_order`, which Gaussian fills each bank slot.
-void build_bank(const GaussianScene& canonical, const VoxelGrid& fine, schema::GaussianBankT& bank,
+void build_bank(const GaussianScene& canonical, const VoxelGrid& fine, contents::GaussianBank& bank,
                 std::vector<uint32_t>* kept_order = nullptr);
 
 // The unquantised counterpart of the bank: the same Gaussians with the same

@@ -7,7 +7,6 @@
 #include "generate/assemble/voxel_nn.h"
 #include "bake/bank_quality.h"
 #include "core/random.h"
-#include "bundle_generated.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/volume_spec.h"

@@ -3,7 +3,6 @@
 #include <cstdlib>
 #include <vector>
 
-#include "bundle_generated.h"
 #include "generate/gca/bundle_weights.h"
 #include "grid/conditioning.h"
 #include "io/gltf_mesh.h"
@@ -11,7 +10,7 @@
 namespace exg::cli {
 
 Status parse_volume(const std::string& spec, const Bundle& bundle, VoxelSet& cond, bool& is_exemplar) {
-  const uint32_t coarse = bundle.metadata().coarse_resolution();
+  const uint32_t coarse = bundle.metadata().coarse_resolution;
   is_exemplar = spec == "exemplar";
   if (is_exemplar) return gca::exemplar_level(bundle, coarse, cond);
   if (spec.rfind("box:", 0) == 0) {

@@ -3,7 +3,6 @@
 #include <cstring>
 
 #include "api/api_internal.h"
-#include "bundle_generated.h"
 
 namespace {
 
@@ -19,9 +18,9 @@ exg_result finish_load(exg_context* ctx, exg_bundle* b, const exg::Status& loade
     ctx->destroy(b);
     return ctx->fail(exg::api::result_of(prepared.code()), EXG_MSG_BUNDLE_REJECTED, name + ": " + prepared.message());
   }
-  const exg::schema::Metadata& m = b->bundle.metadata();
-  if (m.credit()) b->credit = m.credit()->str();
-  if (m.licence()) b->licence = m.licence()->str();
+  const exg::BundleMetadataView& m = b->bundle.metadata();
+  b->credit = std::string(m.credit);
+  b->licence = std::string(m.licence);
   ctx->log(EXG_LOG_INFO, EXG_MSG_BUNDLE_LOADED, name + ": loaded" + (b->trained ? "" : " (untrained: generation is refused)"));
   *out = b;
   return EXG_OK;
@@ -82,17 +81,17 @@ exg_result exg_bundle_get_info(const exg_bundle* b, exg_bundle_info* info) {
   if (info->struct_size != sizeof(exg_bundle_info)) {
     return b->ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE, "exg_bundle_get_info: info->struct_size is not sizeof(exg_bundle_info)");
   }
-  const exg::schema::Metadata& m = b->bundle.metadata();
+  const exg::BundleMetadataView& m = b->bundle.metadata();
   info->format_version = b->bundle.format_version();
-  info->fine_resolution = m.fine_resolution();
-  info->coarse_resolution = m.coarse_resolution();
+  info->fine_resolution = m.fine_resolution;
+  info->coarse_resolution = m.coarse_resolution;
   info->fine_voxels = info->coarse_voxels = 0;
-  for (const exg::schema::VoxelLevel* l : *b->bundle.voxels().levels()) {
-    if (l->resolution() == m.fine_resolution()) info->fine_voxels = l->keys()->size();
-    if (l->resolution() == m.coarse_resolution()) info->coarse_voxels = l->keys()->size();
+  for (const exg::VoxelLevelView& l : b->bundle.voxel_levels()) {
+    if (l.resolution == m.fine_resolution) info->fine_voxels = static_cast<uint32_t>(l.keys.size());
+    if (l.resolution == m.coarse_resolution) info->coarse_voxels = static_cast<uint32_t>(l.keys.size());
   }
-  info->bank_gaussians = b->bundle.bank().count();
-  info->sh_degree = b->bundle.bank().sh_degree();
+  info->bank_gaussians = b->bundle.bank().count;
+  info->sh_degree = b->bundle.bank().sh_degree;
   info->trained = b->trained ? 1u : 0u;
   info->credit = b->credit.c_str();
   info->licence = b->licence.c_str();

@@ -4,7 +4,6 @@
 #include <string>
 
 #include "api/api_internal.h"
-#include "bundle_generated.h"
 #include "grid/conditioning.h"
 
 namespace {
@@ -40,7 +39,7 @@ exg_result finish(exg_context* ctx, const exg::Status& st, exg::VoxelSet&& cells
   if (!ctx) return EXG_ERROR_NULL_POINTER;                                                                 \
   if (!bundle || !out) return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, fn ": NULL argument"); \
   *out = nullptr;                                                                                          \
-  const uint32_t coarse = bundle->bundle.metadata().coarse_resolution()
+  const uint32_t coarse = bundle->bundle.metadata().coarse_resolution
 
 }  // namespace
 

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "bundle_generated.h"
+#include "bundle/section_views.h"
 #include "core/crc32.h"
 
 namespace exg {
@@ -294,36 +294,47 @@ Status Bundle::verify(const std::string& name, const BundleLoadOptions& options)
     root = flatbuffers::GetRoot<T>(p);
     return Status();
   };
-  EXG_RETURN_IF_ERROR(verify_section(1, static_cast<schema::Metadata*>(nullptr), metadata_));
-  EXG_RETURN_IF_ERROR(verify_section(2, static_cast<schema::ExemplarVoxels*>(nullptr), voxels_));
-  EXG_RETURN_IF_ERROR(verify_section(3, static_cast<schema::GaussianBank*>(nullptr), bank_));
-  EXG_RETURN_IF_ERROR(verify_section(4, static_cast<schema::NetworkWeights*>(nullptr), weights_));
+  const schema::Metadata* metadata = nullptr;
+  const schema::ExemplarVoxels* voxels = nullptr;
+  const schema::GaussianBank* bank = nullptr;
+  const schema::NetworkWeights* weights = nullptr;
+  EXG_RETURN_IF_ERROR(verify_section(1, static_cast<schema::Metadata*>(nullptr), metadata));
+  EXG_RETURN_IF_ERROR(verify_section(2, static_cast<schema::ExemplarVoxels*>(nullptr), voxels));
+  EXG_RETURN_IF_ERROR(verify_section(3, static_cast<schema::GaussianBank*>(nullptr), bank));
+  EXG_RETURN_IF_ERROR(verify_section(4, static_cast<schema::NetworkWeights*>(nullptr), weights));
 
   // Tier 3: semantics.
-  std::string bad = check_metadata(*metadata_);
-  if (bad.empty()) bad = check_voxels(*voxels_, *metadata_);
-  if (bad.empty()) bad = check_bank(*bank_, *metadata_, *voxels_);
-  if (bad.empty()) bad = check_weights(*weights_, trained());
-  if (!bad.empty()) {
-    metadata_ = nullptr;
-    return malformed(bad);
-  }
+  std::string bad = check_metadata(*metadata);
+  if (bad.empty()) bad = check_voxels(*voxels, *metadata);
+  if (bad.empty()) bad = check_bank(*bank, *metadata, *voxels);
+  if (bad.empty()) bad = check_weights(*weights, trained());
+  if (!bad.empty()) return malformed(bad);
 
   // Tier 4: checksums of the section bytes.
   // Skipped sections too: a damaged file must not load as intact.
   if (options.verify_checksums) {
     for (const SectionEntry& e : entries) {
       if (crc32(data_ + e.offset, static_cast<size_t>(e.size)) != e.crc32) {
-        metadata_ = nullptr;
         return make_error(StatusCode::corrupt, name,
                           std::string(section_name(e.kind)) + " section checksum mismatch (damaged file)");
       }
     }
   }
   minor_version_ = h.minor_version;
+  metadata_ = bundle_decode::view_of(*metadata);
+  levels_ = bundle_decode::view_of(*voxels);
+  bank_ = bundle_decode::view_of(*bank);
+  weights_ = bundle_decode::view_of(*weights);
+  loaded_ = true;
   content_id_ = 1469598103934665603ull;  // FNV-1a over header and section table
   for (size_t i = 0; i < table_end; ++i) content_id_ = (content_id_ ^ data_[i]) * 1099511628211ull;
   return Status();
+}
+
+const VoxelLevelView* Bundle::voxel_level(uint32_t resolution) const {
+  for (const VoxelLevelView& l : levels_)
+    if (l.resolution == resolution) return &l;
+  return nullptr;
 }
 
 }  // namespace exg

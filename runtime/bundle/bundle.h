@@ -16,14 +16,8 @@
 #include <vector>
 
 #include "bundle/bundle_format.h"
+#include "bundle/bundle_views.h"
 #include "core/status.h"
-
-namespace exg::schema {
-struct Metadata;
-struct ExemplarVoxels;
-struct GaussianBank;
-struct NetworkWeights;
-}  // namespace exg::schema
 
 namespace exg {
 
@@ -39,7 +33,7 @@ class Bundle {
   // Reads the file into memory the Bundle owns, then verifies.
   static Status load_file(const std::string& path, const BundleLoadOptions& options, Bundle& out);
 
-  bool loaded() const { return metadata_ != nullptr; }
+  bool loaded() const { return loaded_; }
   bool trained() const { return (flags_ & bundle::kFlagTrained) != 0; }
   uint32_t format_version() const { return bundle::kFormatVersion; }
   uint32_t minor_version() const { return minor_version_; }  // as written (may exceed this runtime's)
@@ -50,10 +44,12 @@ class Bundle {
   const uint8_t* data() const { return data_; }
   size_t size() const { return size_; }
 
-  const schema::Metadata& metadata() const { return *metadata_; }
-  const schema::ExemplarVoxels& voxels() const { return *voxels_; }
-  const schema::GaussianBank& bank() const { return *bank_; }
-  const schema::NetworkWeights& weights() const { return *weights_; }
+  // The decoded sections (bundle_views.h), valid once loaded.
+  const BundleMetadataView& metadata() const { return metadata_; }
+  const std::vector<VoxelLevelView>& voxel_levels() const { return levels_; }
+  const VoxelLevelView* voxel_level(uint32_t resolution) const;  // null when the bundle has none
+  const GaussianBankView& bank() const { return bank_; }
+  const NetworkWeightsView& weights() const { return weights_; }
 
  private:
   Status verify(const std::string& name, const BundleLoadOptions& options);
@@ -64,10 +60,11 @@ class Bundle {
   uint32_t flags_ = 0;
   uint32_t minor_version_ = 0;
   uint64_t content_id_ = 0;
-  const schema::Metadata* metadata_ = nullptr;
-  const schema::ExemplarVoxels* voxels_ = nullptr;
-  const schema::GaussianBank* bank_ = nullptr;
-  const schema::NetworkWeights* weights_ = nullptr;
+  bool loaded_ = false;
+  BundleMetadataView metadata_;
+  std::vector<VoxelLevelView> levels_;
+  GaussianBankView bank_;
+  NetworkWeightsView weights_;
 };
 
 // Packs 3 voxel coordinates into the key the bundle uses: x + R (y + R z).

@@ -5,7 +5,6 @@
 
 #include "generate/assemble/transform_scene.h"
 #include "generate/assemble/voxel_nn.h"
-#include "bundle_generated.h"
 #include "generate/gca/bundle_weights.h"
 
 namespace exg {
@@ -20,8 +19,8 @@ double ms_between(std::chrono::steady_clock::time_point a, std::chrono::steady_c
 Status PreparedExemplar::prepare(const Bundle& bundle, const Parallel& par) {
   if (!bundle.loaded()) return Status(StatusCode::invalid_argument, "the bundle is not loaded");
   EXG_RETURN_IF_ERROR(gca::weights_from_bundle(bundle, weights_));
-  fine_ = bundle.metadata().fine_resolution();
-  coarse_ = bundle.metadata().coarse_resolution();
+  fine_ = bundle.metadata().fine_resolution;
+  coarse_ = bundle.metadata().coarse_resolution;
   VoxelSet fine;
   EXG_RETURN_IF_ERROR(gca::exemplar_level(bundle, fine_, fine));
   EXG_RETURN_IF_ERROR(patches_.build(fine, par));
@@ -66,7 +65,7 @@ Status generate_canonical_scene(const PreparedExemplar& ex, const VoxelSet& cond
   // Working memory is bounded by the GCA's max_voxels; the result's size is
   // known exactly once the sources are (below), and checked against the
   // budget before any splat of it is allocated.
-  const schema::GaussianBank& bank = ex.bundle().bank();
+  const GaussianBankView& bank = ex.bundle().bank();
   SceneWorkspace local;
   SceneWorkspace& ws = workspace ? *workspace : local;
   SceneGenerateStats st;
@@ -93,8 +92,8 @@ Status generate_canonical_scene(const PreparedExemplar& ex, const VoxelSet& cond
   st.balance_ms = ps.balance_ms;
 
   size_t total = 0;
-  for (uint32_t s : source) total += bank.cell_offsets()->Get(s + 1) - bank.cell_offsets()->Get(s);
-  EXG_RETURN_IF_ERROR(check_result_budget(total, static_cast<int>(bank.sh_degree()), p.memory_budget_bytes));
+  for (uint32_t s : source) total += bank.cell_offsets[s + 1] - bank.cell_offsets[s];
+  EXG_RETURN_IF_ERROR(check_result_budget(total, static_cast<int>(bank.sh_degree), p.memory_budget_bytes));
   EXG_RETURN_IF_ERROR(assemble_gaussians(ex.bundle(), voxels, source, p.max_scale_voxels, out));
   const auto t3 = std::chrono::steady_clock::now();
   st.splats = out.size();

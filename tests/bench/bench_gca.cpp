@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <string>
 
-#include "bundle_generated.h"
 #include "generate/gca/bundle_weights.h"
 #include "generate/gca/generate.h"
 #include "support/bench_timer.h"
@@ -20,12 +19,12 @@ int main(int argc, char** argv) {
   gca::Weights weights;
   if (st.ok()) st = gca::weights_from_bundle(bundle, weights);
   VoxelSet cond;
-  if (st.ok()) st = gca::exemplar_level(bundle, bundle.metadata().coarse_resolution(), cond);
+  if (st.ok()) st = gca::exemplar_level(bundle, bundle.metadata().coarse_resolution, cond);
   if (!st.ok()) {
     std::fprintf(stderr, "bench_gca: %s\n", st.message().c_str());
     return 1;
   }
-  const uint32_t fine = bundle.metadata().fine_resolution();
+  const uint32_t fine = bundle.metadata().fine_resolution;
   for (int threads : {1, 2}) {
     ThreadPool pool(threads);
     gca::GenerateWorkspace ws;

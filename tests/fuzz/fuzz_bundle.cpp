@@ -6,7 +6,6 @@
 
 #include "bundle/bank_decode.h"
 #include "bundle/bundle.h"
-#include "bundle_generated.h"
 #include "fuzz_support.h"
 #include "generate/gca/bundle_weights.h"
 
@@ -21,8 +20,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   exg::GaussianScene bank;
   exg::decode_bank(bundle, bank);
   exg::VoxelSet fine, coarse;
-  (void)exg::gca::exemplar_level(bundle, bundle.metadata().fine_resolution(), fine);
-  (void)exg::gca::exemplar_level(bundle, bundle.metadata().coarse_resolution(), coarse);
+  (void)exg::gca::exemplar_level(bundle, bundle.metadata().fine_resolution, fine);
+  (void)exg::gca::exemplar_level(bundle, bundle.metadata().coarse_resolution, coarse);
   exg::gca::Weights weights;
   (void)exg::gca::weights_from_bundle(bundle, weights);
   return 0;

@@ -67,7 +67,7 @@ TEST_CASE("bake: plant voxel counts equal an independent brute-force voxelisatio
     CHECK_MESSAGE(keys.size() == level.second, "resolution " << level.first);
   }
   // The stored levels are exactly those voxels.
-  const auto& fine = *r.contents.voxels.levels[0];
+  const auto& fine = r.contents.voxels.levels[0];
   const std::set<uint64_t> fine_keys = brute_force_keys(plant_scene(), m, 0.1f, 64);
   CHECK(fine.resolution == 64);
   CHECK(std::equal(fine.keys.begin(), fine.keys.end(), fine_keys.begin(), fine_keys.end()));
@@ -78,8 +78,8 @@ TEST_CASE("bake: plant voxel counts equal an independent brute-force voxelisatio
 
 TEST_CASE("bake: coarse occupancy is any-child and feature halves are unit length") {
   const BakeResult& r = plant_bake();
-  const auto& fine = *r.contents.voxels.levels[0];
-  const auto& coarse = *r.contents.voxels.levels[1];
+  const auto& fine = r.contents.voxels.levels[0];
+  const auto& coarse = r.contents.voxels.levels[1];
   REQUIRE(coarse.resolution == 16);
   std::set<uint32_t> parents;
   for (uint32_t k : fine.keys) {
@@ -220,7 +220,7 @@ TEST_CASE("bake: misaligned memory, empty and foreign files are refused by the l
     b = loaded;
   }
   CHECK(b.loaded());
-  CHECK(b.bank().count() > 0);
+  CHECK(b.bank().count > 0);
   std::remove(path.c_str());
 }
 

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "bake/bundle_writer.h"
+#include "bake/bundle_file.h"
 #include "bundle/bundle.h"
 #include "bundle_next_generated.h"
 #include "support/run_cli.h"
@@ -103,8 +103,9 @@ TEST_CASE("bundle versions: a newer minor version's optional section and fields 
   exg::schema_next::MetadataT next;
   flatbuffers::GetRoot<exg::schema_next::Metadata>(sections[0].bytes.data())->UnPackTo(&next);
   // The old bytes read by the newer schema: the same values, the new fields absent.
-  const auto* current = flatbuffers::GetRoot<exg::schema::Metadata>(sections[0].bytes.data());
-  CHECK(next.source_name == current->source_name()->str());
+  exg::Bundle current;
+  REQUIRE(load(file, current).ok());
+  CHECK(next.source_name == current.metadata().source_name);
   CHECK(next.next_note.empty());
   next.next_note = "written by a newer baker";
   next.next_count = 42;

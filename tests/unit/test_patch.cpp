@@ -9,7 +9,7 @@
 #include <map>
 #include <set>
 
-#include "bake/bundle_writer.h"
+#include "bake/bundle_file.h"
 #include "core/cpu_dispatch.h"
 #include "core/random.h"
 #include "reference/diagnostics/fast_exact_gap.h"

@@ -369,13 +369,13 @@ BankHeights bank_heights(const std::string& bundle_path) {
   REQUIRE(Bundle::load_file(bundle_path, BundleLoadOptions{}, b).ok());
   GaussianScene bank;
   decode_bank(b, bank);
-  const auto* m = b.metadata().from_canonical();
-  REQUIRE(m->size() == 16);
+  const exg::Span<float>& m = b.metadata().from_canonical;
+  REQUIRE(m.size() == 16);
   BankHeights h;
   for (size_t i = 0; i < bank.size(); ++i) {
     if (!(sigmoid(bank.opacity_logits[i]) > 0.1f)) continue;
     const float* p = &bank.positions[3 * i];
-    const float y = m->Get(4) * p[0] + m->Get(5) * p[1] + m->Get(6) * p[2] + m->Get(7);
+    const float y = m[4] * p[0] + m[5] * p[1] + m[6] * p[2] + m[7];
     ++h.opaque;
     h.foliage += y < 0.05f;
     h.pot += y > 0.22f;

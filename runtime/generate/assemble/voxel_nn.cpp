@@ -1,7 +1,6 @@
 #include "generate/assemble/voxel_nn.h"
 
 #include "bundle/bank_decode.h"
-#include "bundle_generated.h"
 
 namespace exg {
 
@@ -32,25 +31,25 @@ Status match_voxels_nn(const VoxelSet& ex, const VoxelSet& gen, const Parallel& 
 
 Status assemble_matched(const Bundle& bundle, const VoxelSet& gen, const std::vector<uint32_t>& match,
                         GaussianScene& out) {
-  const schema::GaussianBank& bank = bundle.bank();
-  const uint32_t R = bank.resolution();
+  const GaussianBankView& bank = bundle.bank();
+  const uint32_t R = bank.resolution;
   if (gen.resolution != R) return Status(StatusCode::invalid_argument, "generated voxels are not at the bank's resolution");
   if (match.size() != gen.size()) return Status(StatusCode::invalid_argument, "one match per generated voxel is needed");
-  const auto* off = bank.cell_offsets();
+  const Span<uint32_t>& off = bank.cell_offsets;
   size_t total = 0;
   for (uint32_t m : match) {
-    if (m + 1 >= off->size()) return Status(StatusCode::invalid_argument, "match index outside the exemplar's voxels");
-    total += off->Get(m + 1) - off->Get(m);
+    if (m + 1 >= off.size()) return Status(StatusCode::invalid_argument, "match index outside the exemplar's voxels");
+    total += off[m + 1] - off[m];
   }
   out = GaussianScene();
-  out.sh_degree = static_cast<int>(bank.sh_degree());
+  out.sh_degree = static_cast<int>(bank.sh_degree);
   out.axes = out.source_axes = AxisConvention::rub;
   out.resize(total);
   size_t slot = 0;
   for (size_t g = 0; g < gen.size(); ++g) {
     uint32_t c[3];
     VoxelSet::coords_of(gen.keys[g], R, c);
-    for (uint32_t i = off->Get(match[g]); i < off->Get(match[g] + 1); ++i)
+    for (uint32_t i = off[match[g]]; i < off[match[g] + 1]; ++i)
       decode_bank_gaussian(bundle, i, c[0], c[1], c[2], out, slot++);
   }
   return Status();

@@ -1,24 +1,16 @@
-// Serialises bundle contents (FlatBuffers object API, schema sdk/schema/bundle.fbs)
-// into the versioned container of runtime/bundle/bundle_format.h, and back.
-// Serialisation is deterministic: the same contents give the same bytes.
+// Serialises bundle contents into the versioned container of
+// bundle/bundle_format.h, and back. Deterministic: the same contents give the
+// same bytes. Built as its own library (exg_bundle_writer) for the baker and
+// the tests: a game only reads bundles.
 #pragma once
 
 #include <cstdint>
-#include <string>
 #include <vector>
 
 #include "bundle/bundle.h"
-#include "bundle_generated.h"
-#include "core/status.h"
+#include "bundle/write/bundle_contents.h"
 
 namespace exg {
-
-struct BundleContents {
-  schema::MetadataT metadata;
-  schema::ExemplarVoxelsT voxels;
-  schema::GaussianBankT bank;
-  schema::NetworkWeightsT weights;
-};
 
 std::vector<uint8_t> serialize_bundle(const BundleContents& contents);
 
@@ -33,9 +25,9 @@ struct RawSection {
 };
 std::vector<uint8_t> assemble_bundle(const std::vector<RawSection>& sections, uint32_t header_flags,
                                      uint32_t minor_version);
+// The serialised sections of `contents`, in the writer's order (metadata, voxels, bank, weights).
+std::vector<RawSection> bundle_sections(const BundleContents& contents);
 // Unpacks a loaded (verified) bundle into editable contents.
 void unpack_bundle(const Bundle& bundle, BundleContents& out);
-// Atomic write (temporary file, then rename).
-Status write_bundle_file(const BundleContents& contents, const std::string& path);
 
 }  // namespace exg
