@@ -9,6 +9,7 @@
 #include "core/random.h"
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "cli/generation_args.h"
 #include "cli/volume_spec.h"
 #include "eval/methods.h"
 #include "eval/metrics.h"
@@ -39,19 +40,6 @@ VoxelSet random_features(const VoxelSet& v, uint64_t seed) {
     std::copy_n(f, 8, &r.features[8 * i]);
   }
   return r;
-}
-
-// FNV-1a over the keys and feature bytes: equal output <=> equal hash (in practice),
-// for determinism checks across thread counts and builds.
-uint64_t hash_voxels(const VoxelSet& v) {
-  uint64_t h = 1469598103934665603ull;
-  auto eat = [&h](const void* p, size_t n) {
-    const uint8_t* b = static_cast<const uint8_t*>(p);
-    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  };
-  eat(v.keys.data(), v.keys.size() * sizeof(uint32_t));
-  eat(v.features.data(), v.features.size() * sizeof(float));
-  return h;
 }
 
 // Structure against chance (issue 14): a random fill is the result's voxel count
@@ -112,8 +100,8 @@ Status measure_structure(const Bundle& bundle, const PreparedExemplar& ex, const
   s.distinct = use.distinct_share;
   s.top5 = use.top5_share;
   GaussianScene scene, fill_scene;
-  EXG_RETURN_IF_ERROR(assemble_gaussians(bundle, result, source, 2.0f, scene));
-  EXG_RETURN_IF_ERROR(assemble_gaussians(bundle, fill, fill_source, 2.0f, fill_scene));
+  EXG_RETURN_IF_ERROR(assemble_gaussians(bundle, result, source, defaults::kMaxScaleVoxels, scene));
+  EXG_RETURN_IF_ERROR(assemble_gaussians(bundle, fill, fill_source, defaults::kMaxScaleVoxels, fill_scene));
   EXG_RETURN_IF_ERROR(mean_view_psnr(scene, exemplar_scene, par, s.psnr));
   return mean_view_psnr(fill_scene, exemplar_scene, par, s.psnr_rand);
 }
@@ -148,17 +136,16 @@ void print_structure(const char* prefix, const Structure& s) {
 }
 
 Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, const std::vector<uint32_t>& seeds,
-                gca::GenerateParams gp, patch::PatchParams pp, const Parallel& par, bool print_seeds,
-                const StructureInputs* structure, Row& row) {
+                GenerationConfig config, const Parallel& par, bool print_seeds, const StructureInputs* structure,
+                Row& row) {
   const VoxelSet& exemplar = ex.patches().voxels();
   patch::IndexedPatches exemplar_patches;
   EXG_RETURN_IF_ERROR(exemplar_patches.build(exemplar, par));
   std::vector<VoxelSet> results;
   for (uint32_t seed : seeds) {
-    gp.seed = seed;
-    pp.fast.seed = seed;  // as `generate --seed` does: the same voxels for the same seed
+    config.seed = seed;  // the one seed, as `generate --seed` uses it: the same voxels for the same seed
     MethodResult r;
-    EXG_RETURN_IF_ERROR(run_method(m, ex, cond, gp, pp, par, r));
+    EXG_RETURN_IF_ERROR(run_method(m, ex, cond, config, par, r));
     row.coverage += coverage(r.voxels, cond);
     row.spill += spill(r.voxels, cond);
     row.iou_exemplar += iou(r.voxels, exemplar);
@@ -170,15 +157,15 @@ Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, cons
     double coh = 0, comp = 0;
     patch::IndexedPatches result_patches;
     EXG_RETURN_IF_ERROR(result_patches.build(r.voxels, par));
-    EXG_RETURN_IF_ERROR(patch::mean_nearest_patch_distance(result_patches, exemplar_patches, pp.feature_weight, par, coh));
-    EXG_RETURN_IF_ERROR(patch::mean_nearest_patch_distance(exemplar_patches, result_patches, pp.feature_weight, par, comp));
+    EXG_RETURN_IF_ERROR(patch::mean_nearest_patch_distance(result_patches, exemplar_patches, config.feature_weight, par, coh));
+    EXG_RETURN_IF_ERROR(patch::mean_nearest_patch_distance(exemplar_patches, result_patches, config.feature_weight, par, comp));
     row.coherence += coh;
     row.completeness += comp;
     row.ms += r.ms;
     row.voxels += static_cast<double>(r.voxels.size());
     if (print_seeds)
-      std::printf("seed %u: voxels %zu, hash %016llx, ms %.1f\n", seed, r.voxels.size(),
-                  static_cast<unsigned long long>(hash_voxels(r.voxels)), r.ms);
+      std::printf("seed %u: voxels %zu, voxel_digest %016llx, ms %.1f\n", seed, r.voxels.size(),
+                  static_cast<unsigned long long>(voxel_digest(r.voxels)), r.ms);
     if (structure) {
       Structure s;
       EXG_RETURN_IF_ERROR(
@@ -206,17 +193,23 @@ Status evaluate(Method m, const PreparedExemplar& ex, const VoxelSet& cond, cons
 
 int cmd_eval(int argc, char** argv) {
   Args args;
-  Status st = args.parse(argc, argv, {"volume", "seeds", "threads", "steps", "mode-steps", "render", "method", "baseline", "fast-rounds", "fast-cold-rounds", "fast-random", "source-balance"},
-                         {"fast", "exact"});
+  std::set<std::string> valued = {"volume", "seeds", "threads", "render", "method", "baseline"};
+  std::set<std::string> flags;
+  add_generation_options(valued, flags, false);
+  Status st = args.parse(argc, argv, valued, flags);
   if (!st.ok()) return fail("eval", st.message());
   if (args.positional().size() != 1) return fail("eval", "expected one BUNDLE argument");
-  long threads, steps, mode_steps;
-  for (const Status& s : {args.get_int("threads", 0, 256, 0, threads), args.get_int("steps", 0, 64, 7, steps),
-                          args.get_int("mode-steps", 0, 64, 1, mode_steps)})
-    if (!s.ok()) return fail("eval", s.message());
-  std::vector<uint32_t> seeds;
-  st = args.get_uint_list("seeds", 0xFFFFFFFFu, seeds);
+  GenerationConfig config;
+  st = bind_generation_args(args, false, config);
   if (!st.ok()) return fail("eval", st.message());
+  long threads;
+  st = args.get_int("threads", 0, 256, 0, threads);
+  if (!st.ok()) return fail("eval", st.message());
+  std::vector<uint32_t> seeds;
+  st = args.get_uint_list("seeds", 0x80000000u, seeds);
+  if (!st.ok()) return fail("eval", st.message());
+  for (uint32_t s : seeds)
+    if (s == 0) return fail("eval", "--seeds: seeds start at 1 (as generate --seed)");
   if (seeds.empty()) seeds = {1, 2};
   Method method = Method::full;
   st = parse_method(args.get("method", "full"), method);
@@ -246,40 +239,20 @@ int cmd_eval(int argc, char** argv) {
   st = parse_volume(args.get("volume", "exemplar"), bundle, cond, is_exemplar);
   if (!st.ok()) return fail("eval", st.message());
 
-  gca::GenerateParams gp;
-  gp.stochastic_steps = static_cast<uint32_t>(steps);
-  gp.mode_steps = static_cast<uint32_t>(mode_steps);
-  patch::PatchParams pp;
-  pp.mode = args.has("fast") ? patch::SearchMode::fast : patch::SearchMode::exact;
-  long rounds, cold_rounds, random_global;
-  for (const Status& s : {args.get_int("fast-rounds", 1, 64, pp.fast.rounds, rounds),
-                          args.get_int("fast-cold-rounds", 1, 64, pp.fast.cold_rounds, cold_rounds),
-                          args.get_int("fast-random", 0, 64, pp.fast.random_global, random_global)})
-    if (!s.ok()) return fail("eval", s.message());
-  pp.fast.rounds = static_cast<uint32_t>(rounds);
-  pp.fast.cold_rounds = static_cast<uint32_t>(cold_rounds);
-  pp.fast.random_global = static_cast<uint32_t>(random_global);
-  std::vector<float> balance;
-  st = args.get_floats("source-balance", 1, balance);
-  if (!st.ok()) return fail("eval", st.message());
-  // As generate_scene: balanced sources unless told otherwise (0: plain nearest neighbour).
-  pp.source_balance = balance.empty() ? patch::kDefaultSourceBalance : balance[0];
-  if (!(pp.source_balance >= 0 && pp.source_balance <= 1000))
-    return fail("eval", "--source-balance must be in [0, 1000] (0: plain nearest neighbour)");
   StructureInputs structure;
   if (is_exemplar) {
     const VoxelSet& exemplar = ex.patches().voxels();
     std::vector<uint32_t> identity(exemplar.size());
     for (size_t i = 0; i < identity.size(); ++i) identity[i] = static_cast<uint32_t>(i);
     structure.bundle = &bundle;
-    st = assemble_gaussians(bundle, exemplar, identity, 2.0f, structure.exemplar_scene);
+    st = assemble_gaussians(bundle, exemplar, identity, config.max_scale_voxels, structure.exemplar_scene);
     if (!st.ok()) return fail("eval", st.message());
   }
   const StructureInputs* measure = is_exemplar ? &structure : nullptr;
   Row row;
-  st = evaluate(method, ex, cond, seeds, gp, pp, pool.parallel(), true, measure, row);
+  st = evaluate(method, ex, cond, seeds, config, pool.parallel(), true, measure, row);
   if (!st.ok()) return fail("eval", st.message());
-  std::printf("method: %s (%s search)\n", method_name(method), pp.mode == patch::SearchMode::fast ? "fast" : "exact");
+  std::printf("method: %s (%s search)\n", method_name(method), config.search == patch::SearchMode::fast ? "fast" : "exact");
   std::printf("volume: %s\n", args.get("volume", "exemplar").c_str());
   std::printf("conditioning_cells: %zu\n", cond.size());
   std::printf("exemplar_voxels: %zu\n", ex.patches().voxels().size());
@@ -299,7 +272,7 @@ int cmd_eval(int argc, char** argv) {
     print_structure("", row.structure);
     if (method != Method::gca) {  // the stage before patch consistency, to tell which one loses structure
       Row gca_row;
-      st = evaluate(Method::gca, ex, cond, seeds, gp, pp, pool.parallel(), false, measure, gca_row);
+      st = evaluate(Method::gca, ex, cond, seeds, config, pool.parallel(), false, measure, gca_row);
       if (!st.ok()) return fail("eval", st.message());
       std::printf("gca_feature_mean_distance: %.4f\n", gca_row.mean_d);
       print_structure("gca_", gca_row.structure);
@@ -315,7 +288,7 @@ int cmd_eval(int argc, char** argv) {
     print_row(method, row);
     for (Method b : baselines) {
       Row br;
-      st = evaluate(b, ex, cond, seeds, gp, pp, pool.parallel(), false, nullptr, br);
+      st = evaluate(b, ex, cond, seeds, config, pool.parallel(), false, nullptr, br);
       if (!st.ok()) return fail("eval", std::string(method_name(b)) + ": " + st.message());
       print_row(b, br);
     }
@@ -326,7 +299,7 @@ int cmd_eval(int argc, char** argv) {
     std::vector<uint32_t> source = r.source;
     GaussianScene scene;
     st = source.empty() ? match_voxels_nn(ex.patches().voxels(), r.voxels, pool.parallel(), source) : Status();
-    if (st.ok()) st = assemble_gaussians(bundle, r.voxels, source, 2.0f, scene);
+    if (st.ok()) st = assemble_gaussians(bundle, r.voxels, source, config.max_scale_voxels, scene);
     if (st.ok()) st = render_view_png(scene, 1, 1280, 720, pool.parallel(), args.get("render"));
     if (!st.ok()) return fail("eval", st.message());
     std::printf("splats: %zu (%s, seed %u)\n", scene.size(), method_name(method), seeds[0]);

@@ -11,6 +11,7 @@
 #include "bake/bank_quality.h"
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "cli/generation_args.h"
 #include "cli/volume_spec.h"
 #include "generate/generation_cache.h"
 #include "generate/scene_generator.h"
@@ -21,40 +22,19 @@ namespace exg::cli {
 
 int cmd_generate(int argc, char** argv) {
   Args args;
-  Status st = args.parse(argc, argv,
-                         {"volume", "seed", "out", "threads", "render", "steps", "mode-steps", "patch-iterations",
-                          "vote-iterations", "translate", "yaw", "scale", "budget-mb", "source-balance", "cache"},
-                         {"stats", "exact", "fast", "strict-vote"});
+  std::set<std::string> valued = {"volume", "out", "threads", "render", "translate", "yaw", "scale", "cache"};
+  std::set<std::string> flags = {"stats"};
+  add_generation_options(valued, flags, true);
+  Status st = args.parse(argc, argv, valued, flags);
   if (!st.ok()) return fail("generate", st.message());
   if (args.positional().size() != 1) return fail("generate", "expected one BUNDLE argument");
   if (!args.has("out")) return fail("generate", "missing --out scene.ply");
-  if (args.has("exact") && args.has("fast")) return fail("generate", "--exact and --fast exclude each other");
-  long seed, threads, steps, mode_steps, iterations, votes, budget_mb;
-  for (const Status& s : {args.get_int("seed", 0, 0x7FFFFFFF, 1, seed), args.get_int("threads", 0, 256, 0, threads),
-                          args.get_int("steps", 0, 64, 7, steps), args.get_int("mode-steps", 0, 64, 1, mode_steps),
-                          args.get_int("patch-iterations", 1, 64, 7, iterations),
-                          args.get_int("vote-iterations", 0, 64, 5, votes),
-                          args.get_int("budget-mb", 0, 1 << 20, 0, budget_mb)})
-    if (!s.ok()) return fail("generate", s.message());
-  SceneGenerateParams params;
-  params.gca.seed = static_cast<uint64_t>(seed);
-  params.gca.stochastic_steps = static_cast<uint32_t>(steps);
-  params.gca.mode_steps = static_cast<uint32_t>(mode_steps);
-  params.patch.iterations = static_cast<uint32_t>(iterations);
-  params.patch.vote_iterations = static_cast<uint32_t>(votes);
-  params.patch.mode = args.has("fast") ? patch::SearchMode::fast : patch::SearchMode::exact;
-  params.patch.fast.seed = static_cast<uint64_t>(seed);
-  params.keep_coverage = !args.has("strict-vote");
-  params.memory_budget_bytes = static_cast<size_t>(budget_mb) << 20;
-  std::vector<float> balance;
-  st = args.get_floats("source-balance", 1, balance);
+  GenerationConfig params;
+  st = bind_generation_args(args, true, params);
   if (!st.ok()) return fail("generate", st.message());
-  if (!balance.empty()) {
-    if (!(balance[0] >= 0 && balance[0] <= 1000))
-      return fail("generate", "--source-balance must be in [0, 1000] (0: plain nearest neighbour)");
-    params.balance_sources = balance[0] > 0;
-    params.patch.source_balance = balance[0];
-  }
+  long threads;
+  st = args.get_int("threads", 0, 256, 0, threads);
+  if (!st.ok()) return fail("generate", st.message());
   std::vector<float> translate, yaw, scale;
   for (const Status& s : {args.get_floats("translate", 3, translate), args.get_floats("yaw", 1, yaw),
                           args.get_floats("scale", 1, scale)})
@@ -114,12 +94,13 @@ int cmd_generate(int argc, char** argv) {
   if (args.has("stats")) {
     std::printf("load_ms: %.1f\n", std::chrono::duration<double, std::milli>(t1 - t0).count());
     std::printf("threads: %d\n", pool.threads());
-    std::printf("search: %s\n", params.patch.mode == patch::SearchMode::fast ? "fast" : "exact");
+    std::printf("search: %s\n", params.search == patch::SearchMode::fast ? "fast" : "exact");
     std::printf("conditioning_cells: %u\n", stats.conditioning_cells);
     std::printf("gca_voxels: %u\n", stats.gca_voxels);
     std::printf("voxels: %u\n", stats.voxels);
     std::printf("splats: %zu\n", stats.splats);
     std::printf("coherence: %.4f\n", stats.coherence);
+    if (stats.voxel_digest != 0) std::printf("voxel_digest: %016llx\n", static_cast<unsigned long long>(stats.voxel_digest));
     std::printf("gca_ms: %.1f\n", stats.gca_ms);
     std::printf("patch_ms: %.1f (source balancing %.1f)\n", stats.patch_ms, stats.balance_ms);
     std::printf("assemble_ms: %.1f\n", stats.assemble_ms);

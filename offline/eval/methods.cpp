@@ -100,33 +100,33 @@ VoxelSet downsample_voxels(const VoxelSet& fine, uint32_t factor) {
   return out;
 }
 
-Status run_method(Method m, const PreparedExemplar& ex, const VoxelSet& cond, const gca::GenerateParams& gp,
-                  const patch::PatchParams& pp, const Parallel& par, MethodResult& out) {
+Status run_method(Method m, const PreparedExemplar& ex, const VoxelSet& cond, const GenerationConfig& config,
+                  const Parallel& par, MethodResult& out) {
   const auto t0 = std::chrono::steady_clock::now();
   out = MethodResult();
+  // The paper's variants: strict majority votes and plain nearest-neighbour sources.
+  GenerationConfig paper = config;
+  paper.keep_coverage = false;
+  paper.source_balance = 0;
+  GeneratedVoxels g;
   if (m == Method::patch_only) {
-    patch::PatchParams p = pp;
-    p.source_balance = 0;
-    EXG_RETURN_IF_ERROR(patch_only(ex, cond, gp.seed, p, par, out));
+    EXG_RETURN_IF_ERROR(patch_only(ex, cond, config.seed, patch_stage(paper, 0), par, out));
+  } else if (m == Method::full || m == Method::full_strict) {
+    EXG_RETURN_IF_ERROR(generate_voxels(ex, cond, m == Method::full ? config : paper, PipelineStage::patch, par, g));
+  } else if (m == Method::patch_nn) {
+    paper.patch_iterations = 1, paper.vote_iterations = 0;  // one matching, no vote
+    EXG_RETURN_IF_ERROR(generate_voxels(ex, cond, paper, PipelineStage::patch, par, g));
   } else {
-    VoxelSet gca_out;
-    EXG_RETURN_IF_ERROR(gca::generate(ex.weights(), cond, ex.fine_resolution(), gp, par, gca_out));
-    if (m == Method::gca) {
-      out.voxels = std::move(gca_out);
-    } else if (m == Method::voxel_nn) {
-      EXG_RETURN_IF_ERROR(match_voxels_nn(ex.patches().voxels(), gca_out, par, out.source));
-      out.voxels = std::move(gca_out);
-      for (size_t i = 0; i < out.voxels.size(); ++i)
-        std::copy_n(&ex.patches().voxels().features[8 * static_cast<size_t>(out.source[i])], 8, &out.voxels.features[8 * i]);
-    } else {
-      patch::PatchParams p = pp;
-      if (m == Method::patch_nn) p.iterations = 1, p.vote_iterations = 0;
-      // full: the product's coverage guard, as generate_scene sets it; full-strict: METHOD's vote alone.
-      if (m == Method::full && p.keep_coverage_cell == 0) p.keep_coverage_cell = ex.fine_resolution() / ex.coarse_resolution();
-      if (m == Method::full_strict) p.keep_coverage_cell = 0;
-      if (m != Method::full) p.source_balance = 0;  // the paper's variants match plainly
-      EXG_RETURN_IF_ERROR(patch::patch_consistency(ex.patches(), gca_out, p, par, out.voxels, out.source));
+    EXG_RETURN_IF_ERROR(generate_voxels(ex, cond, config, PipelineStage::gca, par, g));
+    if (m == Method::voxel_nn) {
+      EXG_RETURN_IF_ERROR(match_voxels_nn(ex.patches().voxels(), g.voxels, par, g.source));
+      for (size_t i = 0; i < g.voxels.size(); ++i)
+        std::copy_n(&ex.patches().voxels().features[8 * static_cast<size_t>(g.source[i])], 8, &g.voxels.features[8 * i]);
     }
+  }
+  if (m != Method::patch_only) {
+    out.voxels = std::move(g.voxels);
+    out.source = std::move(g.source);
   }
   out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return Status();

@@ -1,6 +1,9 @@
 // The generation methods `excellgen eval` compares (the paper's ablations), each
-// producing fine voxels with features from a coarse conditioning:
-//   full        GCA, then patch consistency (7 iterations, 5 voting)
+// producing fine voxels with features from a coarse conditioning, all from one
+// GenerationConfig and through the runtime's pipeline (generate_voxels) where
+// they share its stages:
+//   full        the pipeline as `generate` runs it: GCA, then patch consistency
+//   full-strict the same with the paper's strict vote and plain nearest-neighbour sources
 //   gca         GCA output alone (features as the network predicts them)
 //   voxel-nn    GCA, then each voxel takes its nearest exemplar voxel by feature (patch size 1)
 //   patch-nn    GCA, then one nearest-patch matching without voting
@@ -25,8 +28,8 @@ struct MethodResult {
   double ms = 0;
 };
 
-Status run_method(Method m, const PreparedExemplar& ex, const VoxelSet& conditioning, const gca::GenerateParams& gca,
-                  const patch::PatchParams& patch, const Parallel& par, MethodResult& out);
+Status run_method(Method m, const PreparedExemplar& ex, const VoxelSet& conditioning, const GenerationConfig& config,
+                  const Parallel& par, MethodResult& out);
 
 // An exemplar level at a coarser resolution: a voxel wherever a child is
 // occupied, features the mean of the children's with each half re-normalised.

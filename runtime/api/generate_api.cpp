@@ -9,28 +9,33 @@ namespace {
 
 size_t align64(size_t n) { return (n + 63) / 64 * 64; }
 
-exg_result translate_desc(const exg_context* ctx, const exg_generate_desc& d, exg::SceneGenerateParams& p) {
+// The one translation from the C descriptor: a zero field means the documented
+// default (generate/generation_defaults.h), the same the CLI uses.
+exg_result translate_desc(const exg_context* ctx, const exg_generate_desc& d, exg::GenerationConfig& p) {
   auto bad = [&](const std::string& m) {
     return ctx->fail(EXG_ERROR_INVALID_ARGUMENT, EXG_MSG_INVALID_ARGUMENT, "exg_generate: " + m);
   };
-  p.gca.seed = d.seed;
-  p.gca.stochastic_steps = d.gca_steps ? d.gca_steps : 7;
-  p.gca.mode_steps = d.gca_mode_steps ? d.gca_mode_steps : 1;
-  if (p.gca.stochastic_steps > 64 || p.gca.mode_steps > 64) return bad("gca_steps and gca_mode_steps must be at most 64");
-  p.patch.iterations = d.patch_iterations ? d.patch_iterations : 7;
-  p.patch.vote_iterations = d.patch_vote_iterations ? d.patch_vote_iterations : std::min(5u, p.patch.iterations);
-  p.patch.feature_weight = d.patch_feature_weight != 0 ? d.patch_feature_weight : 0.5f;
+  namespace defaults = exg::defaults;
+  p = exg::GenerationConfig();
+  if (d.seed != 0) p.seed = d.seed;
+  if (d.gca_steps != 0) p.gca_steps = d.gca_steps;
+  if (d.gca_mode_steps != 0) p.gca_mode_steps = d.gca_mode_steps;
+  if (p.gca_steps > defaults::kMaxSteps || p.gca_mode_steps > defaults::kMaxSteps)
+    return bad("gca_steps and gca_mode_steps must be at most " + std::to_string(defaults::kMaxSteps));
+  if (d.patch_iterations != 0) p.patch_iterations = d.patch_iterations;
+  p.vote_iterations = d.patch_vote_iterations != 0 ? d.patch_vote_iterations
+                                                   : std::min(defaults::kVoteIterations, p.patch_iterations);
+  if (d.patch_feature_weight != 0) p.feature_weight = d.patch_feature_weight;
   const uint32_t search = exg::api::enum_bits(d.search);  // any 32-bit value may come from C
   if (search != static_cast<uint32_t>(EXG_SEARCH_EXACT) && search != static_cast<uint32_t>(EXG_SEARCH_FAST))
     return bad("unknown search mode");
-  p.patch.mode = search == static_cast<uint32_t>(EXG_SEARCH_FAST) ? exg::patch::SearchMode::fast : exg::patch::SearchMode::exact;
-  p.patch.fast.seed = d.seed;
-  const exg::Status pst = exg::patch::validate_patch_params(p.patch);
-  if (!pst.ok()) return bad(pst.message());
+  p.search = search == static_cast<uint32_t>(EXG_SEARCH_FAST) ? exg::patch::SearchMode::fast : exg::patch::SearchMode::exact;
   p.memory_budget_bytes = d.memory_budget_bytes;
   if (d.flags & ~(EXG_GENERATE_STRICT_VOTE | EXG_GENERATE_PLAIN_SOURCES)) return bad("unknown flag bits in flags");
   p.keep_coverage = (d.flags & EXG_GENERATE_STRICT_VOTE) == 0;
-  p.balance_sources = (d.flags & EXG_GENERATE_PLAIN_SOURCES) == 0;
+  if (d.flags & EXG_GENERATE_PLAIN_SOURCES) p.source_balance = 0;
+  const exg::Status pst = exg::patch::validate_patch_params(exg::patch_stage(p, 1));
+  if (!pst.ok()) return bad(pst.message());
   bool zero = true;
   for (float v : d.placement.rotation) zero = zero && v == 0;
   if (!zero) {
@@ -77,7 +82,7 @@ exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_ge
   if (cells.resolution != bundle->prepared.coarse_resolution())
     return ctx->fail(EXG_ERROR_INVALID_ARGUMENT, EXG_MSG_INVALID_ARGUMENT,
                      "exg_generate: the conditioning was built for another bundle's grid");
-  exg::SceneGenerateParams params;
+  exg::GenerationConfig params;
   const exg_result r = translate_desc(ctx, *desc, params);
   if (r != EXG_OK) return r;
   try {

@@ -68,7 +68,7 @@ std::string CacheKey::name() const {
   return s;
 }
 
-CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& cond, const SceneGenerateParams& p) {
+CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& cond, const GenerationConfig& p) {
   KeyHasher h;
   h.value(kGeneratorVersion);
   h.value(bundle.content_id());
@@ -79,26 +79,22 @@ CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& cond, const 
   h.bytes(cond.features.data(), cond.features.size() * sizeof(float));
   // Every parameter that can change the canonical scene's bytes (the
   // placement is applied after the cache, the budget only refuses). A field
-  // added to these structs must be added here: the size checks below say so.
-  static_assert(sizeof(gca::GenerateParams) == 24, "new GCA parameter: add it to the cache key");
-  h.value(p.gca.stochastic_steps);
-  h.value(p.gca.mode_steps);
-  h.value(p.gca.seed);
-  h.value(p.gca.max_voxels);
-  static_assert(sizeof(patch::PatchParams) == 72, "new patch parameter: add it to the cache key");
-  h.value(p.patch.iterations);
-  h.value(p.patch.vote_iterations);
-  h.value(p.patch.feature_weight);
-  h.value(p.patch.geometry_limit_sq);
-  h.value(p.patch.mode);
-  h.value(p.patch.fast.rounds);
-  h.value(p.patch.fast.cold_rounds);
-  h.value(p.patch.fast.random_global);
-  h.value(p.patch.fast.seed);
-  h.value(p.patch.keep_coverage_cell);
-  h.value(p.patch.source_balance);  // (the match observer only measures: not in the key)
+  // added to the configuration must be added here: the size check says so.
+  static_assert(sizeof(GenerationConfig) == 128, "new generation parameter: add it to the cache key");
+  h.value(p.seed);
+  h.value(p.gca_steps);
+  h.value(p.gca_mode_steps);
+  h.value(p.max_gca_voxels);
+  h.value(p.patch_iterations);
+  h.value(p.vote_iterations);
+  h.value(p.feature_weight);
+  h.value(p.geometry_limit_sq);
+  h.value(p.search);
+  h.value(p.fast_rounds);
+  h.value(p.fast_cold_rounds);
+  h.value(p.fast_random);
   h.value(p.keep_coverage);
-  h.value(p.balance_sources);
+  h.value(p.source_balance);
   h.value(p.max_scale_voxels);
   return CacheKey{h.a, h.b};
 }
@@ -203,7 +199,7 @@ Status decode_cache_entry(const CacheKey& key, const uint8_t* bytes, size_t size
 }
 
 Status generate_scene_cached(const Bundle& bundle, const std::function<Status(const PreparedExemplar*&)>& prepared,
-                             const VoxelSet& cond, const SceneGenerateParams& p, const Parallel& par,
+                             const VoxelSet& cond, const GenerationConfig& p, const Parallel& par,
                              const CacheStore& store, GaussianScene& out, SceneGenerateStats* stats,
                              CacheOutcome& outcome) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -31,7 +31,7 @@ struct CacheKey {
   bool operator==(const CacheKey& o) const { return a == o.a && b == o.b; }
 };
 
-CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& conditioning, const SceneGenerateParams& params);
+CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& conditioning, const GenerationConfig& params);
 
 // An entry's bytes as read: a read-only mapping of its file (no copy, no
 // fresh pages to fault in: a hit's cost is then mostly the one copy into the
@@ -90,7 +90,7 @@ struct CacheOutcome {
 // is called only on a miss (preparing a bundle is itself work a hit avoids).
 // The budget applies to hits too.
 Status generate_scene_cached(const Bundle& bundle, const std::function<Status(const PreparedExemplar*&)>& prepared,
-                             const VoxelSet& conditioning, const SceneGenerateParams& params, const Parallel& par,
+                             const VoxelSet& conditioning, const GenerationConfig& params, const Parallel& par,
                              const CacheStore& store, GaussianScene& out, SceneGenerateStats* stats,
                              CacheOutcome& outcome);
 

@@ -48,9 +48,8 @@ Status assemble_gaussians(const Bundle& bundle, const VoxelSet& generated, const
   return Status();
 }
 
-Status generate_canonical_scene(const PreparedExemplar& ex, const VoxelSet& cond, const SceneGenerateParams& p,
-                                const Parallel& par, GaussianScene& out, SceneGenerateStats* stats,
-                                SceneWorkspace* workspace) {
+Status generate_voxels(const PreparedExemplar& ex, const VoxelSet& cond, const GenerationConfig& c, PipelineStage last,
+                       const Parallel& par, GeneratedVoxels& out, SceneGenerateStats* stats, SceneWorkspace* workspace) {
   const auto t0 = std::chrono::steady_clock::now();
   if (ex.fine_resolution() == 0) return Status(StatusCode::invalid_argument, "the exemplar is not prepared");
   if (cond.resolution != ex.coarse_resolution())
@@ -58,54 +57,61 @@ Status generate_canonical_scene(const PreparedExemplar& ex, const VoxelSet& cond
                                                     " is not the bundle's coarse resolution " +
                                                     std::to_string(ex.coarse_resolution()));
   if (cond.size() == 0) return Status(StatusCode::invalid_argument, "the conditioning is empty");
-  if (!(p.max_scale_voxels > 0 && std::isfinite(p.max_scale_voxels)))
-    return Status(StatusCode::invalid_argument, "max_scale_voxels must be positive");
-  if (!(p.placement.scale > 0 && std::isfinite(p.placement.scale)))
-    return Status(StatusCode::invalid_argument, "the placement's scale must be positive and finite");
-  // Working memory is bounded by the GCA's max_voxels; the result's size is
-  // known exactly once the sources are (below), and checked against the
-  // budget before any splat of it is allocated.
-  const GaussianBankView& bank = ex.bundle().bank();
+  EXG_RETURN_IF_ERROR(validate_generation_config(c));
   SceneWorkspace local;
   SceneWorkspace& ws = workspace ? *workspace : local;
   SceneGenerateStats st;
   st.conditioning_cells = static_cast<uint32_t>(cond.size());
+  out = GeneratedVoxels();
 
   VoxelSet gca_out;
-  gca::GenerateStats gs;
-  EXG_RETURN_IF_ERROR(gca::generate(ex.weights(), cond, ex.fine_resolution(), p.gca, par, gca_out, &gs, &ws.gca));
+  EXG_RETURN_IF_ERROR(gca::generate(ex.weights(), cond, ex.fine_resolution(), gca_stage(c), par, gca_out, nullptr, &ws.gca));
   const auto t1 = std::chrono::steady_clock::now();
+  st.gca_ms = ms_between(t0, t1);
   st.gca_voxels = static_cast<uint32_t>(gca_out.size());
   if (gca_out.size() == 0) return Status(StatusCode::internal, "the network generated no voxels for this conditioning");
+  if (last == PipelineStage::gca) {
+    out.voxels = std::move(gca_out);
+  } else {
+    patch::PatchStats ps;
+    const patch::PatchParams pp = patch_stage(c, ex.fine_resolution() / ex.coarse_resolution());
+    EXG_RETURN_IF_ERROR(patch::patch_consistency(ex.patches(), gca_out, pp, par, out.voxels, out.source, &ps, &ws.patch));
+    st.patch_ms = ms_between(t1, std::chrono::steady_clock::now());
+    st.coherence = ps.mean_distance;
+    st.balance_ms = ps.balance_ms;
+  }
+  st.voxels = static_cast<uint32_t>(out.voxels.size());
+  st.voxel_digest = voxel_digest(out.voxels);
+  st.total_ms = ms_between(t0, std::chrono::steady_clock::now());
+  if (stats) *stats = st;
+  return Status();
+}
 
-  VoxelSet voxels;
-  std::vector<uint32_t> source;
-  patch::PatchStats ps;
-  patch::PatchParams pp = p.patch;
-  if (p.keep_coverage && pp.keep_coverage_cell == 0) pp.keep_coverage_cell = ex.fine_resolution() / ex.coarse_resolution();
-  if (p.balance_sources && pp.source_balance == 0) pp.source_balance = patch::kDefaultSourceBalance;
-  if (!p.balance_sources) pp.source_balance = 0;
-  EXG_RETURN_IF_ERROR(patch::patch_consistency(ex.patches(), gca_out, pp, par, voxels, source, &ps, &ws.patch));
+Status generate_canonical_scene(const PreparedExemplar& ex, const VoxelSet& cond, const GenerationConfig& c,
+                                const Parallel& par, GaussianScene& out, SceneGenerateStats* stats,
+                                SceneWorkspace* workspace) {
+  // Working memory is bounded by the GCA's max_voxels; the result's size is
+  // known exactly once the sources are, and checked against the budget before
+  // any splat of it is allocated.
+  const auto t0 = std::chrono::steady_clock::now();
+  GeneratedVoxels g;
+  SceneGenerateStats st;
+  EXG_RETURN_IF_ERROR(generate_voxels(ex, cond, c, PipelineStage::patch, par, g, &st, workspace));
   const auto t2 = std::chrono::steady_clock::now();
-  st.voxels = static_cast<uint32_t>(voxels.size());
-  st.coherence = ps.mean_distance;
-  st.balance_ms = ps.balance_ms;
-
+  const GaussianBankView& bank = ex.bundle().bank();
   size_t total = 0;
-  for (uint32_t s : source) total += bank.cell_offsets[s + 1] - bank.cell_offsets[s];
-  EXG_RETURN_IF_ERROR(check_result_budget(total, static_cast<int>(bank.sh_degree), p.memory_budget_bytes));
-  EXG_RETURN_IF_ERROR(assemble_gaussians(ex.bundle(), voxels, source, p.max_scale_voxels, out));
+  for (uint32_t s : g.source) total += bank.cell_offsets[s + 1] - bank.cell_offsets[s];
+  EXG_RETURN_IF_ERROR(check_result_budget(total, static_cast<int>(bank.sh_degree), c.memory_budget_bytes));
+  EXG_RETURN_IF_ERROR(assemble_gaussians(ex.bundle(), g.voxels, g.source, c.max_scale_voxels, out));
   const auto t3 = std::chrono::steady_clock::now();
   st.splats = out.size();
-  st.gca_ms = ms_between(t0, t1);
-  st.patch_ms = ms_between(t1, t2);
   st.assemble_ms = ms_between(t2, t3);
   st.total_ms = ms_between(t0, t3);
   if (stats) *stats = st;
   return Status();
 }
 
-Status generate_scene(const PreparedExemplar& ex, const VoxelSet& cond, const SceneGenerateParams& p,
+Status generate_scene(const PreparedExemplar& ex, const VoxelSet& cond, const GenerationConfig& p,
                       const Parallel& par, GaussianScene& out, SceneGenerateStats* stats, SceneWorkspace* workspace) {
   const auto t0 = std::chrono::steady_clock::now();
   SceneGenerateStats st;

@@ -11,6 +11,7 @@
 #include "bundle/bundle.h"
 #include "core/math3.h"
 #include "generate/gca/generate.h"
+#include "generate/generation_config.h"
 #include "generate/patch/patch_consistency.h"
 #include "scene/gaussian_scene.h"
 
@@ -33,20 +34,6 @@ class PreparedExemplar {
   uint32_t fine_ = 0, coarse_ = 0;
 };
 
-struct SceneGenerateParams {
-  gca::GenerateParams gca;
-  patch::PatchParams patch;
-  // Voting never empties a conditioning-sized cell the GCA filled (sets
-  // patch.keep_coverage_cell to the fine/coarse ratio); false: METHOD's strict
-  // majority alone, as in the paper.
-  bool keep_coverage = true;
-  // Final sources balanced against hub patches (patch.source_balance set to
-  // kDefaultSourceBalance when 0); false: METHOD's plain nearest neighbour.
-  bool balance_sources = true;
-  Similarity placement;             // canonical -> world
-  float max_scale_voxels = 2.0f;    // exported Gaussian scales are clamped to this many fine voxels
-  size_t memory_budget_bytes = 0;   // 0: no limit; else refuse (out_of_memory) a result larger than this
-};
 
 struct SceneGenerateStats {
   double gca_ms = 0, patch_ms = 0, assemble_ms = 0, total_ms = 0;
@@ -54,6 +41,7 @@ struct SceneGenerateStats {
   uint32_t conditioning_cells = 0, gca_voxels = 0, voxels = 0;
   size_t splats = 0;
   double coherence = 0;  // mean patch distance of the final matching
+  uint64_t voxel_digest = 0;  // grid/voxel_set.h digest of the final voxels (0: served from the cache)
 };
 
 struct SceneWorkspace {
@@ -66,12 +54,25 @@ size_t scene_bytes(size_t gaussians, int sh_degree);
 // out_of_memory naming splats and bytes when such a result exceeds a budget (0: none).
 Status check_result_budget(size_t splats, int sh_degree, size_t budget_bytes);
 
+// The pipeline's voxel stages up to `last`: GCA, then patch consistency. After
+// the GCA the voxels carry the network's features and `source` is empty; after
+// patch consistency every voxel has its exemplar source voxel. eval measures
+// each stage through this; generation runs it to the end and assembles.
+enum class PipelineStage { gca, patch };
+struct GeneratedVoxels {
+  VoxelSet voxels;
+  std::vector<uint32_t> source;
+};
+Status generate_voxels(const PreparedExemplar& exemplar, const VoxelSet& conditioning, const GenerationConfig& config,
+                       PipelineStage last, const Parallel& par, GeneratedVoxels& out,
+                       SceneGenerateStats* stats = nullptr, SceneWorkspace* workspace = nullptr);
+
 // Everything but the placement: the scene in the bundle's canonical space (what
 // the generation cache stores; generate_scene = this, then transform_scene).
 Status generate_canonical_scene(const PreparedExemplar& exemplar, const VoxelSet& conditioning,
-                                const SceneGenerateParams& params, const Parallel& par, GaussianScene& out,
+                                const GenerationConfig& config, const Parallel& par, GaussianScene& out,
                                 SceneGenerateStats* stats = nullptr, SceneWorkspace* workspace = nullptr);
-Status generate_scene(const PreparedExemplar& exemplar, const VoxelSet& conditioning, const SceneGenerateParams& params,
+Status generate_scene(const PreparedExemplar& exemplar, const VoxelSet& conditioning, const GenerationConfig& config,
                       const Parallel& par, GaussianScene& out, SceneGenerateStats* stats = nullptr,
                       SceneWorkspace* workspace = nullptr);
 

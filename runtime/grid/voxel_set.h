@@ -23,4 +23,8 @@ struct VoxelSet {
   }
 };
 
+// A 64-bit digest of the resolution, keys and feature bits: equal sets give equal
+// digests, different ones differ in practice (determinism checks, eval vs generate).
+uint64_t voxel_digest(const VoxelSet& v);
+
 }  // namespace exg

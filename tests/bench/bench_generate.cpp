@@ -101,9 +101,9 @@ int main(int argc, char** argv) {
     EXG_RETURN_IF_ERROR(gca::exemplar_level(bundle, ex.coarse_resolution(), cond));
     SceneGenerateStats se, sf;
     GaussianScene out;
-    SceneGenerateParams p;
+    GenerationConfig p;
     EXG_RETURN_IF_ERROR(generate_scene(ex, cond, p, pool.parallel(), out, &se));
-    p.patch.mode = patch::SearchMode::fast;
+    p.search = patch::SearchMode::fast;
     EXG_RETURN_IF_ERROR(generate_scene(ex, cond, p, pool.parallel(), out, &sf));
     const size_t fine = ex.patches().voxels().size();
     std::printf("| %s | %zu | %u | %.0f | %.0f | %.0f | %.1f | %.0f | %.0f | %zu |\n", name.c_str(), fine, se.gca_voxels,

@@ -8,16 +8,17 @@
 #pragma once
 
 #include "core/status.h"
+#include "generate/generation_defaults.h"
 #include "generate/gca/unet.h"
 #include "grid/voxel_set.h"
 
 namespace exg::gca {
 
 struct GenerateParams {
-  uint32_t stochastic_steps = 7;
-  uint32_t mode_steps = 1;
-  uint64_t seed = 1;
-  uint32_t max_voxels = 2000000;  // refuse to grow a state beyond this (memory bound)
+  uint32_t stochastic_steps = defaults::kGcaSteps;
+  uint32_t mode_steps = defaults::kGcaModeSteps;
+  uint64_t seed = defaults::kSeed;
+  uint32_t max_voxels = defaults::kMaxGcaVoxels;  // refuse to grow a state beyond this (memory bound)
 };
 
 struct GenerateStats {

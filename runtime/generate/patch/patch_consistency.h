@@ -21,10 +21,6 @@
 
 namespace exg::patch {
 
-// The product's source-balance strength (generate_scene, eval's `full`);
-// PatchParams itself defaults to METHOD's plain nearest neighbour.
-constexpr float kDefaultSourceBalance = 0.5f;
-
 class ExemplarPatches;
 
 // Called after every iteration's matching with the generated patches, their
@@ -37,10 +33,10 @@ struct MatchObserver {
 };
 
 struct PatchParams {
-  uint32_t iterations = 7;
-  uint32_t vote_iterations = 5;
-  float feature_weight = 0.5f;      // w of the distance
-  float geometry_limit_sq = 2.0f;   // a voted cell must be this close (squared, in voxels) to the GCA output
+  uint32_t iterations = defaults::kPatchIterations;
+  uint32_t vote_iterations = defaults::kVoteIterations;
+  float feature_weight = defaults::kFeatureWeight;        // w of the distance
+  float geometry_limit_sq = defaults::kGeometryLimitSq;   // a voted cell must be this close (squared, in voxels) to the GCA output
   SearchMode mode = SearchMode::exact;
   FastSearchParams fast;
   MatchObserver observer;  // none by default; measures only, never changes the result

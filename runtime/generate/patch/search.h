@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/status.h"
+#include "generate/generation_defaults.h"
 #include "generate/patch/patch_distance.h"
 
 namespace exg::patch {
@@ -24,10 +25,10 @@ namespace exg::patch {
 enum class SearchMode { exact, fast };
 
 struct FastSearchParams {
-  uint32_t rounds = 4;        // PatchMatch rounds per call with a warm start
-  uint32_t cold_rounds = 8;   // rounds when there is no warm start
-  uint32_t random_global = 2; // uniformly drawn exemplar voxels per patch and round
-  uint64_t seed = 1;
+  uint32_t rounds = defaults::kFastRounds;            // PatchMatch rounds per call with a warm start
+  uint32_t cold_rounds = defaults::kFastColdRounds;   // rounds when there is no warm start
+  uint32_t random_global = defaults::kFastRandom;     // uniformly drawn exemplar voxels per patch and round
+  uint64_t seed = defaults::kSeed;
 };
 
 struct SearchStats {

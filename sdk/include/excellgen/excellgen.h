@@ -171,7 +171,7 @@ typedef enum exg_search_mode { EXG_SEARCH_EXACT = 0, EXG_SEARCH_FAST = 1 } exg_s
 typedef struct exg_generate_desc {
   uint32_t struct_size; /* sizeof(exg_generate_desc) */
   const exg_conditioning* conditioning;
-  uint64_t seed;
+  uint64_t seed;                /* 0: 1, the CLI's default (so seeds 0 and 1 give the same result) */
   exg_placement placement;
   uint32_t gca_steps;           /* stochastic steps; 0: 7 */
   uint32_t gca_mode_steps;      /* mode-seeking steps; 0: 1 */
