@@ -57,13 +57,16 @@ TEST_CASE("cli: bad files and options exit with code 1 and a message") {
   CHECK(r.out.find("end_header") != std::string::npos);
   r = run("info /nonexistent.splat");
   CHECK(r.exit_code == 1);
+  CHECK(r.out.find("/nonexistent.splat") != std::string::npos);
   r = run("render " + kPlant + " --out /tmp/x.png --view 99");
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("--view") != std::string::npos);
   r = run("render " + kPlant + " --bogus 1");
   CHECK(r.exit_code == 1);
+  CHECK(r.out.find("unknown option --bogus") != std::string::npos);
   r = run("frobnicate");
   CHECK(r.exit_code == 1);
+  CHECK(r.out.find("unknown command 'frobnicate'") != std::string::npos);
   std::remove(tmp.c_str());
 }
 
@@ -81,6 +84,10 @@ TEST_CASE("cli: an untrained bundle bakes, loads and is refused for generation w
   CHECK(r.out.find("no trained GCA weights") != std::string::npos);
   r = run("eval " + bundle + " --volume sphere");
   CHECK(r.exit_code == 1);
+  CHECK(r.out.find("no trained GCA weights") != std::string::npos);  // refused before the volume is read
+  r = run("generate " + exg::test::tiny_trained_bundle() + " --volume sphere --out /tmp/exg_cli_never.ply");
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("--volume must be exemplar, box:") != std::string::npos);
   r = run("bake " + kPlant + " --out " + bundle + " --preset huge");
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("unknown training preset 'huge'") != std::string::npos);
@@ -145,6 +152,7 @@ TEST_CASE("cli: eval names a bad volume; a trained bundle generates inside the c
   CHECK(r.out.find("memory budget") != std::string::npos);
   r = run("generate " + bundle + " --out " + ply + " --exact --fast");
   CHECK(r.exit_code == 1);
+  CHECK(r.out.find("--exact and --fast exclude each other") != std::string::npos);
   std::remove(ply.c_str());
   for (const char* suffix : {"", ".ckpt", ".loss.csv", ".loss.png"}) std::remove((bundle + suffix).c_str());
 }
@@ -157,8 +165,17 @@ TEST_CASE("cli: source balance and several-file renders name bad options; severa
   r = run("eval " + bundle + " --volume exemplar --source-balance abc");
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("--source-balance") != std::string::npos);
+  // Plain nearest-neighbour sources (0) and the default balancing copy different exemplar voxels.
+  r = run("generate " + bundle + " --volume box:-0.3,-0.3,-0.3,0.3,0.3,0.3 --fast --out /tmp/exg_cli_sb_default.ply");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
   r = run("generate " + bundle + " --volume box:-0.3,-0.3,-0.3,0.3,0.3,0.3 --fast --out /tmp/exg_cli_sb.ply --source-balance 0");
   REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  std::vector<uint8_t> plain_bytes, balanced_bytes;
+  REQUIRE(exg::read_file_bytes("/tmp/exg_cli_sb.ply", plain_bytes).ok());
+  REQUIRE(exg::read_file_bytes("/tmp/exg_cli_sb_default.ply", balanced_bytes).ok());
+  CHECK(plain_bytes.size() > 1000);
+  CHECK(plain_bytes != balanced_bytes);
+  std::remove("/tmp/exg_cli_sb_default.ply");
   r = run("render " + kPlant + " /tmp/exg_cli_sb.ply --out /tmp/exg_cli_sb.png --width 40 --height 30 --backend vulkan");
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("several FILEs render with --backend cpu") != std::string::npos);
