@@ -9,7 +9,7 @@
 
 namespace exg {
 
-// Largest axis scale a bank Gaussian keeps, in fine voxels (METHOD.md section 6).
+// Largest axis scale a bank Gaussian keeps, in fine voxels (sdk/docs/method.md section 6).
 constexpr float kMaxScaleVoxels = 2.0f;
 
 // `canonical`: the selected Gaussians; `fine`: the occupied fine voxels.

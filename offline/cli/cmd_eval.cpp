@@ -30,12 +30,7 @@ VoxelSet random_features(const VoxelSet& v, uint64_t seed) {
   VoxelSet r = v;
   for (size_t i = 0; i < r.keys.size(); ++i) {
     float f[8];
-    for (uint64_t k = 0; k < 8; ++k) {
-      uint64_t x = seed * 0x9E3779B97F4A7C15ull + i * 8 + k;
-      x = (x ^ (x >> 31)) * 0xBF58476D1CE4E5B9ull;
-      x ^= x >> 29;
-      f[k] = static_cast<float>(x >> 40) / 8388608.0f - 1.0f;
-    }
+    for (uint64_t k = 0; k < 8; ++k) f[k] = static_cast<float>(2.0 * unit_double(splitmix64(seed * kGoldenGamma + i * 8 + k)) - 1.0);
     normalize_halves(f);
     std::copy_n(f, 8, &r.features[8 * i]);
   }

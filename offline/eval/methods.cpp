@@ -38,7 +38,7 @@ Status patch_only(const PreparedExemplar& ex, const VoxelSet& cond, uint64_t see
   VoxelSet state = cond;
   state.features.resize(8 * state.size());
   for (size_t i = 0; i < state.size(); ++i) {
-    const size_t e = splitmix64(seed * 0x9E3779B97F4A7C15ull + state.keys[i]) % fine.size();
+    const size_t e = splitmix64(seed * kGoldenGamma + state.keys[i]) % fine.size();
     std::copy_n(&fine.features[8 * e], 8, &state.features[8 * i]);
   }
   while (state.resolution < fine.resolution) {

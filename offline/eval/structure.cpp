@@ -115,7 +115,7 @@ VoxelSet random_fill(const VoxelSet& conditioning, uint32_t fine_resolution, siz
   }
   const size_t n = std::min(count, cells.size());
   for (size_t i = 0; i < n; ++i) {  // partial Fisher-Yates
-    const size_t j = i + static_cast<size_t>(splitmix64(seed * 0x9E3779B97F4A7C15ull + i) % (cells.size() - i));
+    const size_t j = i + static_cast<size_t>(splitmix64(seed * kGoldenGamma + i) % (cells.size() - i));
     std::swap(cells[i], cells[j]);
   }
   cells.resize(n);
@@ -151,7 +151,7 @@ LayoutError layout_error(const VoxelSet& result, const VoxelSet& exemplar, const
   for (int s = 1; s <= kShuffles; ++s) {
     for (size_t c = 0; c < n; ++c) perm[c] = c;
     for (size_t i = n - 1; i > 0; --i)
-      std::swap(perm[i], perm[static_cast<size_t>(splitmix64(static_cast<uint64_t>(s) * 0x9E3779B97F4A7C15ull + i) % (i + 1))]);
+      std::swap(perm[i], perm[static_cast<size_t>(splitmix64(static_cast<uint64_t>(s) * kGoldenGamma + i) % (i + 1))]);
     double sum = 0;
     for (size_t c = 0; c < n; ++c) sum += distance8(ex_mean[c].data(), ex_mean[perm[c]].data());
     e.shuffled += sum / static_cast<double>(n) / kShuffles;

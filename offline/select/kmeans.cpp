@@ -6,15 +6,11 @@
 #include <string>
 #include <utility>
 
+#include "core/random.h"
+
 namespace exg {
 
 namespace {
-
-uint64_t mix64(uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
 
 Status invalid(const std::string& message) { return make_error(StatusCode::invalid_argument, "kmeans", message); }
 
@@ -381,8 +377,7 @@ KMeansResult lloyd(const std::vector<float>& data, uint32_t dim, std::vector<flo
 }  // namespace
 
 double kmeans_uniform(uint64_t seed, uint64_t index) {
-  const uint64_t bits = mix64(mix64(seed) + (index + 1) * 0x9E3779B97F4A7C15ull);
-  return static_cast<double>(bits >> 11) * 0x1.0p-53;
+  return unit_double(mix64(mix64(seed) + (index + 1) * kGoldenGamma));
 }
 
 Status kmeans(const std::vector<float>& data, uint32_t dim, const KMeansOptions& options, const Parallel& par,

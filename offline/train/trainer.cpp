@@ -211,7 +211,7 @@ BatchLoss loss_and_next(const Exemplar& ex, const TrainOptions& o, const Network
       const float p = 1.0f / (1.0f + std::exp(-row[0]));
       const float q = alpha * target_of[i - begin[b]] + (1.0f - alpha) * p;
       // The feature target: the exemplar voxel at this cell, else the one this
-      // candidate stands in for as its nearest candidate (METHOD's 0 there
+      // candidate stands in for as its nearest candidate (the paper's 0 there
       // trained every growing frontier toward zero features).
       int32_t gt = ex.at(cell);
       if (gt < 0) gt = truth_of[i - begin[b]];

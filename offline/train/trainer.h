@@ -1,4 +1,4 @@
-// Infusion training of the GCA network on one exemplar (METHOD.md section 4):
+// Infusion training of the GCA network on one exemplar (sdk/docs/method.md section 4):
 // random crops (side 25-30, >= 250 voxels, 2 voxels of unsupervised context),
 // conditioning dropout, a replay buffer of states rolled out for T steps with
 // infusion towards the crop, Bernoulli KL + feature loss, AdamW with gradient

@@ -1,4 +1,4 @@
-// The 8-d voxel / Gaussian features of METHOD.md section 3:
+// The 8-d voxel / Gaussian features of sdk/docs/method.md section 3:
 //   [colour4 | semantic4], each half unit length.
 // Colour half: PCA-4 of all SH coefficients (3 K values), fitted over a set of
 // representative Gaussians. Semantic half: imported feature channels (PCA-4) when

@@ -1,4 +1,4 @@
-// The exemplar's voxel hierarchy (METHOD.md section 2): at the finest level each
+// The exemplar's voxel hierarchy (sdk/docs/method.md section 2): at the finest level each
 // occupied voxel takes its single highest-opacity Gaussian (not an average, which
 // kills diversity); each coarser voxel is occupied iff any child is and takes the
 // representative of its highest-opacity child.

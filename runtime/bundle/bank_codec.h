@@ -5,7 +5,7 @@
 //   opacity   u8      sigmoid(opacity) * 255 (the precision of .splat)
 //   rotation  3 x u8  smallest-three in 24 bits (little endian): 2-bit index of the
 //                     largest |component| (made positive) in bits 22-23, then the other
-//                     three in index order, 7 bits each from bit 14 down, in
+//                     three in index order, 7 bits each in bits 15-21, 8-14 and 1-7, in
 //                     [-1/sqrt2, 1/sqrt2]; bit 0 is zero. 7 bits match the precision of
 //                     the 8-bit quaternions of .splat captures.
 //   SH        u8      DC and higher bands each linear in their own [min, max]

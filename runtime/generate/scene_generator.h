@@ -1,5 +1,5 @@
 // The whole runtime generation of one volume: GCA steps on the conditioning ->
-// patch consistency -> Gaussian assembly from the bank (METHOD.md sections 4-6)
+// patch consistency -> Gaussian assembly from the bank (sdk/docs/method.md sections 4-6)
 // -> the volume's placement. A PreparedExemplar holds what every generation from
 // one bundle shares (network weights, exemplar patches) and is immutable once
 // prepared, so several threads may generate from it at once.

@@ -53,7 +53,7 @@ void pool_for(void* user, uint32_t count, exg_task_fn task, void* data) {
 // The soak's random choices: a counter through splitmix64 (core/random.h).
 struct Draws {
   uint64_t seed, counter = 0;
-  uint64_t next() { return exg::splitmix64(seed ^ (0x9E3779B97F4A7C15ull * ++counter)); }
+  uint64_t next() { return exg::splitmix64(seed ^ (exg::kGoldenGamma * ++counter)); }
   double next_double() { return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0); }
 };
 

@@ -14,7 +14,7 @@
 namespace exg::test {
 
 inline float unit_random(uint64_t seed, uint64_t i) {
-  return static_cast<float>(splitmix64(seed * 0x9E3779B97F4A7C15ull + i) >> 40) / 16777216.0f;
+  return static_cast<float>(splitmix64(seed * kGoldenGamma + i) >> 40) / 16777216.0f;
 }
 
 // Voxels of an r^3 grid occupied with probability `density`; features random

@@ -71,7 +71,7 @@ TEST_CASE("bake: plant voxel counts equal an independent brute-force voxelisatio
   const std::set<uint64_t> fine_keys = brute_force_keys(plant_scene(), m, 0.1f, 64);
   CHECK(fine.resolution == 64);
   CHECK(std::equal(fine.keys.begin(), fine.keys.end(), fine_keys.begin(), fine_keys.end()));
-  // Reference figure from ARCHITECTURE.md: about 6,327 fine voxels with a hand-placed region.
+  // Reference figure: about 6,327 fine voxels with a hand-placed region (measured on the capture).
   CHECK(fine.keys.size() > 5000);
   CHECK(fine.keys.size() < 8000);
 }

@@ -1,5 +1,5 @@
 // The CPU reference rasterizer against analytic values of the original 3DGS
-// tile-rasterizer semantics (docs/RENDERING.md section 1).
+// tile-rasterizer semantics (sdk/docs/rendering.md section 1).
 #include <doctest/doctest.h>
 
 #include <cmath>

@@ -12,6 +12,7 @@
 #include <tuple>
 #include <vector>
 
+#include "core/random.h"
 #include "generate/gca/sparse.h"
 #include "train/layers_backward.h"
 #include "util/thread_pool.h"
@@ -25,13 +26,8 @@ namespace {
 struct Rng {
   uint64_t s;
   explicit Rng(uint64_t seed) : s(seed) {}
-  uint64_t next() {
-    uint64_t z = (s += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-  }
-  double unit() { return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0); }
+  uint64_t next() { return exg::mix64(s += exg::kGoldenGamma); }  // splitmix64's sequence
+  double unit() { return exg::unit_double(next()); }
   float sym() { return static_cast<float>(2.0 * unit() - 1.0); }
   int32_t range(int32_t lo, int32_t hi) {
     const uint64_t span = static_cast<uint64_t>(int64_t{hi} - lo + 1);

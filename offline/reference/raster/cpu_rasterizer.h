@@ -1,5 +1,5 @@
 // CPU reference rasterizer for 3D Gaussian splats with the semantics of the
-// original 3DGS tile rasterizer (docs/RENDERING.md section 1). It is the oracle
+// original 3DGS tile rasterizer (sdk/docs/rendering.md section 1). It is the oracle
 // the GPU renderers are compared against and the software fallback.
 //
 // Conventions: camera space x right, y down, z forward; pixel (i, j) is evaluated

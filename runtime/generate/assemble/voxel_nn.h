@@ -2,7 +2,7 @@
 // ablation): each generated fine voxel takes the exemplar voxel whose 8-d
 // feature is closest (largest dot product, ties to the lower index) and copies
 // that voxel's bank Gaussians, moved by the voxel offset. Patch consistency
-// (METHOD.md section 5) improves on it; this is its baseline and the fallback.
+// (sdk/docs/method.md section 5) improves on it; this is its baseline and the fallback.
 #pragma once
 
 #include <vector>

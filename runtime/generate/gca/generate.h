@@ -1,4 +1,4 @@
-// GCA inference (METHOD.md section 4): from coarse conditioning cells, the state
+// GCA inference (sdk/docs/method.md section 4): from coarse conditioning cells, the state
 // starts as one fine voxel per coarse cell (its block's min corner, features
 // drawn from N(0, 1)), then runs `stochastic_steps` sampling steps (occupancy ~
 // Bernoulli(p), features = mu + sigma_t noise) and `mode_steps` mode-seeking

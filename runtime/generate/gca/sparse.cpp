@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "core/random.h"
 #include "generate/gca/column_pairs.h"
 #include "generate/gca/simd_madd.h"
 
@@ -14,19 +15,10 @@ namespace {
 
 // ---------------------------------------------------------------- coordinates
 
-uint64_t fmix64(uint64_t h) {
-  h ^= h >> 33;
-  h *= 0xff51afd7ed558ccdULL;
-  h ^= h >> 33;
-  h *= 0xc4ceb9fe1a85ec53ULL;
-  h ^= h >> 33;
-  return h;
-}
-
 uint64_t coord_hash(const Coord& c) {
   const uint64_t a = (static_cast<uint64_t>(static_cast<uint32_t>(c.b)) << 32) | static_cast<uint32_t>(c.x);
   const uint64_t b = (static_cast<uint64_t>(static_cast<uint32_t>(c.y)) << 32) | static_cast<uint32_t>(c.z);
-  return fmix64((a * 0x9E3779B97F4A7C15ULL) ^ fmix64(b));
+  return mix64((a * kGoldenGamma) ^ mix64(b));
 }
 
 bool coord_less(const Coord& a, const Coord& b) {

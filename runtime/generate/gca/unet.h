@@ -1,4 +1,4 @@
-// The GCA transition kernel (METHOD.md section 4): a shallow sparse U-Net.
+// The GCA transition kernel (sdk/docs/method.md section 4): a shallow sparse U-Net.
 //
 //   input  [occupancy | 8 features | conditioning] on U = state u conditioning
 //   level 0: conv3 in->w, blocks x residual(w)                       (skip 0)

@@ -1,4 +1,4 @@
-// Patch consistency (METHOD.md section 5): turns the GCA's approximate voxels
+// Patch consistency (sdk/docs/method.md section 5): turns the GCA's approximate voxels
 // into exemplar-consistent ones and gives each generated voxel the exemplar
 // voxel whose Gaussians it will copy.
 //   iterations 1..vote_iterations: match every generated patch to an exemplar
@@ -40,12 +40,12 @@ struct PatchParams {
   SearchMode mode = SearchMode::exact;
   FastSearchParams fast;
   MatchObserver observer;  // none by default; measures only, never changes the result
-  // Beyond METHOD: when > 0, a vote never empties a cube of this many voxels a
+  // Beyond the paper: when > 0, a vote never empties a cube of this many voxels a
   // side (the coarse cell) that held generated voxels: where the strict majority
   // would drop them all, the cell with the largest occupied share of its votes
   // (at least one) stays. Keeps thin parts a level designer painted; 0 = off.
   uint32_t keep_coverage_cell = 0;
-  // Beyond METHOD: when > 0, the final sources are balanced (patch/source_balance.h)
+  // Beyond the paper: when > 0, the final sources are balanced (patch/source_balance.h)
   // with this strength, so a few hub patches do not supply most of the result.
   float source_balance = 0;
 };

@@ -1,4 +1,4 @@
-// The patch distance of METHOD.md section 5, w = weight of the feature term:
+// The patch distance of sdk/docs/method.md section 5, w = weight of the feature term:
 //   d = (1 - w) (1 - co / 125) + w (1 - S / (2 co)),
 // co = cells occupied in both patches, S = sum over those cells of the 8-d
 // feature dot product (colour half + semantic half). Every search computes d

@@ -1,4 +1,4 @@
-// Patch descriptors for patch consistency (METHOD.md section 5): the 5x5x5 cube
+// Patch descriptors for patch consistency (sdk/docs/method.md section 5): the 5x5x5 cube
 // of cells around each voxel of a set, as an occupancy bit mask (125 bits in two
 // words, cell c = (ux+2) + 5 (uy+2) + 25 (uz+2)) and, per occupied cell, the
 // index of the voxel there (its 8 features live in the set). Cells outside the

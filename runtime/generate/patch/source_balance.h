@@ -1,4 +1,4 @@
-// Source balancing (beyond METHOD; issue 14): the final matching gives every
+// Source balancing (beyond the paper; sdk/docs/method.md section 7): the final matching gives every
 // generated voxel the exemplar voxel whose Gaussians it copies. A plain nearest
 // neighbour lets a few "hub" exemplar patches, close to many imperfect GCA
 // patches, supply much of the result (on the plant a quarter of the exemplar's
