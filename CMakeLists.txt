@@ -1,11 +1,18 @@
 cmake_minimum_required(VERSION 3.22)
-project(excellgen VERSION 0.1.0 LANGUAGES C CXX)
+# The release version is written once, in the public version header.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/sdk/include/excellgen/excellgen_version.h EXG_VERSION_LINES
+     REGEX "^#define EXG_VERSION_(MAJOR|MINOR|PATCH) ")
+foreach(part MAJOR MINOR PATCH)
+  string(REGEX REPLACE ".*EXG_VERSION_${part} ([0-9]+).*" "\\1" EXG_VERSION_${part} "${EXG_VERSION_LINES}")
+endforeach()
+project(excellgen VERSION ${EXG_VERSION_MAJOR}.${EXG_VERSION_MINOR}.${EXG_VERSION_PATCH} LANGUAGES C CXX)
 
 option(EXG_BUILD_OFFLINE "Build the offline toolchain and the excellgen CLI" ON)
 option(EXG_BUILD_TESTS "Build the doctest suite and benchmarks" ON)
 option(EXG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(EXG_TSAN "Build with ThreadSanitizer (the concurrency suite; not with EXG_SANITIZE)" OFF)
 option(EXG_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; implies the sanitizers)" OFF)
+option(EXG_BUILD_SHARED "Also build (and install) the runtime as a shared library, libexcellgen.so" OFF)
 
 # The Vulkan splat renderer needs the Vulkan headers (the runtime never links
 # libvulkan) and glslangValidator; on by default when both are found.
@@ -84,3 +91,4 @@ endif()
 if(EXG_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+include(sdk/cmake/install.cmake)

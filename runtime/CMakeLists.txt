@@ -27,8 +27,15 @@ add_custom_target(exg_schema DEPENDS ${EXG_GENERATED_DIR}/bundle_generated.h)
 
 add_library(exg_runtime STATIC ${EXG_RUNTIME_SOURCES})
 add_dependencies(exg_runtime exg_schema)
-target_include_directories(exg_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/sdk/include)
-target_include_directories(exg_runtime SYSTEM PUBLIC ${EXG_GENERATED_DIR} ${FLATBUFFERS_INCLUDE_DIR})
+# Installed as libexcellgen.a (target excellgen::runtime, sdk/cmake/install.cmake):
+# only the public headers go with it; the internal ones serve this build tree.
+set_target_properties(exg_runtime PROPERTIES OUTPUT_NAME excellgen EXPORT_NAME runtime
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(exg_runtime PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                           $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sdk/include> $<INSTALL_INTERFACE:include>)
+target_include_directories(exg_runtime SYSTEM PUBLIC $<BUILD_INTERFACE:${EXG_GENERATED_DIR}>
+                           $<BUILD_INTERFACE:${FLATBUFFERS_INCLUDE_DIR}>)
+target_compile_definitions(exg_runtime PRIVATE EXG_BUILDING_LIBRARY)
 target_compile_options(exg_runtime PRIVATE -fno-rtti)
 exg_target_defaults(exg_runtime)
 
@@ -56,7 +63,7 @@ if(EXG_WITH_VULKAN)
   file(GLOB EXG_VULKAN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/vulkan/*.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/api/vulkan/*.cpp)
   target_sources(exg_runtime PRIVATE ${EXG_VULKAN_SOURCES} ${EXG_SPIRV_DIR}/spirv_embedded.cpp)
-  target_include_directories(exg_runtime SYSTEM PUBLIC ${EXG_VULKAN_INCLUDE_DIR})
+  target_include_directories(exg_runtime SYSTEM PUBLIC $<BUILD_INTERFACE:${EXG_VULKAN_INCLUDE_DIR}>)
   target_include_directories(exg_runtime PRIVATE ${EXG_SHADER_DIR})
   # Every Vulkan call goes through the renderer's own dispatch table.
   target_compile_definitions(exg_runtime PUBLIC EXG_WITH_VULKAN=1 PRIVATE VK_NO_PROTOTYPES)
@@ -69,6 +76,21 @@ add_library(exg_bundle_writer STATIC ${EXG_BUNDLE_WRITER_SOURCES})
 target_link_libraries(exg_bundle_writer PUBLIC exg_runtime)
 target_compile_options(exg_bundle_writer PRIVATE -fno-rtti)
 exg_target_defaults(exg_bundle_writer)
+
+# The shared runtime (libexcellgen.so.MAJOR.MINOR, hidden visibility: the
+# EXG_API calls are its whole ABI), from the same objects as the static one.
+if(EXG_BUILD_SHARED)
+  add_library(exg_runtime_shared SHARED $<TARGET_OBJECTS:exg_runtime>)
+  set_target_properties(exg_runtime_shared PROPERTIES OUTPUT_NAME excellgen EXPORT_NAME runtime_shared
+                        VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+                        LINKER_LANGUAGE CXX)
+  target_include_directories(exg_runtime_shared INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sdk/include>
+                             $<INSTALL_INTERFACE:include>)
+  target_link_libraries(exg_runtime_shared PRIVATE Threads::Threads)
+  target_link_options(exg_runtime_shared PRIVATE -Wl,--no-undefined
+                      -Wl,--version-script=${PROJECT_SOURCE_DIR}/sdk/cmake/excellgen.map)
+  set_property(TARGET exg_runtime_shared APPEND PROPERTY LINK_DEPENDS ${PROJECT_SOURCE_DIR}/sdk/cmake/excellgen.map)
+endif()
 
 # What a host links: the library, with only the public SDK headers (sdk/include)
 # on its include path, so hosts cannot reach into the runtime's internals.

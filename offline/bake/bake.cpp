@@ -1,5 +1,7 @@
 #include "bake/bake.h"
 
+#include <excellgen/excellgen_version.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -183,7 +185,7 @@ Status bake_exemplar(const GaussianScene& scene, const BakeOptions& o, const Par
   m.source_name = o.source_name;
   m.credit = o.credit;
   m.licence = o.licence;
-  m.tool = "excellgen 0.1.0";
+  m.tool = "excellgen " EXG_VERSION_STRING;
   m.to_canonical = matrix16(region.to_canonical);
   m.from_canonical = matrix16(region.from_canonical);
   m.source_up.assign(region.up, region.up + 3);

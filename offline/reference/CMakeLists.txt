@@ -11,7 +11,9 @@ if(EXG_WITH_VULKAN)
   list(APPEND EXG_REFERENCE_SOURCES ${EXG_HEADLESS_SOURCES})
 endif()
 add_library(exg_reference STATIC ${EXG_REFERENCE_SOURCES})
-target_include_directories(exg_reference PUBLIC ${PROJECT_SOURCE_DIR}/offline)
+# Installed as libexcellgen_tools.a (excellgen::tools; excellgen::headless adds Vulkan).
+set_target_properties(exg_reference PROPERTIES OUTPUT_NAME excellgen_tools EXPORT_NAME tools)
+target_include_directories(exg_reference PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/offline>)
 target_link_libraries(exg_reference PUBLIC exg_runtime)
 if(EXG_WITH_VULKAN)
   # Vulkan calls go through the runtime's dispatch table, as in the renderer.

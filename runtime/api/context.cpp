@@ -78,6 +78,8 @@ const char* exg_result_string(exg_result r) {
 
 uint32_t exg_library_api_version(void) { return EXG_API_VERSION; }
 
+const char* exg_library_version(void) { return EXG_VERSION_STRING; }
+
 exg_result exg_context_create(const exg_context_desc* desc, exg_context** out) {
   if (!desc || !out) return EXG_ERROR_NULL_POINTER;
   *out = nullptr;

@@ -11,7 +11,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$root"
 
 packages=(
-  cmake g++ make
+  cmake g++ make pkg-config
   zlib1g-dev libzstd-dev   # SPZ (gzip, zstd) readers
   libstb-dev               # PNG output
   libeigen3-dev            # baker: PCA
@@ -46,7 +46,7 @@ fi
 
 jobs="$(nproc)"
 data="$(bash sdk/scripts/find_shared_data.sh)"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DEXG_SHARED_DATA="$data" >/dev/null
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DEXG_BUILD_SHARED=ON -DEXG_SHARED_DATA="$data" >/dev/null
 cmake --build build -j"$jobs"
 if ((sanitize)); then
   # No benchmarks in the sanitizer trees: nothing runs them there.

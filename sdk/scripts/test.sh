@@ -25,6 +25,12 @@ stage "setup and builds"
 echo "== tests (Release) =="
 ctest --test-dir build --output-on-failure
 stage "Release tests"
+echo "== installed package: hosts built with find_package and pkg-config =="
+mkdir -p build/consumer
+build/bin/excellgen bake "$(bash sdk/scripts/find_shared_data.sh)/exemplars/plant/plant.splat" \
+  --out build/consumer/tiny.exgb --preset tiny --iterations 10 --threads 2 >/dev/null
+bash tests/consumer/run.sh build build/consumer/tiny.exgb
+stage "installed package"
 echo "== tests (ASan + UBSan) =="
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure

@@ -28,6 +28,22 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "excellgen_version.h"
+
+/* What the library exports: the shared library is built with hidden
+ * visibility, so these calls are its whole ABI (nm -D lists nothing else). */
+#if defined(_WIN32)
+#if defined(EXG_BUILDING_LIBRARY)
+#define EXG_API __declspec(dllexport)
+#else
+#define EXG_API
+#endif
+#elif defined(__GNUC__) || defined(__clang__)
+#define EXG_API __attribute__((visibility("default")))
+#else
+#define EXG_API
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -54,7 +70,7 @@ typedef enum exg_result {
   EXG_ERROR_NO_DEVICE = 14           /* no suitable Vulkan device, queue or format */
 } exg_result;
 
-const char* exg_result_string(exg_result result);
+EXG_API const char* exg_result_string(exg_result result);
 
 /* Stable ids of the messages the library logs (tests and hosts may match them). */
 typedef enum exg_message_id {
@@ -113,17 +129,19 @@ typedef struct exg_conditioning exg_conditioning;
 typedef struct exg_splats exg_splats;
 
 /* The library's EXG_API_VERSION. */
-uint32_t exg_library_api_version(void);
+EXG_API uint32_t exg_library_api_version(void);
+/* The library's release version, EXG_VERSION_STRING of the build ("0.1.0"). */
+EXG_API const char* exg_library_version(void);
 
-exg_result exg_context_create(const exg_context_desc* desc, exg_context** out);
-void exg_context_destroy(exg_context* ctx);
+EXG_API exg_result exg_context_create(const exg_context_desc* desc, exg_context** out);
+EXG_API void exg_context_destroy(exg_context* ctx);
 
 /* --- bundles ------------------------------------------------------------- */
 #define EXG_BUNDLE_LOAD_COPY 0x1u /* copy the bytes (otherwise they must outlive the bundle, 8-byte aligned) */
 
-exg_result exg_bundle_load_memory(exg_context* ctx, const void* bytes, size_t size, uint32_t flags, exg_bundle** out);
-exg_result exg_bundle_load_file(exg_context* ctx, const char* path, exg_bundle** out);
-void exg_bundle_destroy(exg_bundle* bundle);
+EXG_API exg_result exg_bundle_load_memory(exg_context* ctx, const void* bytes, size_t size, uint32_t flags, exg_bundle** out);
+EXG_API exg_result exg_bundle_load_file(exg_context* ctx, const char* path, exg_bundle** out);
+EXG_API void exg_bundle_destroy(exg_bundle* bundle);
 
 typedef struct exg_bundle_info {
   uint32_t struct_size;
@@ -136,28 +154,28 @@ typedef struct exg_bundle_info {
   const char* credit;  /* attribution to ship with the content; valid while the bundle lives */
   const char* licence;
 } exg_bundle_info;
-exg_result exg_bundle_get_info(const exg_bundle* bundle, exg_bundle_info* info);
+EXG_API exg_result exg_bundle_get_info(const exg_bundle* bundle, exg_bundle_info* info);
 
 /* --- conditioning (coarse voxels of the bundle's grid) -------------------- */
 /* count cells, 3 coordinates each in [0, coarse_resolution). */
-exg_result exg_conditioning_from_cells(exg_context* ctx, const exg_bundle* bundle, const uint32_t* cells_xyz,
+EXG_API exg_result exg_conditioning_from_cells(exg_context* ctx, const exg_bundle* bundle, const uint32_t* cells_xyz,
                                        size_t count, exg_conditioning** out);
 /* Box centre + rotation * [-h, h]^3 in canonical units; rotation_row_major NULL: identity. */
-exg_result exg_conditioning_from_box(exg_context* ctx, const exg_bundle* bundle, const float center[3],
+EXG_API exg_result exg_conditioning_from_box(exg_context* ctx, const exg_bundle* bundle, const float center[3],
                                      const float half_extents[3], const float* rotation_row_major,
                                      exg_conditioning** out);
 typedef enum exg_mesh_fill { EXG_MESH_SURFACE = 0, EXG_MESH_SOLID = 1 } exg_mesh_fill;
 /* Triangles (3 indices each) over positions (3 floats each) in canonical units. */
-exg_result exg_conditioning_from_mesh(exg_context* ctx, const exg_bundle* bundle, const float* positions,
+EXG_API exg_result exg_conditioning_from_mesh(exg_context* ctx, const exg_bundle* bundle, const float* positions,
                                       size_t vertex_count, const uint32_t* indices, size_t index_count,
                                       exg_mesh_fill fill, exg_conditioning** out);
 /* samples_x * samples_z heights (canonical y) over the x-z square [-1, 1]^2, z outer. */
-exg_result exg_conditioning_from_height_field(exg_context* ctx, const exg_bundle* bundle, const float* heights,
+EXG_API exg_result exg_conditioning_from_height_field(exg_context* ctx, const exg_bundle* bundle, const float* heights,
                                               uint32_t samples_x, uint32_t samples_z, uint32_t thickness,
                                               exg_conditioning** out);
 /* The cells a conditioning holds (3 coordinates each); valid while it lives. */
-exg_result exg_conditioning_cells(const exg_conditioning* cond, const uint32_t** cells_xyz, size_t* count);
-void exg_conditioning_destroy(exg_conditioning* cond);
+EXG_API exg_result exg_conditioning_cells(const exg_conditioning* cond, const uint32_t** cells_xyz, size_t* count);
+EXG_API void exg_conditioning_destroy(exg_conditioning* cond);
 
 /* --- generation ------------------------------------------------------------ */
 typedef struct exg_placement {
@@ -199,7 +217,7 @@ typedef struct exg_generate_stats {
   size_t splats;
 } exg_generate_stats;
 
-exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_generate_desc* desc, exg_splats** out);
+EXG_API exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_generate_desc* desc, exg_splats** out);
 
 /* --- generation cache (level loads) ---------------------------------------- */
 /* With a cache set, exg_generate first looks for a stored result of the same
@@ -225,7 +243,7 @@ typedef struct exg_cache_desc {
 
 /* Sets the context's cache (desc NULL: none). The folder string is copied. Must
  * not overlap an exg_generate on the same context. */
-exg_result exg_context_set_cache(exg_context* ctx, const exg_cache_desc* desc);
+EXG_API exg_result exg_context_set_cache(exg_context* ctx, const exg_cache_desc* desc);
 
 /* Splats in the host's world (placement applied), structure of arrays, the
  * 3DGS trainer's conventions: log scales, logit opacity, w-first quaternions,
@@ -239,9 +257,9 @@ typedef struct exg_splats_data {
   const float* opacity_logits; /* 1 a splat */
   const float* sh;             /* 3 (sh_degree+1)^2 a splat */
 } exg_splats_data;
-exg_result exg_splats_view(const exg_splats* splats, exg_splats_data* out);
-exg_result exg_splats_stats(const exg_splats* splats, exg_generate_stats* out);
-void exg_splats_destroy(exg_splats* splats);
+EXG_API exg_result exg_splats_view(const exg_splats* splats, exg_splats_data* out);
+EXG_API exg_result exg_splats_stats(const exg_splats* splats, exg_generate_stats* out);
+EXG_API void exg_splats_destroy(exg_splats* splats);
 
 #ifdef __cplusplus
 }

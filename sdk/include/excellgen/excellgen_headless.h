@@ -47,13 +47,13 @@ typedef struct exg_frame_timings {
 } exg_frame_timings;
 
 /* EXG_ERROR_NO_DEVICE (with a message naming what is missing) where no usable Vulkan device exists. */
-exg_result exg_headless_create(exg_context* ctx, const exg_headless_desc* desc, exg_headless** out);
-void exg_headless_destroy(exg_headless* headless);
-exg_result exg_headless_handles(const exg_headless* headless, exg_vulkan_handles* out);
+EXG_API exg_result exg_headless_create(exg_context* ctx, const exg_headless_desc* desc, exg_headless** out);
+EXG_API void exg_headless_destroy(exg_headless* headless);
+EXG_API exg_result exg_headless_handles(const exg_headless* headless, exg_vulkan_handles* out);
 /* The headless host's renderer (owned by it). */
-exg_renderer* exg_headless_renderer(exg_headless* headless);
+EXG_API exg_renderer* exg_headless_renderer(exg_headless* headless);
 /* Renders view->width x height; rgba (NULL: no readback) receives width*height*4 bytes, top row first. */
-exg_result exg_headless_render(exg_headless* headless, const exg_view* view, const exg_headless_frame* frame,
+EXG_API exg_result exg_headless_render(exg_headless* headless, const exg_view* view, const exg_headless_frame* frame,
                                uint8_t* rgba, exg_frame_timings* timings);
 
 #ifdef __cplusplus

@@ -49,18 +49,18 @@ typedef struct exg_view {
   uint32_t max_sh_degree; /* 0..3; values above 3 mean 3 */
 } exg_view;
 
-exg_result exg_renderer_create(exg_context* ctx, const exg_vulkan_desc* desc, exg_renderer** out);
-void exg_renderer_destroy(exg_renderer* renderer); /* waits for the device to be idle */
+EXG_API exg_result exg_renderer_create(exg_context* ctx, const exg_vulkan_desc* desc, exg_renderer** out);
+EXG_API void exg_renderer_destroy(exg_renderer* renderer); /* waits for the device to be idle */
 
 /* Adds generated splats (copied; the exg_splats may be destroyed after). placement:
  * row-major 4x4 applied on top of the generation's own placement, NULL: none. */
-exg_result exg_renderer_add_splats(exg_renderer* renderer, const exg_splats* splats, const float* placement,
+EXG_API exg_result exg_renderer_add_splats(exg_renderer* renderer, const exg_splats* splats, const float* placement,
                                    uint32_t* set_id);
-exg_result exg_renderer_remove_set(exg_renderer* renderer, uint32_t set_id);
-exg_result exg_renderer_set_placement(exg_renderer* renderer, uint32_t set_id, const float* placement);
+EXG_API exg_result exg_renderer_remove_set(exg_renderer* renderer, uint32_t set_id);
+EXG_API exg_result exg_renderer_set_placement(exg_renderer* renderer, uint32_t set_id, const float* placement);
 /* Outside a render pass, then inside the host's render pass in the same command buffer. */
-exg_result exg_renderer_record_preprocess(exg_renderer* renderer, VkCommandBuffer cmd, const exg_view* view);
-exg_result exg_renderer_record_draw(exg_renderer* renderer, VkCommandBuffer cmd);
+EXG_API exg_result exg_renderer_record_preprocess(exg_renderer* renderer, VkCommandBuffer cmd, const exg_view* view);
+EXG_API exg_result exg_renderer_record_draw(exg_renderer* renderer, VkCommandBuffer cmd);
 
 #ifdef __cplusplus
 }
