@@ -50,6 +50,13 @@ target_compile_definitions(exg_tests PRIVATE
   EXG_CLI_PATH="$<TARGET_FILE:excellgen>")
 exg_target_defaults(exg_tests)
 add_dependencies(exg_tests excellgen)
+# PlayCanvas's splat-transform for the interop tests (setup.sh installs it with npm into build/npm).
+find_program(EXG_SPLAT_TRANSFORM_TOOL splat-transform PATHS ${PROJECT_SOURCE_DIR}/build/npm/node_modules/.bin NO_DEFAULT_PATH)
+if(EXG_SPLAT_TRANSFORM_TOOL)
+  target_compile_definitions(exg_tests PRIVATE EXG_SPLAT_TRANSFORM="${EXG_SPLAT_TRANSFORM_TOOL}")
+else()
+  target_compile_definitions(exg_tests PRIVATE EXG_SPLAT_TRANSFORM="")
+endif()
 if(TARGET sample_host)
   add_dependencies(exg_tests sample_host make_sample_level)
   target_link_libraries(exg_tests PRIVATE exg_sample_level)

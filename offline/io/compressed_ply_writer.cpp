@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "io/axis_flip.h"
 #include "io/scene_io.h"
 #include "util/file.h"
 
@@ -23,8 +24,6 @@ namespace {
 constexpr size_t kChunkSize = 256;
 constexpr float kMaxAbsLogScale = 20.0f;  // splat-transform clamps scales that are (nearly) infinite
 constexpr float kSqrt2 = 1.41421356237309505f;
-// Sign of SH coefficient k = 1..15 under diag(1,-1,-1) (derived in spz_reader.cpp).
-constexpr float kFlipShSign[15] = {-1, -1, 1, -1, 1, 1, -1, 1, -1, 1, -1, -1, 1, -1, 1};
 
 const char* const kChunkProps[18] = {"min_x",       "min_y",       "min_z",       "max_x",       "max_y",
                                      "max_z",       "min_scale_x", "min_scale_y", "min_scale_z", "max_scale_x",

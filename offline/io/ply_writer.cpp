@@ -1,13 +1,17 @@
 // Binary PLY in the original 3DGS trainer's property order, so other tools that
-// assume that order (instead of matching names) read our files too.
+// assume that order (instead of matching names) read our files too. Axes: PLY
+// files are RDF (y down, as captures and every PLY reader have them); a RUB
+// scene (generated, canonical +y up) is flipped on the way out (io/axis_flip.h).
 #include <cstring>
 
+#include "io/axis_flip.h"
 #include "io/scene_io.h"
 #include "util/file.h"
 
 namespace exg::io {
 
-std::vector<uint8_t> encode_ply(const GaussianScene& scene) {
+std::vector<uint8_t> encode_ply(const GaussianScene& in) {
+  const GaussianScene scene = in_rdf_axes(in);
   const size_t n = scene.size();
   const int K = scene.sh_coeffs();
   const size_t rest = 3 * static_cast<size_t>(K - 1), F = scene.feature_count();

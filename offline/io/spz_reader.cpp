@@ -29,14 +29,8 @@
 // Choices: a point count of 0 gives an empty scene; SH degree 4 (valid SPZ) is
 // unsupported because GaussianScene stops at 3; more than kMaxPoints is refused.
 //
-// Axes: SPZ stores RUB (x right, y up, z back); scenes get RDF. The flip
-// F = diag(1,-1,-1) is a 180 degree rotation about x, so position -> (x,-y,-z),
-// quaternion (w,x,y,z) -> (w,x,-y,-z), and each real SH basis function picks up
-// (-1)^(number of y and z factors of its monomial). In the 3DGS coefficient order:
-//   degree 1 (y, z, x):                                  - - +
-//   degree 2 (xy, yz, 3z^2-1, xz, x^2-y^2):              - + + - +
-//   degree 3 (y(3x^2-y^2), xyz, y(5z^2-1), z(5z^2-3),
-//             x(5z^2-1), z(x^2-y^2), x(x^2-3y^2)):       - + - - + - +
+// Axes: SPZ stores RUB (x right, y up, z back); scenes get RDF through the flip
+// F = diag(1,-1,-1) of io/axis_flip.h (positions, quaternions, SH signs).
 #include <zlib.h>
 #include <zstd.h>
 
@@ -48,6 +42,7 @@
 
 #include "io/byte_reader.h"
 #include "io/quaternion_codec.h"
+#include "io/axis_flip.h"
 #include "io/scene_io.h"
 
 namespace exg::io {
@@ -70,8 +65,6 @@ constexpr uint32_t kExtCoordinateSystem = 0xADBE0003u;
 constexpr uint32_t kCoordUnspecified = 0, kCoordRub = 4, kCoordRdf = 6, kCoordMax = 16;
 
 // Sign of each SH coefficient (k = 1..15, DC excluded) under RUB -> RDF.
-constexpr float kRubToRdfShSign[15] = {-1, -1, 1, -1, 1, 1, -1, 1, -1, 1, -1, -1, 1, -1, 1};
-
 enum Attr { kPositions, kAlphas, kColors, kScales, kRotations, kSh, kAttrCount };
 const char* const kAttrNames[kAttrCount] = {"positions", "alphas", "colors", "scales", "rotations", "sh"};
 
@@ -254,7 +247,7 @@ void decode_sh(const SpzHeader& h, const uint8_t* p, bool flip, GaussianScene& s
   const size_t k = static_cast<size_t>(s.sh_coeffs());
   for (size_t i = 0; i < h.num_points; ++i) {
     for (size_t j = 1; j < k; ++j) {
-      const float sign = flip ? kRubToRdfShSign[j - 1] : 1.0f;
+      const float sign = flip ? kFlipShSign[j - 1] : 1.0f;
       for (size_t c = 0; c < 3; ++c) {
         const uint8_t u = p[(i * (k - 1) + (j - 1)) * 3 + c];
         s.sh[(i * k + j) * 3 + c] = sign * (static_cast<float>(u) - 128.0f) / 128.0f;

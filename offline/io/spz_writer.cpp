@@ -22,6 +22,7 @@
 #include <cstring>
 
 #include "io/quaternion_codec.h"
+#include "io/axis_flip.h"
 #include "io/scene_io.h"
 #include "util/file.h"
 
@@ -34,8 +35,6 @@ constexpr double kMaxFixed = 8388607.0;      // 2^23 - 1
 constexpr float kColorScale = 0.15f;
 constexpr int kZstdLevel = 12;  // plant: 2% smaller than level 3 for 3x the encode time; decode speed unchanged
 
-// Sign of each SH coefficient (k = 1..15, DC excluded) under F; spz_reader.cpp derives it.
-constexpr float kFlipShSign[15] = {-1, -1, 1, -1, 1, 1, -1, 1, -1, 1, -1, -1, 1, -1, 1};
 
 enum Attr { kPositions, kAlphas, kColors, kScales, kRotations, kSh, kAttrCount };
 using Bytes = std::vector<uint8_t>;

@@ -187,6 +187,7 @@ Status decode_cache_entry(const CacheKey& key, const uint8_t* bytes, size_t size
   const size_t n = static_cast<size_t>(h.count);
   s = GaussianScene();
   s.sh_degree = static_cast<int>(h.sh_degree);
+  s.axes = s.source_axes = AxisConvention::rub;  // entries hold canonical scenes: +y up, as assembly makes them
   std::vector<float>* arrays[5] = {&s.positions, &s.log_scales, &s.rotations, &s.opacity_logits, &s.sh};
   const size_t widths[5] = {3, 3, 4, 1, 3 * static_cast<size_t>(sh_coeff_count(s.sh_degree))};
   const uint8_t* at = bytes + sizeof h;

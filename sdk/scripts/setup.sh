@@ -44,6 +44,23 @@ if ((${#missing[@]})); then
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
+# PlayCanvas's splat-transform, the outside oracle of the interop tests
+# (tests/unit/test_interop.cpp), from the npm registry into build/npm (pinned).
+splat_transform_version=2.7.1
+if ! command -v npm > /dev/null; then
+  echo "setup: installing nodejs npm"
+  sudo_cmd=()
+  [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -q
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends nodejs npm
+fi
+if [[ "$(build/npm/node_modules/.bin/splat-transform --version 2>/dev/null)" != *"v$splat_transform_version"* ]]; then
+  echo "setup: installing @playcanvas/splat-transform@$splat_transform_version (npm) into build/npm"
+  mkdir -p build/npm
+  npm install --prefix build/npm --no-audit --no-fund --loglevel=error \
+    "@playcanvas/splat-transform@$splat_transform_version" > /dev/null
+fi
+
 jobs="$(nproc)"
 data="$(bash sdk/scripts/find_shared_data.sh)"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DEXG_BUILD_SHARED=ON -DEXG_SHARED_DATA="$data" >/dev/null

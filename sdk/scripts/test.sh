@@ -23,7 +23,7 @@ stage() {  # prints the previous stage's duration, then the next stage's name
 bash sdk/scripts/setup.sh "${setup_flags[@]}"
 stage "setup and builds"
 echo "== tests (Release) =="
-ctest --test-dir build --output-on-failure
+EXG_REQUIRE_SPLAT_TRANSFORM=1 ctest --test-dir build --output-on-failure
 stage "Release tests"
 echo "== installed package: hosts built with find_package and pkg-config =="
 mkdir -p build/consumer
