@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "api/api_internal.h"
+#include "api/sized_struct.h"
 
 namespace {
 
@@ -78,9 +79,15 @@ void exg_bundle_destroy(exg_bundle* b) {
 
 exg_result exg_bundle_get_info(const exg_bundle* b, exg_bundle_info* info) {
   if (!b || !info) return EXG_ERROR_NULL_POINTER;
-  if (info->struct_size != sizeof(exg_bundle_info)) {
-    return b->ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE, "exg_bundle_get_info: info->struct_size is not sizeof(exg_bundle_info)");
-  }
+  if (!exg::api::accepted_size<exg_bundle_info>(info->struct_size))
+    return b->ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE,
+                        exg::api::size_message<exg_bundle_info>("exg_bundle_get_info", "info", "exg_bundle_info",
+                                                                info->struct_size));
+  exg_bundle_info result;
+  std::memset(&result, 0, sizeof result);
+  result.struct_size = sizeof result;
+  exg_bundle_info* const host = info;
+  info = &result;
   const exg::BundleMetadataView& m = b->bundle.metadata();
   info->format_version = b->bundle.format_version();
   info->fine_resolution = m.fine_resolution;
@@ -95,6 +102,7 @@ exg_result exg_bundle_get_info(const exg_bundle* b, exg_bundle_info* info) {
   info->trained = b->trained ? 1u : 0u;
   info->credit = b->credit.c_str();
   info->licence = b->licence.c_str();
+  exg::api::narrow_into(host, result);
   return EXG_OK;
 }
 

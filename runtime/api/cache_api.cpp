@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 
 #include "api/api_internal.h"
+#include "api/sized_struct.h"
 
 namespace {
 
@@ -41,9 +42,12 @@ exg_result exg_context_set_cache(exg_context* ctx, const exg_cache_desc* desc) {
     ctx->cache.reset();
     return EXG_OK;
   }
-  if (desc->struct_size != sizeof(exg_cache_desc))
+  if (!exg::api::accepted_size<exg_cache_desc>(desc->struct_size))
     return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE,
-                     "exg_context_set_cache: desc->struct_size is not sizeof(exg_cache_desc)");
+                     exg::api::size_message<exg_cache_desc>("exg_context_set_cache", "desc", "exg_cache_desc",
+                                                            desc->struct_size));
+  const exg_cache_desc host = exg::api::widen(*desc);
+  desc = &host;
   try {
     if (desc->folder) {
       struct stat st;

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "api/api_internal.h"
+#include "api/sized_struct.h"
 
 namespace {
 
@@ -59,7 +60,7 @@ const char* exg_result_string(exg_result r) {
   switch (r) {
     case EXG_OK: return "ok";
     case EXG_ERROR_NULL_POINTER: return "a required pointer is NULL";
-    case EXG_ERROR_STRUCT_SIZE: return "struct_size does not match this library";
+    case EXG_ERROR_STRUCT_SIZE: return "struct_size is no size of the struct this library accepts";
     case EXG_ERROR_VERSION_MISMATCH: return "version mismatch (API or bundle format)";
     case EXG_ERROR_INVALID_ARGUMENT: return "invalid argument";
     case EXG_ERROR_IO: return "file could not be read";
@@ -80,6 +81,29 @@ uint32_t exg_library_api_version(void) { return EXG_API_VERSION; }
 
 const char* exg_library_version(void) { return EXG_VERSION_STRING; }
 
+const char* exg_message_name(uint32_t id) {
+  switch (static_cast<exg_message_id>(id)) {
+    case EXG_MSG_NULL_POINTER: return "EXG_MSG_NULL_POINTER";
+    case EXG_MSG_STRUCT_SIZE: return "EXG_MSG_STRUCT_SIZE";
+    case EXG_MSG_API_VERSION: return "EXG_MSG_API_VERSION";
+    case EXG_MSG_INVALID_ARGUMENT: return "EXG_MSG_INVALID_ARGUMENT";
+    case EXG_MSG_BUNDLE_LOADED: return "EXG_MSG_BUNDLE_LOADED";
+    case EXG_MSG_BUNDLE_REJECTED: return "EXG_MSG_BUNDLE_REJECTED";
+    case EXG_MSG_BUNDLE_UNTRAINED: return "EXG_MSG_BUNDLE_UNTRAINED";
+    case EXG_MSG_CONDITIONING_EMPTY: return "EXG_MSG_CONDITIONING_EMPTY";
+    case EXG_MSG_CONDITIONING_OUTSIDE_GRID: return "EXG_MSG_CONDITIONING_OUTSIDE_GRID";
+    case EXG_MSG_CONDITIONING_INVALID: return "EXG_MSG_CONDITIONING_INVALID";
+    case EXG_MSG_GENERATED: return "EXG_MSG_GENERATED";
+    case EXG_MSG_OVER_BUDGET: return "EXG_MSG_OVER_BUDGET";
+    case EXG_MSG_GENERATION_FAILED: return "EXG_MSG_GENERATION_FAILED";
+    case EXG_MSG_CACHE_HIT: return "EXG_MSG_CACHE_HIT";
+    case EXG_MSG_CACHE_PROBLEM: return "EXG_MSG_CACHE_PROBLEM";
+    case EXG_MSG_ALLOCATION_FAILED: return "EXG_MSG_ALLOCATION_FAILED";
+    case EXG_MSG_RENDERER_FAILED: return "EXG_MSG_RENDERER_FAILED";
+  }
+  return "EXG_MSG_UNKNOWN";
+}
+
 exg_result exg_context_create(const exg_context_desc* desc, exg_context** out) {
   if (!desc || !out) return EXG_ERROR_NULL_POINTER;
   *out = nullptr;
@@ -89,9 +113,13 @@ exg_result exg_context_create(const exg_context_desc* desc, exg_context** out) {
       desc->logger.log(desc->logger.user, EXG_LOG_ERROR, static_cast<uint32_t>(id), msg);
     return r;
   };
-  if (desc->struct_size != sizeof(exg_context_desc))
+  if (!exg::api::accepted_size<exg_context_desc>(desc->struct_size))
     return early_fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE,
-                      "exg_context_create: desc->struct_size is not sizeof(exg_context_desc) of this library");
+                      exg::api::size_message<exg_context_desc>("exg_context_create", "desc", "exg_context_desc",
+                                                               desc->struct_size)
+                          .c_str());
+  const exg_context_desc host = exg::api::widen(*desc);
+  desc = &host;
   if ((desc->api_version >> 16) != EXG_API_VERSION_MAJOR || (desc->api_version & 0xFFFF) > EXG_API_VERSION_MINOR)
     return early_fail(EXG_ERROR_VERSION_MISMATCH, EXG_MSG_API_VERSION,
                       "exg_context_create: the host was compiled against another excellgen API version");

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "api/api_internal.h"
+#include "api/sized_struct.h"
 
 namespace {
 
@@ -69,8 +70,11 @@ exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_ge
   if (!bundle || !desc || !out)
     return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_generate: bundle, desc and out must not be NULL");
   *out = nullptr;
-  if (desc->struct_size != sizeof(exg_generate_desc))
-    return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE, "exg_generate: desc->struct_size is not sizeof(exg_generate_desc)");
+  if (!exg::api::accepted_size<exg_generate_desc>(desc->struct_size))
+    return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE,
+                     exg::api::size_message<exg_generate_desc>("exg_generate", "desc", "exg_generate_desc", desc->struct_size));
+  const exg_generate_desc host = exg::api::widen(*desc);
+  desc = &host;
   if (!desc->conditioning)
     return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_generate: desc->conditioning is NULL");
   if (!bundle->trained)
@@ -135,6 +139,7 @@ exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_ge
     splats->stats.gca_voxels = st.gca_voxels;
     splats->stats.voxels = st.voxels;
     splats->stats.splats = st.splats;
+    splats->stats.from_cache = cached.hit ? 1u : 0u;
     if (cached.hit)
       ctx->log(EXG_LOG_INFO, EXG_MSG_CACHE_HIT,
                "exg_generate: " + std::to_string(n) + " splats from the generation cache in " +
@@ -160,8 +165,11 @@ exg_result exg_splats_view(const exg_splats* s, exg_splats_data* out) {
 
 exg_result exg_splats_stats(const exg_splats* s, exg_generate_stats* out) {
   if (!s || !out) return EXG_ERROR_NULL_POINTER;
-  if (out->struct_size != sizeof(exg_generate_stats)) return EXG_ERROR_STRUCT_SIZE;
-  *out = s->stats;
+  if (!exg::api::accepted_size<exg_generate_stats>(out->struct_size))
+    return s->ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE,
+                        exg::api::size_message<exg_generate_stats>("exg_splats_stats", "out", "exg_generate_stats",
+                                                                   out->struct_size));
+  exg::api::narrow_into(out, s->stats);
   return EXG_OK;
 }
 

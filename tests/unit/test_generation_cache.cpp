@@ -81,6 +81,8 @@ struct Request {
 };
 
 // The hash of a generated box's splats (0 with the result code when it fails).
+uint32_t g_last_from_cache = 0;  // exg_generate_stats.from_cache of the last generate() below
+
 uint64_t generate(exg_context* ctx, exg_bundle* b, const Request& q, exg_result* result = nullptr) {
   const float centre[3] = {0, -0.2f, 0}, half[3] = {0.3f, 0.3f, 0.3f};
   exg_conditioning* c = nullptr;
@@ -100,6 +102,10 @@ uint64_t generate(exg_context* ctx, exg_bundle* b, const Request& q, exg_result*
   const exg_result r = exg_generate(ctx, b, &g, &s);
   if (result) *result = r;
   const uint64_t h = r == EXG_OK ? exg::test::hash_splats(s) : 0;
+  exg_generate_stats st;
+  std::memset(&st, 0, sizeof st);
+  st.struct_size = sizeof st;
+  g_last_from_cache = r == EXG_OK && exg_splats_stats(s, &st) == EXG_OK ? st.from_cache : 99;
   exg_splats_destroy(s);
   exg_conditioning_destroy(c);
   return h;
@@ -154,10 +160,12 @@ TEST_CASE("generation cache: hits give a fresh generation's bytes; changed input
   CHECK(generate(cached, b, base) == fresh);  // miss: generated and stored
   CHECK(log.count(EXG_MSG_GENERATED) == 1);
   CHECK(log.count(EXG_MSG_CACHE_HIT) == 0);
+  CHECK(g_last_from_cache == 0);
   REQUIRE(entries_in(folder).size() == 1);
   log.clear();
   CHECK(generate(cached, b, base) == fresh);  // hit
   CHECK(log.count(EXG_MSG_CACHE_HIT) == 1);
+  CHECK(g_last_from_cache == 1);  // the stats say so too
   CHECK(log.count(EXG_MSG_GENERATED) == 0);
   CHECK(generate(cached2, b, base) == fresh);  // another context, 2 threads: the same entry, the same bytes
 

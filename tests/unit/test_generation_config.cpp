@@ -1,16 +1,20 @@
 // One generation configuration: the C descriptor's zero fields are the
 // documented defaults (the header's comments and generation_defaults.h agree,
 // and a zeroed descriptor generates what the explicit defaults do), and `eval`
-// runs the same pipeline as `generate` for the same seed and options.
+// runs the same pipeline as `generate` for the same seed and options. And the
+// C structs' sizes: a host built against an older header keeps working.
 #include <doctest/doctest.h>
 #include <excellgen/excellgen.h>
 
 #include <cctype>
+#include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "generate/generation_defaults.h"
 #include "support/run_cli.h"
@@ -134,4 +138,81 @@ TEST_CASE("generation config: eval --fast --seeds N makes the voxels generate --
   CHECK(zero.exit_code == 1);
   CHECK(zero.out.find("--seed") != std::string::npos);
   std::remove("/tmp/exg_test_config_gen.ply");
+}
+
+TEST_CASE("c api: a host built against an older header (smaller structs) works; other sizes are refused by name") {
+  std::vector<std::string> messages;
+  exg_context_desc cd;
+  std::memset(&cd, 0, sizeof cd);
+  cd.struct_size = sizeof cd;
+  cd.api_version = (EXG_API_VERSION_MAJOR << 16) | 2;  // the 0.2 header, before exg_generate_stats.from_cache
+  cd.logger.log = [](void* user, exg_log_level, uint32_t, const char* m) {
+    static_cast<std::vector<std::string>*>(user)->push_back(m);
+  };
+  cd.logger.user = &messages;
+  exg_context* ctx = nullptr;
+  REQUIRE(exg_context_create(&cd, &ctx) == EXG_OK);
+  exg_bundle* b = nullptr;
+  REQUIRE(exg_bundle_load_file(ctx, exg::test::tiny_trained_bundle().c_str(), &b) == EXG_OK);
+  const float center[3] = {0, -0.3f, 0}, half[3] = {0.2f, 0.2f, 0.2f};
+  exg_conditioning* c = nullptr;
+  REQUIRE(exg_conditioning_from_box(ctx, b, center, half, nullptr, &c) == EXG_OK);
+  exg_generate_desc g;
+  std::memset(&g, 0, sizeof g);
+  g.struct_size = sizeof g;
+  g.conditioning = c;
+  g.search = EXG_SEARCH_FAST;
+  exg_splats* s = nullptr;
+  REQUIRE(exg_generate(ctx, b, &g, &s) == EXG_OK);
+
+  // The 0.2 layout of exg_generate_stats ends before from_cache: those bytes stay the host's.
+  const size_t old_size = offsetof(exg_generate_stats, from_cache);
+  exg_generate_stats st;
+  std::memset(&st, 0xAB, sizeof st);
+  st.struct_size = static_cast<uint32_t>(old_size);
+  REQUIRE(exg_splats_stats(s, &st) == EXG_OK);
+  CHECK(st.struct_size == old_size);
+  CHECK(st.splats > 0);
+  const uint8_t* tail = reinterpret_cast<const uint8_t*>(&st) + old_size;
+  for (size_t i = 0; i < sizeof st - old_size; ++i) CHECK(tail[i] == 0xAB);
+  // This header's layout gets the new field.
+  std::memset(&st, 0xAB, sizeof st);
+  st.struct_size = sizeof st;
+  REQUIRE(exg_splats_stats(s, &st) == EXG_OK);
+  CHECK(st.from_cache == 0);
+  // Smaller than the first release or larger than this library's: refused, naming the range.
+  for (uint32_t bad : {static_cast<uint32_t>(old_size - 8), static_cast<uint32_t>(sizeof st + 8)}) {
+    st.struct_size = bad;
+    CHECK(exg_splats_stats(s, &st) == EXG_ERROR_STRUCT_SIZE);
+  }
+  REQUIRE(!messages.empty());
+  CHECK(messages.back().find("exg_splats_stats: out->struct_size " + std::to_string(sizeof st + 8)) != std::string::npos);
+  CHECK(messages.back().find(std::to_string(old_size) + ".." + std::to_string(sizeof st)) != std::string::npos);
+  g.struct_size = sizeof g + 4;
+  exg_splats* none = nullptr;
+  CHECK(exg_generate(ctx, b, &g, &none) == EXG_ERROR_STRUCT_SIZE);
+  CHECK(messages.back().find("desc->struct_size") != std::string::npos);
+
+  exg_splats_destroy(s);
+  exg_conditioning_destroy(c);
+  exg_bundle_destroy(b);
+  exg_context_destroy(ctx);
+}
+
+TEST_CASE("c api: every message id has its stable name") {
+  // The header's enumerators, read from the header itself: each must name itself.
+  std::ifstream in(std::string(EXG_SOURCE_DIR) + "/sdk/include/excellgen/excellgen.h");
+  std::string line;
+  int seen = 0;
+  while (std::getline(in, line)) {
+    const size_t at = line.find("EXG_MSG_");
+    const size_t eq = line.find(" = ");
+    if (at == std::string::npos || eq == std::string::npos || eq < at) continue;
+    const std::string name = line.substr(at, eq - at);
+    const uint32_t id = static_cast<uint32_t>(std::stoul(line.substr(eq + 3)));
+    CHECK_MESSAGE(std::string(exg_message_name(id)) == name, name);
+    ++seen;
+  }
+  CHECK(seen >= 17);
+  CHECK(std::string(exg_message_name(4242)) == "EXG_MSG_UNKNOWN");
 }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "api/sized_struct.h"
 #include "api/vulkan/renderer_handle.h"
 #include "reference/headless/headless.h"
 
@@ -25,8 +26,12 @@ exg_result exg_headless_create(exg_context* ctx, const exg_headless_desc* desc, 
   if (!ctx) return EXG_ERROR_NULL_POINTER;
   if (!desc || !out) return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_headless_create: NULL argument");
   *out = nullptr;
-  if (desc->struct_size != sizeof(exg_headless_desc))
-    return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE, "exg_headless_create: desc->struct_size is not sizeof(exg_headless_desc)");
+  if (!exg::api::accepted_size<exg_headless_desc>(desc->struct_size))
+    return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE,
+                     exg::api::size_message<exg_headless_desc>("exg_headless_create", "desc", "exg_headless_desc",
+                                                               desc->struct_size));
+  const exg_headless_desc host = exg::api::widen(*desc);
+  desc = &host;
   if (!desc->get_instance_proc_addr)
     return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_headless_create: get_instance_proc_addr is NULL");
   try {

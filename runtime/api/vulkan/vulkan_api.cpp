@@ -2,6 +2,7 @@
 #include <cstring>
 #include <string>
 
+#include "api/sized_struct.h"
 #include "api/vulkan/renderer_handle.h"
 
 namespace exg::api {
@@ -52,8 +53,12 @@ exg_result exg_renderer_create(exg_context* ctx, const exg_vulkan_desc* desc, ex
   if (!ctx) return EXG_ERROR_NULL_POINTER;
   if (!desc || !out) return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_renderer_create: NULL argument");
   *out = nullptr;
-  if (desc->struct_size != sizeof(exg_vulkan_desc))
-    return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE, "exg_renderer_create: desc->struct_size is not sizeof(exg_vulkan_desc)");
+  if (!exg::api::accepted_size<exg_vulkan_desc>(desc->struct_size))
+    return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE,
+                     exg::api::size_message<exg_vulkan_desc>("exg_renderer_create", "desc", "exg_vulkan_desc",
+                                                             desc->struct_size));
+  const exg_vulkan_desc host = exg::api::widen(*desc);
+  desc = &host;
   try {
     exg_renderer* r = ctx->make<exg_renderer>();
     if (!r) return ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_renderer_create: allocation failed");

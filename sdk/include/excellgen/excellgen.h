@@ -6,7 +6,11 @@
  *    crosses this API. Failures are also reported to the host's logger with a
  *    stable message id (exg_message_id) and a text naming what is wrong.
  *  - Description structs start with struct_size (set it to sizeof) and are
- *    zero-initialised by the host: 0 means "default" for every field.
+ *    zero-initialised by the host: 0 means "default" for every field. Fields
+ *    are only ever appended: the library accepts every struct_size from a
+ *    struct's first release to its own, so a host built against an older
+ *    header keeps working (fields it lacks read as zero; output structs are
+ *    written up to the host's size only). Other sizes: EXG_ERROR_STRUCT_SIZE.
  *  - No hidden threads: parallel work goes through the host's parallel_for hook
  *    (serial when absent). Results are bit-identical for any thread count.
  *  - Threads: a context may be used from several threads at once; then its
@@ -49,13 +53,13 @@ extern "C" {
 #endif
 
 #define EXG_API_VERSION_MAJOR 0
-#define EXG_API_VERSION_MINOR 2
+#define EXG_API_VERSION_MINOR 3
 #define EXG_API_VERSION ((EXG_API_VERSION_MAJOR << 16) | EXG_API_VERSION_MINOR)
 
 typedef enum exg_result {
   EXG_OK = 0,
   EXG_ERROR_NULL_POINTER = 1,        /* a required pointer argument is NULL */
-  EXG_ERROR_STRUCT_SIZE = 2,         /* struct_size does not match this library */
+  EXG_ERROR_STRUCT_SIZE = 2,         /* struct_size is no size this library accepts (see Conventions) */
   EXG_ERROR_VERSION_MISMATCH = 3,    /* header/library API or bundle format version differ */
   EXG_ERROR_INVALID_ARGUMENT = 4,    /* a parameter is out of range */
   EXG_ERROR_IO = 5,                  /* a file could not be read */
@@ -70,6 +74,7 @@ typedef enum exg_result {
   EXG_ERROR_NO_DEVICE = 14           /* no suitable Vulkan device, queue or format */
 } exg_result;
 
+/* A static English name of a result ("ok", "struct_size is no size ..."); never NULL. Thread-safe. */
 EXG_API const char* exg_result_string(exg_result result);
 
 /* Stable ids of the messages the library logs (tests and hosts may match them). */
@@ -93,8 +98,21 @@ typedef enum exg_message_id {
   EXG_MSG_RENDERER_FAILED = 1501
 } exg_message_id;
 
+/* The enumerator's name of a message id ("EXG_MSG_CACHE_HIT"), static; "EXG_MSG_UNKNOWN" for
+ * an id this library does not know. For logs a host keeps: the ids and names never change. */
+EXG_API const char* exg_message_name(uint32_t message_id);
+
 typedef enum exg_log_level { EXG_LOG_DEBUG = 0, EXG_LOG_INFO = 1, EXG_LOG_WARNING = 2, EXG_LOG_ERROR = 3 } exg_log_level;
 
+/* The host's allocator receives the library's handles (context, bundle,
+ * conditioning, splats, renderer) and every result block (the splats of
+ * exg_generate). Working memory comes from the C++ global heap (operator new)
+ * instead: generation scratch (GCA state, patch tables, search buffers), a
+ * bundle's prepared search structures and network weights, the bytes of a
+ * file-loaded or EXG_BUNDLE_LOAD_COPY bundle, generation cache entries being
+ * read or written, and the renderer's CPU-side sort buffers.
+ * memory_budget_bytes bounds a generation's result; its scratch grows with the
+ * conditioning (bounded by the GCA's voxel limit). */
 typedef struct exg_allocator {
   /* Both NULL: malloc/free. alignment is a power of two <= 64. */
   void* (*allocate)(void* user, size_t size, size_t alignment);
@@ -108,7 +126,7 @@ typedef struct exg_logger {
 } exg_logger;
 
 /* Runs task(task_data, i) for every i in [0, count) and returns when all are done. */
-typedef void (*exg_task_fn)(void* task_data, uint32_t index);
+typedef void (*exg_task_fn)(void* task_data, uint32_t index);  /* may be called from any of the hook's threads */
 typedef struct exg_parallel {
   void (*parallel_for)(void* user, uint32_t count, exg_task_fn task, void* task_data);
   void* user;
@@ -128,19 +146,39 @@ typedef struct exg_bundle exg_bundle;
 typedef struct exg_conditioning exg_conditioning;
 typedef struct exg_splats exg_splats;
 
-/* The library's EXG_API_VERSION. */
+/* The library's EXG_API_VERSION (a host may compare it with the header's). Thread-safe. */
 EXG_API uint32_t exg_library_api_version(void);
 /* The library's release version, EXG_VERSION_STRING of the build ("0.1.0"). */
 EXG_API const char* exg_library_version(void);
 
+/* Makes a context: the host's allocator, logger and parallel_for hook for every
+ * object made through it. desc is copied. Errors: EXG_ERROR_NULL_POINTER,
+ * EXG_ERROR_STRUCT_SIZE, EXG_ERROR_VERSION_MISMATCH (another API major, or a
+ * newer minor than this library's), EXG_ERROR_INVALID_ARGUMENT (one allocator
+ * callback without the other), EXG_ERROR_OUT_OF_MEMORY; each is also logged
+ * through desc's logger. *out is NULL on failure. */
 EXG_API exg_result exg_context_create(const exg_context_desc* desc, exg_context** out);
+/* Frees the context (NULL: nothing). Every object made through it must be destroyed first. */
 EXG_API void exg_context_destroy(exg_context* ctx);
 
 /* --- bundles ------------------------------------------------------------- */
 #define EXG_BUNDLE_LOAD_COPY 0x1u /* copy the bytes (otherwise they must outlive the bundle, 8-byte aligned) */
 
+/* Loads and verifies a baked bundle (header, section table, FlatBuffers
+ * verification, semantic checks, section checksums) and prepares it for
+ * generation (network weights, the exemplar's patch index: the costly part,
+ * done once per bundle). Zero-copy unless EXG_BUNDLE_LOAD_COPY: then `bytes`
+ * may be freed on return. Errors: EXG_ERROR_NULL_POINTER, EXG_ERROR_INVALID_ARGUMENT
+ * (unknown flags), EXG_ERROR_MALFORMED, EXG_ERROR_CORRUPT, EXG_ERROR_VERSION_MISMATCH
+ * (another bundle format major, or a newer minor that needs a newer runtime),
+ * EXG_ERROR_OUT_OF_MEMORY; the log names what is wrong. An untrained bundle loads
+ * (its info says trained = 0) and exg_generate refuses it. The bundle is
+ * immutable once loaded: any number of threads may use it at once. */
 EXG_API exg_result exg_bundle_load_memory(exg_context* ctx, const void* bytes, size_t size, uint32_t flags, exg_bundle** out);
+/* The same from a file the library reads whole into memory it owns. Also EXG_ERROR_IO (naming the path). */
 EXG_API exg_result exg_bundle_load_file(exg_context* ctx, const char* path, exg_bundle** out);
+/* Frees a bundle (NULL: nothing); no generation from it may be running, and
+ * conditionings built for it stay valid (they hold cells only). */
 EXG_API void exg_bundle_destroy(exg_bundle* bundle);
 
 typedef struct exg_bundle_info {
@@ -154,10 +192,16 @@ typedef struct exg_bundle_info {
   const char* credit;  /* attribution to ship with the content; valid while the bundle lives */
   const char* licence;
 } exg_bundle_info;
+/* Fills *info (set info->struct_size first); the strings live as long as the bundle. */
 EXG_API exg_result exg_bundle_get_info(const exg_bundle* bundle, exg_bundle_info* info);
 
 /* --- conditioning (coarse voxels of the bundle's grid) -------------------- */
-/* count cells, 3 coordinates each in [0, coarse_resolution). */
+/* Every builder makes an immutable set of the bundle's coarse cells (owned by
+ * the caller: exg_conditioning_destroy) or fails with EXG_ERROR_NULL_POINTER,
+ * EXG_ERROR_INVALID_ARGUMENT (non-finite or degenerate input, naming it),
+ * EXG_ERROR_EMPTY_CONDITIONING (the volume covers no cell) or
+ * EXG_ERROR_OUTSIDE_GRID (it misses the canonical cube). Thread-safe.
+ * count cells, 3 coordinates each in [0, coarse_resolution). */
 EXG_API exg_result exg_conditioning_from_cells(exg_context* ctx, const exg_bundle* bundle, const uint32_t* cells_xyz,
                                        size_t count, exg_conditioning** out);
 /* Box centre + rotation * [-h, h]^3 in canonical units; rotation_row_major NULL: identity. */
@@ -175,6 +219,7 @@ EXG_API exg_result exg_conditioning_from_height_field(exg_context* ctx, const ex
                                               exg_conditioning** out);
 /* The cells a conditioning holds (3 coordinates each); valid while it lives. */
 EXG_API exg_result exg_conditioning_cells(const exg_conditioning* cond, const uint32_t** cells_xyz, size_t* count);
+/* Frees a conditioning (NULL: nothing); no exg_generate using it may be running. */
 EXG_API void exg_conditioning_destroy(exg_conditioning* cond);
 
 /* --- generation ------------------------------------------------------------ */
@@ -215,8 +260,22 @@ typedef struct exg_generate_stats {
   double gca_ms, patch_ms, assemble_ms, total_ms;
   uint32_t conditioning_cells, gca_voxels, voxels;
   size_t splats;
+  uint32_t from_cache; /* 1: the splats came from the generation cache (API 0.3; older hosts pass the smaller size) */
 } exg_generate_stats;
 
+/* Generates splats for one volume: GCA on the conditioning, patch consistency
+ * against the bundle's exemplar, Gaussian assembly from its bank, then the
+ * placement. The result is one block from the host's allocator, owned by the
+ * caller (exg_splats_destroy). Deterministic: the same bundle, conditioning,
+ * desc and library version give the same bytes with any thread count.
+ * Thread-safe: several threads may generate from one bundle and context at
+ * once. Errors: EXG_ERROR_NULL_POINTER, EXG_ERROR_STRUCT_SIZE,
+ * EXG_ERROR_UNTRAINED_BUNDLE, EXG_ERROR_EMPTY_CONDITIONING,
+ * EXG_ERROR_INVALID_ARGUMENT (a conditioning of another bundle's grid, a field
+ * out of range, unknown flags or search mode, a placement that is not a proper
+ * rotation with a positive finite scale), EXG_ERROR_OVER_BUDGET,
+ * EXG_ERROR_OUT_OF_MEMORY, EXG_ERROR_INTERNAL; each logged with its reason.
+ * *out is NULL on failure. */
 EXG_API exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_generate_desc* desc, exg_splats** out);
 
 /* --- generation cache (level loads) ---------------------------------------- */
@@ -257,8 +316,11 @@ typedef struct exg_splats_data {
   const float* opacity_logits; /* 1 a splat */
   const float* sh;             /* 3 (sh_degree+1)^2 a splat */
 } exg_splats_data;
+/* Pointers into the result block, valid until exg_splats_destroy. */
 EXG_API exg_result exg_splats_view(const exg_splats* splats, exg_splats_data* out);
+/* The generation's timings and counts (set out->struct_size first). */
 EXG_API exg_result exg_splats_stats(const exg_splats* splats, exg_generate_stats* out);
+/* Returns the block to the host's allocator (NULL: nothing); the context must still live. */
 EXG_API void exg_splats_destroy(exg_splats* splats);
 
 #ifdef __cplusplus

@@ -46,9 +46,14 @@ typedef struct exg_frame_timings {
   uint32_t drawn;
 } exg_frame_timings;
 
-/* EXG_ERROR_NO_DEVICE (with a message naming what is missing) where no usable Vulkan device exists. */
+/* Creates its own instance, device, queue, offscreen RGBA8 + D32 target and a
+ * renderer. EXG_ERROR_NO_DEVICE (with a message naming what is missing) where
+ * no usable Vulkan device exists; also EXG_ERROR_NULL_POINTER,
+ * EXG_ERROR_STRUCT_SIZE, EXG_ERROR_OUT_OF_MEMORY. Used from one thread at a time. */
 EXG_API exg_result exg_headless_create(exg_context* ctx, const exg_headless_desc* desc, exg_headless** out);
+/* Frees the host, its renderer and device (NULL: nothing). */
 EXG_API void exg_headless_destroy(exg_headless* headless);
+/* Its instance, device, queue family and render pass, for a caller recording its own opaque pass. */
 EXG_API exg_result exg_headless_handles(const exg_headless* headless, exg_vulkan_handles* out);
 /* The headless host's renderer (owned by it). */
 EXG_API exg_renderer* exg_headless_renderer(exg_headless* headless);

@@ -39,7 +39,8 @@ typedef struct exg_vulkan_desc {
 } exg_vulkan_desc;
 
 /* A pinhole camera with the 3DGS conventions: camera space x right, y down,
- * z forward; p_cam = R p_world + t (R row-major); pixel centres at integers. */
+ * z forward; p_cam = R p_world + t (R row-major); pixel centres at integers.
+ * (No struct_size: a view is passed per frame and will stay this layout in 0.x.) */
 typedef struct exg_view {
   uint32_t width, height;
   float fx, fy, cx, cy;
@@ -49,16 +50,29 @@ typedef struct exg_view {
   uint32_t max_sh_degree; /* 0..3; values above 3 mean 3 */
 } exg_view;
 
+/* Creates pipelines, buffers and its command state inside the host's device
+ * (loaded through desc->get_instance_proc_addr; the library never links
+ * libvulkan). Errors: EXG_ERROR_NULL_POINTER, EXG_ERROR_STRUCT_SIZE,
+ * EXG_ERROR_NO_DEVICE (a missing feature, queue or format, named in the log),
+ * EXG_ERROR_INVALID_ARGUMENT, EXG_ERROR_OUT_OF_MEMORY. A renderer is used from
+ * one thread at a time (the host's render thread); its calls never submit. */
 EXG_API exg_result exg_renderer_create(exg_context* ctx, const exg_vulkan_desc* desc, exg_renderer** out);
-EXG_API void exg_renderer_destroy(exg_renderer* renderer); /* waits for the device to be idle */
+/* Waits for the device to be idle, then frees everything (NULL, or a headless host's renderer: nothing). */
+EXG_API void exg_renderer_destroy(exg_renderer* renderer);
 
 /* Adds generated splats (copied; the exg_splats may be destroyed after). placement:
  * row-major 4x4 applied on top of the generation's own placement, NULL: none. */
 EXG_API exg_result exg_renderer_add_splats(exg_renderer* renderer, const exg_splats* splats, const float* placement,
                                    uint32_t* set_id);
+/* Removes a set (EXG_ERROR_INVALID_ARGUMENT for an unknown id); its memory is
+ * reused once the frames in flight that drew it are done. */
 EXG_API exg_result exg_renderer_remove_set(exg_renderer* renderer, uint32_t set_id);
+/* Replaces a set's extra placement (row-major 4x4; NULL: identity). */
 EXG_API exg_result exg_renderer_set_placement(exg_renderer* renderer, uint32_t set_id, const float* placement);
-/* Outside a render pass, then inside the host's render pass in the same command buffer. */
+/* Each frame: record_preprocess outside a render pass (sorts every set's splats
+ * together on the CPU, records the projection compute pass), then record_draw
+ * inside the host's render pass in the same command buffer (one instanced
+ * draw, depth-tested against the host's depth, no depth writes). */
 EXG_API exg_result exg_renderer_record_preprocess(exg_renderer* renderer, VkCommandBuffer cmd, const exg_view* view);
 EXG_API exg_result exg_renderer_record_draw(exg_renderer* renderer, VkCommandBuffer cmd);
 
