@@ -10,7 +10,7 @@
 namespace exg::cli {
 namespace {
 
-enum class OutFormat { unknown, ply, compressed_ply, spz };
+enum class OutFormat { unknown, ply, compressed_ply, spz, glb };
 
 bool ends_with_nocase(const std::string& s, const std::string& suffix) {
   if (s.size() < suffix.size()) return false;
@@ -23,6 +23,7 @@ OutFormat out_format(const std::string& path) {
   if (ends_with_nocase(path, ".compressed.ply")) return OutFormat::compressed_ply;
   if (ends_with_nocase(path, ".ply")) return OutFormat::ply;
   if (ends_with_nocase(path, ".spz")) return OutFormat::spz;
+  if (ends_with_nocase(path, ".glb")) return OutFormat::glb;
   return OutFormat::unknown;
 }
 
@@ -31,6 +32,7 @@ const char* out_format_name(OutFormat f) {
     case OutFormat::ply: return "ply";
     case OutFormat::compressed_ply: return "compressed-ply (PlayCanvas)";
     case OutFormat::spz: return "spz";
+    case OutFormat::glb: return "glb (KHR_gaussian_splatting)";
     case OutFormat::unknown: break;
   }
   return "unknown";
@@ -39,6 +41,7 @@ const char* out_format_name(OutFormat f) {
 Status write_scene(const GaussianScene& scene, const std::string& path, OutFormat f, int spz_version) {
   if (f == OutFormat::ply) return io::write_ply_file(scene, path);
   if (f == OutFormat::compressed_ply) return io::write_compressed_ply_file(scene, path);
+  if (f == OutFormat::glb) return io::write_gltf_splats_file(scene, path);
   io::SpzWriteOptions o;
   o.version = spz_version;
   return io::write_spz_file(scene, path, o);
@@ -51,11 +54,11 @@ int cmd_convert(int argc, char** argv) {
   Status st = args.parse(argc, argv, {"out", "spz-version"}, {});
   if (!st.ok()) return fail("convert", st.message());
   if (args.positional().size() != 1) return fail("convert", "expected one input FILE argument");
-  if (!args.has("out")) return fail("convert", "missing --out OUT (.ply, .compressed.ply or .spz)");
+  if (!args.has("out")) return fail("convert", "missing --out OUT (.ply, .compressed.ply, .spz or .glb)");
   const std::string out = args.get("out");
   const OutFormat format = out_format(out);
   if (format == OutFormat::unknown)
-    return fail("convert", "--out " + out + ": unknown output extension (expected .ply, .compressed.ply or .spz)");
+    return fail("convert", "--out " + out + ": unknown output extension (expected .ply, .compressed.ply, .spz or .glb)");
   long spz_version;
   st = args.get_int("spz-version", 3, 4, 3, spz_version);
   if (!st.ok()) return fail("convert", st.message());

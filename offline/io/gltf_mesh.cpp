@@ -7,24 +7,9 @@
 
 #include "util/file.h"
 
-// tinygltf's implementation lives in this TU only. Images are never decoded (a
-// dummy loader is registered below) and never written: stb_image stays out, and
-// stb_image_write is image/png.cpp's.
+// tinygltf's implementation lives in this TU only (io/tinygltf_config.h).
 #define TINYGLTF_IMPLEMENTATION
-#define TINYGLTF_NO_STB_IMAGE
-#define TINYGLTF_NO_STB_IMAGE_WRITE
-#define TINYGLTF_NO_EXTERNAL_IMAGE
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
-#pragma GCC diagnostic ignored "-Wsign-conversion"
-#pragma GCC diagnostic ignored "-Wshadow"
-#pragma GCC diagnostic ignored "-Wpedantic"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#pragma GCC diagnostic ignored "-Wtype-limits"
-#pragma GCC diagnostic ignored "-Wimplicit-fallthrough"
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#include <tiny_gltf.h>
-#pragma GCC diagnostic pop
+#include "io/tinygltf_config.h"
 
 namespace exg {
 namespace {
@@ -250,10 +235,6 @@ class Loader {
 };
 
 // Textures are irrelevant to geometry: accept every image without decoding it.
-bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
-  return true;
-}
-
 std::string folder_of(const std::string& path) {
   const size_t slash = path.find_last_of('/');
   return slash == std::string::npos ? std::string(".") : path.substr(0, slash);
@@ -273,7 +254,7 @@ Status load_gltf_triangles(const std::string& path, std::vector<float>& position
   bool loaded = false;
   try {
     tinygltf::TinyGLTF gltf;
-    gltf.SetImageLoader(&skip_image, nullptr);
+    gltf.SetImageLoader(&io::skip_gltf_image, nullptr);
     const auto length = static_cast<unsigned int>(bytes.size());
     if (bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0) {
       loaded = gltf.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), length, folder_of(path));

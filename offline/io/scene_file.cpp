@@ -12,6 +12,7 @@ const char* scene_format_name(SceneFormat f) {
     case SceneFormat::compressed_ply: return "compressed-ply (PlayCanvas)";
     case SceneFormat::splat: return "splat";
     case SceneFormat::spz: return "spz";
+    case SceneFormat::gltf: return "gltf (KHR_gaussian_splatting)";
     case SceneFormat::unknown: break;
   }
   return "unknown";
@@ -34,6 +35,8 @@ SceneFormat detect_scene_format(const uint8_t* data, size_t size, const std::str
   }
   if (size >= 2 && data[0] == 0x1f && data[1] == 0x8b) return SceneFormat::spz;  // gzip (SPZ v1-v3)
   if (size >= 4 && std::memcmp(data, "NGSP", 4) == 0) return SceneFormat::spz;   // SPZ v4
+  if (size >= 4 && std::memcmp(data, "glTF", 4) == 0) return SceneFormat::gltf;  // GLB
+  if (ends_with(name, ".gltf") || ends_with(name, ".glb")) return SceneFormat::gltf;
   if (ends_with(name, ".splat")) return SceneFormat::splat;
   if (ends_with(name, ".spz")) return SceneFormat::spz;
   if (ends_with(name, ".ply")) return SceneFormat::ply;
@@ -51,11 +54,12 @@ Status read_scene_file(const std::string& path, GaussianScene& out, SceneFormat*
     case SceneFormat::compressed_ply: return read_ply(bytes.data(), bytes.size(), path, out);
     case SceneFormat::splat: return read_splat(bytes.data(), bytes.size(), path, out);
     case SceneFormat::spz: return read_spz(bytes.data(), bytes.size(), path, out);
+    case SceneFormat::gltf: return read_gltf_splats(bytes.data(), bytes.size(), path, out);
     case SceneFormat::unknown: break;
   }
   if (bytes.empty()) return make_error(StatusCode::malformed, path, "empty file");
   return make_error(StatusCode::unsupported, path,
-                    "unknown scene format (expected .ply, .splat, .spz or PlayCanvas compressed .ply)");
+                    "unknown scene format (expected .ply, .splat, .spz, PlayCanvas compressed .ply or glTF .glb/.gltf)");
 }
 
 }  // namespace exg::io

@@ -15,7 +15,7 @@
 
 namespace exg::io {
 
-enum class SceneFormat { unknown, ply, compressed_ply, splat, spz };
+enum class SceneFormat { unknown, ply, compressed_ply, splat, spz, gltf };
 const char* scene_format_name(SceneFormat f);
 
 // Guesses the format from the first bytes (PLY magic, gzip/NGSP magic) and the
@@ -29,6 +29,8 @@ Status read_compressed_ply(const uint8_t* data, size_t size, const std::string& 
 Status read_splat(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out);
 // SPZ v1-v3 (gzip) and v4 (zstd streams); converted from RUB to RDF axes.
 Status read_spz(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out);
+// glTF 2.0 with KHR_gaussian_splatting, GLB or .gltf with embedded buffers (io/gltf_splats.cpp); scenes get RUB.
+Status read_gltf_splats(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out);
 
 // Reads a whole file and dispatches on its format. `format_out` may be null.
 Status read_scene_file(const std::string& path, GaussianScene& out, SceneFormat* format_out = nullptr);
@@ -58,5 +60,10 @@ Status write_spz_file(const GaussianScene& scene, const std::string& path, const
 // inconsistent scene.
 std::vector<uint8_t> encode_compressed_ply(const GaussianScene& scene);
 Status write_compressed_ply_file(const GaussianScene& scene, const std::string& path);
+
+// GLB with KHR_gaussian_splatting: float attributes in glTF's +y-up axes (RDF
+// scenes flipped), a COLOR_0 fallback; invalid_argument for an empty scene.
+Status encode_gltf_splats(const GaussianScene& scene, std::vector<uint8_t>& out);
+Status write_gltf_splats_file(const GaussianScene& scene, const std::string& path);
 
 }  // namespace exg::io

@@ -2,7 +2,7 @@
 # Builds the libFuzzer targets (clang, ASan + UBSan) and runs each for a bounded
 # time on a seed corpus made from the shared plant; any finding exits non-zero.
 #   tests/fuzz/run.sh [SECONDS_PER_TARGET [TARGET...]]   (default 30 s, every target)
-# TARGET is ply, compressed_ply, splat, spz, bundle, conditioning, c_api or level.
+# TARGET is ply, compressed_ply, splat, spz, gltf, bundle, conditioning, c_api or level.
 # Corpora grow in build-fuzz/corpus/<target>/ (the inputs of past findings in
 # tests/fuzz/regressions/<target>/ are replayed first); findings are written to
 # build-fuzz/findings/<target>/ (reproduce: EXG_FUZZ_BUNDLE=build-fuzz/seeds/bundle/plant400.exgb
@@ -14,7 +14,7 @@ cd "$root"
 seconds="${1:-30}"
 shift || true
 targets=("$@")
-((${#targets[@]})) || targets=(ply compressed_ply splat spz bundle conditioning c_api level)
+((${#targets[@]})) || targets=(ply compressed_ply splat spz gltf bundle conditioning c_api level)
 plant="$data/exemplars/plant/plant.splat"
 dicts="$root/tests/fuzz"
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DEXG_FUZZ=ON -DEXG_BUILD_TESTS=OFF -DEXG_WITH_VULKAN=OFF \
@@ -23,7 +23,7 @@ cmake --build build-fuzz -j"$(nproc)"
 exg=build-fuzz/bin/excellgen
 
 seeds=build-fuzz/seeds
-rm -rf "$seeds" && mkdir -p "$seeds"/{ply,compressed_ply,splat,spz,bundle,conditioning,c_api,level}
+rm -rf "$seeds" && mkdir -p "$seeds"/{ply,compressed_ply,splat,spz,gltf,bundle,conditioning,c_api,level}
 cp tests/fuzz/seeds_level/* "$seeds/level/"
 head -c $((32 * 400)) "$plant" > "$seeds/splat/plant400.splat"
 head -c $((32 * 3)) "$plant" > "$seeds/splat/plant3.splat"
@@ -31,6 +31,7 @@ $exg convert "$seeds/splat/plant3.splat" --out "$seeds/ply/plant3.ply" >/dev/nul
 $exg convert "$seeds/splat/plant400.splat" --out "$seeds/ply/plant400.compressed.ply" >/dev/null
 $exg convert "$seeds/splat/plant3.splat" --out "$seeds/spz/plant3_v3.spz" >/dev/null
 $exg convert "$seeds/splat/plant3.splat" --out "$seeds/spz/plant3_v4.spz" --spz-version 4 >/dev/null
+$exg convert "$seeds/splat/plant3.splat" --out "$seeds/gltf/plant3.glb" >/dev/null
 $exg bake "$seeds/splat/plant400.splat" --out "$seeds/bundle/plant400.exgb" --iterations 0 \
   --finest 16 --fine 8 --coarse 4 --clusters 3 >/dev/null
 ascii_header='ply\nformat ascii 1.0\nelement vertex %d\nproperty float x\nproperty float y\nproperty float z\nproperty float scale_0\nproperty float scale_1\nproperty float scale_2\nproperty float rot_0\nproperty float rot_1\nproperty float rot_2\nproperty float rot_3\nproperty float opacity\nproperty float f_dc_0\nproperty float f_dc_1\nproperty float f_dc_2\n%b'
@@ -40,6 +41,7 @@ sh_props="$(for i in 0 1 2 3 4 5 6 7 8; do printf 'property float f_rest_%d\\n' 
 printf "$ascii_header" 2 "${sh_props}end_header\n0 0 0 -4 -4 -4 1 0 0 0 0.5 0.1 0.2 0.3 .1 .2 .3 .4 .5 .6 .7 .8 .9\n1 2 3 -3 -4 -5 0 1 0 0 -1 0.3 0.2 0.1 -.1 -.2 -.3 -.4 -.5 -.6 -.7 -.8 -.9\n" \
   > "$seeds/ply/ascii_sh1.ply"
 $exg convert "$seeds/ply/ascii_sh1.ply" --out "$seeds/compressed_ply/sh1.compressed.ply" >/dev/null
+$exg convert "$seeds/ply/ascii_sh1.ply" --out "$seeds/gltf/sh1.glb" >/dev/null
 $exg convert "$seeds/splat/plant3.splat" --out "$seeds/compressed_ply/plant3.compressed.ply" >/dev/null
 cp "$seeds/ply/plant400.compressed.ply" "$seeds/compressed_ply/"
 for w in 0 1 2 3 4; do head -c 200 /dev/urandom > "$seeds/conditioning/r$w"; done
@@ -59,7 +61,7 @@ dict_of() {
     ply | compressed_ply) echo "-dict=$dicts/ply.dict" ;;
     spz) echo "-dict=$dicts/spz.dict" ;;
     bundle | c_api) echo "-dict=$dicts/bundle.dict" ;;
-    level) echo "-dict=$dicts/level.dict" ;;
+    level | gltf) echo "-dict=$dicts/level.dict" ;;
   esac
 }
 

@@ -1,15 +1,18 @@
 // Interoperability with the tool users run: PlayCanvas's splat-transform (npm
 // @playcanvas/splat-transform, installed by sdk/scripts/setup.sh) reads the SPZ,
 // compressed PLY and PLY files excellgen writes, and excellgen reads the ones
-// it writes. Each crossing is judged by the reference render against the
+// it writes (and its glTF KHR_gaussian_splatting GLB). Each crossing is judged by the reference render against the
 // original (and the splat count), so an axis or encoding mismatch fails it.
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <unistd.h>
 
+#include "io/axis_flip.h"
 #include "io/scene_io.h"
 #include "support/render_compare.h"
 #include "support/run_cli.h"
@@ -54,9 +57,15 @@ GaussianScene read(const std::string& path) {
 }
 
 // Whole-frame and covered-pixel PSNR of `got` against `reference`, both framed on the reference.
-void check_pictures(const GaussianScene& reference, const GaussianScene& got, const std::string& what, double min_db,
+void check_pictures(const GaussianScene& reference, const GaussianScene& read_back, const std::string& what, double min_db,
                     double min_foreground_db) {
-  CHECK_MESSAGE(got.size() == reference.size(), what);
+  CHECK_MESSAGE(read_back.size() == reference.size(), what);
+  // Readers give each format's own axes; compare in the reference's (a glTF
+  // file's +y-up scene turns back as glTF tools turn captures, io/axis_flip.h).
+  const bool gltf = what.find(".glb") != std::string::npos;
+  const GaussianScene got = reference.axes == exg::AxisConvention::rub ? io::in_rub_axes(read_back)
+                            : gltf                                     ? io::gltf_to_rdf(read_back)
+                                                                       : io::in_rdf_axes(read_back);
   const exg::Image a = render_view0(reference, reference), b = render_view0(got, reference);
   const double db = psnr(a, b, false), fg = psnr(a, b, true);
   MESSAGE(what << ": " << got.size() << " splats, PSNR " << db << " dB (foreground " << fg << " dB)");
@@ -100,10 +109,11 @@ TEST_CASE("interop: excellgen reads the SPZ, compressed PLY and PLY splat-transf
   const GaussianScene plant = read(kPlant);
   const std::string ours = scratch("source.ply");
   REQUIRE(io::write_ply_file(plant, ours).ok());
-  for (const char* ext : {".spz", ".compressed.ply", ".ply"}) {
+  for (const char* ext : {".spz", ".compressed.ply", ".ply", ".glb"}) {
     const std::string theirs = scratch(std::string("theirs") + ext);
     convert_with_tool(tool, ours, theirs);
-    const bool lossy = std::string(ext) != ".ply";
+    // GLB holds floats, but scales and opacities pass through exp/sigmoid and back.
+    const bool lossy = std::string(ext) != ".ply" && std::string(ext) != ".glb";
     check_pictures(plant, read(theirs), std::string("splat-transform ") + ext + " -> excellgen", lossy ? 55.0 : 90.0,
                    lossy ? 47.0 : 90.0);
     std::remove(theirs.c_str());
@@ -124,4 +134,24 @@ TEST_CASE("interop: a generated plant written by excellgen generate crosses to s
   convert_with_tool(tool, spz, back);
   check_pictures(read(ply), read(back), "generate .spz -> splat-transform PLY", 50.0, 45.0);  // measured 57.5 / 52.0
   for (const std::string& f : {ply, spz, back}) std::remove(f.c_str());
+}
+
+TEST_CASE("interop: excellgen's GLB of a capture holds the splats splat-transform's GLB of it holds") {
+  const std::string tool = splat_transform();
+  if (tool.empty()) return;
+  const GaussianScene plant = read(kPlant);
+  const std::string ply = scratch("glb_source.ply"), ours = scratch("ours.glb"), theirs = scratch("theirs.glb");
+  REQUIRE(io::write_ply_file(plant, ply).ok());
+  REQUIRE(io::write_gltf_splats_file(plant, ours).ok());
+  convert_with_tool(tool, ply, theirs);
+  const GaussianScene a = read(ours), b = read(theirs);
+  REQUIRE(a.size() == b.size());
+  double worst_position = 0, worst_color = 0;
+  for (size_t i = 0; i < a.positions.size(); ++i)
+    worst_position = std::max(worst_position, static_cast<double>(std::fabs(a.positions[i] - b.positions[i])));
+  for (size_t i = 0; i < a.sh.size(); ++i) worst_color = std::max(worst_color, static_cast<double>(std::fabs(a.sh[i] - b.sh[i])));
+  MESSAGE("our GLB vs splat-transform's: positions within " << worst_position << ", SH within " << worst_color);
+  CHECK(worst_position < 1e-6);  // the same axes: both turn the capture the same way
+  CHECK(worst_color < 1e-6);
+  for (const std::string& f : {ply, ours, theirs}) std::remove(f.c_str());
 }
