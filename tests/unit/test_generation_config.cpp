@@ -137,6 +137,17 @@ TEST_CASE("generation config: eval --fast --seeds N makes the voxels generate --
   const exg::test::RunResult zero = exg::test::run_cli("generate " + bundle + volume + " --seed 0 --out /tmp/exg_test_config_gen.ply");
   CHECK(zero.exit_code == 1);
   CHECK(zero.out.find("--seed") != std::string::npos);
+  const exg::test::RunResult zero_eval = exg::test::run_cli("eval " + bundle + volume + " --seeds 2,0");
+  CHECK(zero_eval.exit_code == 1);
+  CHECK(zero_eval.out.find("--seeds: seeds start at 1") != std::string::npos);
+  // The shared binder names a vote count above the iterations, for both commands.
+  for (const char* cmd : {"generate", "eval"}) {
+    const std::string out = std::string(cmd) == "generate" ? " --out /tmp/exg_test_config_gen.ply" : "";
+    const exg::test::RunResult votes =
+        exg::test::run_cli(std::string(cmd) + " " + bundle + volume + " --vote-iterations 4" + out);
+    CHECK(votes.exit_code == 1);
+    CHECK_MESSAGE(votes.out.find("--vote-iterations must not exceed --patch-iterations (3)") != std::string::npos, votes.out);
+  }
   std::remove("/tmp/exg_test_config_gen.ply");
 }
 

@@ -57,12 +57,11 @@ GaussianScene read(const std::string& path) {
 }
 
 // Whole-frame and covered-pixel PSNR of `got` against `reference`, both framed on the reference.
+// `gltf`: read_back came from a glTF file (its +y-up scene turns back as glTF tools turn captures).
 void check_pictures(const GaussianScene& reference, const GaussianScene& read_back, const std::string& what, double min_db,
-                    double min_foreground_db) {
+                    double min_foreground_db, bool gltf = false) {
   CHECK_MESSAGE(read_back.size() == reference.size(), what);
-  // Readers give each format's own axes; compare in the reference's (a glTF
-  // file's +y-up scene turns back as glTF tools turn captures, io/axis_flip.h).
-  const bool gltf = what.find(".glb") != std::string::npos;
+  // Readers give each format's own axes; compare in the reference's (io/axis_flip.h).
   const GaussianScene got = reference.axes == exg::AxisConvention::rub ? io::in_rub_axes(read_back)
                             : gltf                                     ? io::gltf_to_rdf(read_back)
                                                                        : io::in_rdf_axes(read_back);
@@ -115,7 +114,7 @@ TEST_CASE("interop: excellgen reads the SPZ, compressed PLY and PLY splat-transf
     // GLB holds floats, but scales and opacities pass through exp/sigmoid and back.
     const bool lossy = std::string(ext) != ".ply" && std::string(ext) != ".glb";
     check_pictures(plant, read(theirs), std::string("splat-transform ") + ext + " -> excellgen", lossy ? 55.0 : 90.0,
-                   lossy ? 47.0 : 90.0);
+                   lossy ? 47.0 : 90.0, std::string(ext) == ".glb");
     std::remove(theirs.c_str());
   }
   std::remove(ours.c_str());
