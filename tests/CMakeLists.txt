@@ -41,7 +41,7 @@ add_custom_target(exg_next_schema DEPENDS ${EXG_NEXT_DIR}/bundle_next_generated.
 add_executable(exg_tests ${EXG_UNIT_TESTS} $<TARGET_OBJECTS:exg_c99_api_user> ${PROJECT_SOURCE_DIR}/tests/fuzz/c_api_shim.c)
 target_include_directories(exg_tests SYSTEM PRIVATE ${DOCTEST_INCLUDE_DIR})
 target_include_directories(exg_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_include_directories(exg_tests SYSTEM PRIVATE ${EXG_NEXT_DIR} ${STB_INCLUDE_DIR})
+target_include_directories(exg_tests SYSTEM PRIVATE ${EXG_NEXT_DIR} ${STB_INCLUDE_DIR} ${WEBP_INCLUDE_DIR})
 add_dependencies(exg_tests exg_next_schema)
 target_link_libraries(exg_tests PRIVATE exg_offline)
 target_compile_definitions(exg_tests PRIVATE

@@ -13,6 +13,8 @@ const char* scene_format_name(SceneFormat f) {
     case SceneFormat::splat: return "splat";
     case SceneFormat::spz: return "spz";
     case SceneFormat::gltf: return "gltf (KHR_gaussian_splatting)";
+    case SceneFormat::sog: return "sog (PlayCanvas, bundled)";
+    case SceneFormat::sog_meta: return "sog (PlayCanvas, meta.json)";
     case SceneFormat::unknown: break;
   }
   return "unknown";
@@ -36,6 +38,9 @@ SceneFormat detect_scene_format(const uint8_t* data, size_t size, const std::str
   if (size >= 2 && data[0] == 0x1f && data[1] == 0x8b) return SceneFormat::spz;  // gzip (SPZ v1-v3)
   if (size >= 4 && std::memcmp(data, "NGSP", 4) == 0) return SceneFormat::spz;   // SPZ v4
   if (size >= 4 && std::memcmp(data, "glTF", 4) == 0) return SceneFormat::gltf;  // GLB
+  if (size >= 4 && std::memcmp(data, "PK\x03\x04", 4) == 0) return SceneFormat::sog;  // ZIP: bundled SOG
+  if (ends_with(name, ".sog")) return SceneFormat::sog;
+  if (ends_with(name, "meta.json")) return SceneFormat::sog_meta;
   if (ends_with(name, ".gltf") || ends_with(name, ".glb")) return SceneFormat::gltf;
   if (ends_with(name, ".splat")) return SceneFormat::splat;
   if (ends_with(name, ".spz")) return SceneFormat::spz;
@@ -55,11 +60,17 @@ Status read_scene_file(const std::string& path, GaussianScene& out, SceneFormat*
     case SceneFormat::splat: return read_splat(bytes.data(), bytes.size(), path, out);
     case SceneFormat::spz: return read_spz(bytes.data(), bytes.size(), path, out);
     case SceneFormat::gltf: return read_gltf_splats(bytes.data(), bytes.size(), path, out);
+    case SceneFormat::sog: return read_sog(bytes.data(), bytes.size(), path, out);
+    case SceneFormat::sog_meta: {
+      const size_t slash = path.find_last_of('/');
+      const std::string folder = slash == std::string::npos ? std::string(".") : path.substr(0, slash ? slash : 1);
+      return read_sog_meta(bytes.data(), bytes.size(), path, sog_folder_source(folder), out);
+    }
     case SceneFormat::unknown: break;
   }
   if (bytes.empty()) return make_error(StatusCode::malformed, path, "empty file");
   return make_error(StatusCode::unsupported, path,
-                    "unknown scene format (expected .ply, .splat, .spz, PlayCanvas compressed .ply or glTF .glb/.gltf)");
+                    "unknown scene format (expected .ply, .splat, .spz, PlayCanvas compressed .ply or SOG (.sog, meta.json), or glTF .glb/.gltf)");
 }
 
 }  // namespace exg::io

@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,7 +16,7 @@
 
 namespace exg::io {
 
-enum class SceneFormat { unknown, ply, compressed_ply, splat, spz, gltf };
+enum class SceneFormat { unknown, ply, compressed_ply, splat, spz, gltf, sog, sog_meta };
 const char* scene_format_name(SceneFormat f);
 
 // Guesses the format from the first bytes (PLY magic, gzip/NGSP magic) and the
@@ -31,6 +32,15 @@ Status read_splat(const uint8_t* data, size_t size, const std::string& name, Gau
 Status read_spz(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out);
 // glTF 2.0 with KHR_gaussian_splatting, GLB or .gltf with embedded buffers (io/gltf_splats.cpp); scenes get RUB.
 Status read_gltf_splats(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out);
+// SOG (PlayCanvas; io/sog_reader.cpp), versions 1 and 2, RDF like PLY. A bundled
+// .sog is a ZIP archive holding meta.json and its WebP textures; an unbundled one
+// is a meta.json whose textures `files` supplies by their plain names.
+using SogFileSource = std::function<Status(const std::string& file, std::vector<uint8_t>& bytes)>;
+Status read_sog(const uint8_t* data, size_t size, const std::string& name, GaussianScene& out);
+Status read_sog_meta(const uint8_t* meta, size_t size, const std::string& name, const SogFileSource& files,
+                     GaussianScene& out);
+// Files from `folder` (a meta.json's own folder).
+SogFileSource sog_folder_source(const std::string& folder);
 
 // Reads a whole file and dispatches on its format. `format_out` may be null.
 Status read_scene_file(const std::string& path, GaussianScene& out, SceneFormat* format_out = nullptr);

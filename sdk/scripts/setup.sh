@@ -12,7 +12,8 @@ cd "$root"
 
 packages=(
   cmake g++ make pkg-config
-  zlib1g-dev libzstd-dev   # SPZ (gzip, zstd) readers
+  zlib1g-dev libzstd-dev   # SPZ (gzip, zstd) readers, SOG's ZIP
+  libwebp-dev              # SOG textures
   libstb-dev               # PNG output
   libeigen3-dev            # baker: PCA
   libflatbuffers-dev flatbuffers-compiler  # bundle schema

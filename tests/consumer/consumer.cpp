@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
     uint32_t id = 0;
     exg_renderer_add_splats(exg_headless_renderer(headless), splats, nullptr, &id);
     exg_view view{};
+    view.struct_size = sizeof view;
     view.width = view.height = 64;
     view.fx = view.fy = 64;
     view.cx = view.cy = 32;

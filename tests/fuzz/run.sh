@@ -2,7 +2,7 @@
 # Builds the libFuzzer targets (clang, ASan + UBSan) and runs each for a bounded
 # time on a seed corpus made from the shared plant; any finding exits non-zero.
 #   tests/fuzz/run.sh [SECONDS_PER_TARGET [TARGET...]]   (default 30 s, every target)
-# TARGET is ply, compressed_ply, splat, spz, gltf, bundle, conditioning, c_api or level.
+# TARGET is ply, compressed_ply, splat, spz, gltf, sog, bundle, conditioning, c_api or level.
 # Corpora grow in build-fuzz/corpus/<target>/ (the inputs of past findings in
 # tests/fuzz/regressions/<target>/ are replayed first); findings are written to
 # build-fuzz/findings/<target>/ (reproduce: EXG_FUZZ_BUNDLE=build-fuzz/seeds/bundle/plant400.exgb
@@ -14,7 +14,7 @@ cd "$root"
 seconds="${1:-30}"
 shift || true
 targets=("$@")
-((${#targets[@]})) || targets=(ply compressed_ply splat spz gltf bundle conditioning c_api level)
+((${#targets[@]})) || targets=(ply compressed_ply splat spz gltf sog bundle conditioning c_api level)
 plant="$data/exemplars/plant/plant.splat"
 dicts="$root/tests/fuzz"
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DEXG_FUZZ=ON -DEXG_BUILD_TESTS=OFF -DEXG_WITH_VULKAN=OFF \
@@ -23,8 +23,9 @@ cmake --build build-fuzz -j"$(nproc)"
 exg=build-fuzz/bin/excellgen
 
 seeds=build-fuzz/seeds
-rm -rf "$seeds" && mkdir -p "$seeds"/{ply,compressed_ply,splat,spz,gltf,bundle,conditioning,c_api,level}
+rm -rf "$seeds" && mkdir -p "$seeds"/{ply,compressed_ply,splat,spz,gltf,sog,bundle,conditioning,c_api,level}
 cp tests/fuzz/seeds_level/* "$seeds/level/"
+cp tests/fuzz/seeds_sog/*.sog "$seeds/sog/"  # splat-transform's (tests/fuzz/seeds_sog/README.md)
 head -c $((32 * 400)) "$plant" > "$seeds/splat/plant400.splat"
 head -c $((32 * 3)) "$plant" > "$seeds/splat/plant3.splat"
 $exg convert "$seeds/splat/plant3.splat" --out "$seeds/ply/plant3.ply" >/dev/null

@@ -5,6 +5,7 @@
 #include <excellgen/excellgen_headless.h>
 
 #include <cstring>
+#include <vector>
 
 #include "support/trained_bundle.h"
 #include "support/vulkan_fixture.h"
@@ -61,6 +62,7 @@ TEST_CASE("vulkan c api: generated splats render through the headless host like 
   cam.look_at(eye, target, up);
   exg_view view;
   std::memset(&view, 0, sizeof view);
+  view.struct_size = sizeof view;
   view.width = 160, view.height = 120;
   view.fx = cam.fx, view.fy = cam.fy, view.cx = cam.cx, view.cy = cam.cy;
   std::memcpy(view.rotation, cam.R, sizeof view.rotation);
@@ -89,6 +91,38 @@ TEST_CASE("vulkan c api: generated splats render through the headless host like 
   MESSAGE("generated " << d.count << " splats, PSNR vs CPU reference " << p << " dB, lit pixels " << lit);
   CHECK(lit > 200);
   CHECK(p >= 40.0);
+
+  // exg_view's struct_size (API 0.4): other sizes are refused; a host whose
+  // context says API 0.3 passes the earlier layout, without it, and gets the same picture.
+  exg_view bad = view;
+  bad.struct_size = 0;
+  CHECK(exg_headless_render(h, &bad, nullptr, nullptr, nullptr) == EXG_ERROR_STRUCT_SIZE);
+  bad.struct_size = sizeof bad + 4;
+  CHECK(exg_headless_render(h, &bad, nullptr, nullptr, nullptr) == EXG_ERROR_STRUCT_SIZE);
+  {
+    struct ViewApi03 {  // exg_view as API 0.3 released it
+      uint32_t width, height;
+      float fx, fy, cx, cy;
+      float rotation[9];
+      float translation[3];
+      float znear, zfar;
+      uint32_t max_sh_degree;
+    } old;
+    std::memcpy(&old, &view.width, sizeof old);
+    exg_context_desc cd03 = cd;
+    cd03.api_version = (0u << 16) | 3u;
+    exg_context* ctx03 = nullptr;
+    REQUIRE(exg_context_create(&cd03, &ctx03) == EXG_OK);
+    exg_headless* h03 = nullptr;
+    REQUIRE(exg_headless_create(ctx03, &hd, &h03) == EXG_OK);
+    uint32_t id03 = 0;
+    REQUIRE(exg_renderer_add_splats(exg_headless_renderer(h03), s, nullptr, &id03) == EXG_OK);
+    std::vector<uint8_t> pixels03(gpu.size());
+    REQUIRE(exg_headless_render(h03, reinterpret_cast<const exg_view*>(&old), nullptr, pixels03.data(), nullptr) == EXG_OK);
+    CHECK(pixels03 == gpu);
+    exg_headless_destroy(h03);
+    exg_context_destroy(ctx03);
+  }
 
   CHECK(exg_renderer_remove_set(r, id) == EXG_OK);
   CHECK(exg_renderer_remove_set(r, id) != EXG_OK);

@@ -18,7 +18,7 @@ struct exg_headless {
 };
 
 using exg::api::renderer_fail;
-using exg::api::to_view;
+using exg::api::read_view;
 
 extern "C" {
 
@@ -90,7 +90,9 @@ exg_result exg_headless_render(exg_headless* h, const exg_view* view, const exg_
     f.read_back = rgba != nullptr;
     std::vector<uint8_t> pixels;
     exg::HeadlessTimings t;
-    const exg::Status st = h->host.render(to_view(*view), f, rgba ? &pixels : nullptr, &t);
+    exg::SplatView v;
+    if (const exg_result bad = read_view(h->ctx, view, "exg_headless_render", v)) return bad;
+    const exg::Status st = h->host.render(v, f, rgba ? &pixels : nullptr, &t);
     if (!st.ok()) return renderer_fail(h->ctx, st, "exg_headless_render");
     if (rgba) std::memcpy(rgba, pixels.data(), pixels.size());
     if (timings) {

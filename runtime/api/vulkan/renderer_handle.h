@@ -17,7 +17,9 @@ namespace exg::api {
 
 // EXG_ERROR_NO_DEVICE for unsupported (no usable device), else the status's code.
 exg_result renderer_fail(const exg_context* ctx, const exg::Status& st, const char* fn);
-exg::SplatView to_view(const exg_view& v);
+// The host's view in the layout its API version defines (API 0.3 and older: no
+// struct_size; later: any accepted struct_size). EXG_OK, or the failure logged.
+exg_result read_view(const exg_context* ctx, const exg_view* view, const char* fn, exg::SplatView& out);
 exg::GaussianScene scene_of(const exg_splats& s);
 
 }  // namespace exg::api

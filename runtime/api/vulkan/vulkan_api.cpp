@@ -13,7 +13,22 @@ exg_result renderer_fail(const exg_context* ctx, const exg::Status& st, const ch
                    std::string(fn) + ": " + st.message());
 }
 
-exg::SplatView to_view(const exg_view& v) {
+namespace {
+
+// exg_view as API 0.1-0.3 released it, before struct_size.
+struct ViewBeforeStructSize {
+  uint32_t width, height;
+  float fx, fy, cx, cy;
+  float rotation[9];
+  float translation[3];
+  float znear, zfar;
+  uint32_t max_sh_degree;
+};
+static_assert(sizeof(ViewBeforeStructSize) + sizeof(uint32_t) == sizeof(exg_view),
+              "exg_view is the 0.3 layout with struct_size in front; new fields need OldestSize<exg_view>");
+
+template <class V>
+exg::SplatView to_view(const V& v) {
   exg::SplatView out;
   out.camera.width = static_cast<int>(v.width);
   out.camera.height = static_cast<int>(v.height);
@@ -24,6 +39,21 @@ exg::SplatView to_view(const exg_view& v) {
   out.zfar = v.zfar != 0 ? v.zfar : 1000.0f;
   out.max_sh_degree = v.max_sh_degree > 3 ? 3 : static_cast<int>(v.max_sh_degree);
   return out;
+}
+
+}  // namespace
+
+exg_result read_view(const exg_context* ctx, const exg_view* view, const char* fn, exg::SplatView& out) {
+  if ((ctx->desc.api_version & 0xFFFF) < 4) {
+    ViewBeforeStructSize old;
+    std::memcpy(&old, view, sizeof old);
+    out = to_view(old);
+    return EXG_OK;
+  }
+  if (!accepted_size<exg_view>(view->struct_size))
+    return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE, size_message<exg_view>(fn, "view", "exg_view", view->struct_size));
+  out = to_view(widen(*view));
+  return EXG_OK;
 }
 
 exg::GaussianScene scene_of(const exg_splats& s) {
@@ -44,7 +74,7 @@ exg::GaussianScene scene_of(const exg_splats& s) {
 }  // namespace exg::api
 
 using exg::api::renderer_fail;
-using exg::api::to_view;
+using exg::api::read_view;
 using exg::api::scene_of;
 
 extern "C" {
@@ -126,7 +156,9 @@ exg_result exg_renderer_set_placement(exg_renderer* r, uint32_t set_id, const fl
 exg_result exg_renderer_record_preprocess(exg_renderer* r, VkCommandBuffer cmd, const exg_view* view) {
   if (!r) return EXG_ERROR_NULL_POINTER;
   if (!view || !cmd) return r->ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_renderer_record_preprocess: NULL argument");
-  const exg::Status st = r->r->record_preprocess(cmd, to_view(*view));
+  exg::SplatView v;
+  if (const exg_result bad = read_view(r->ctx, view, "exg_renderer_record_preprocess", v)) return bad;
+  const exg::Status st = r->r->record_preprocess(cmd, v);
   return st.ok() ? EXG_OK : renderer_fail(r->ctx, st, "exg_renderer_record_preprocess");
 }
 

@@ -53,7 +53,7 @@ extern "C" {
 #endif
 
 #define EXG_API_VERSION_MAJOR 0
-#define EXG_API_VERSION_MINOR 3
+#define EXG_API_VERSION_MINOR 4
 #define EXG_API_VERSION ((EXG_API_VERSION_MAJOR << 16) | EXG_API_VERSION_MINOR)
 
 typedef enum exg_result {

@@ -40,8 +40,12 @@ typedef struct exg_vulkan_desc {
 
 /* A pinhole camera with the 3DGS conventions: camera space x right, y down,
  * z forward; p_cam = R p_world + t (R row-major); pixel centres at integers.
- * (No struct_size: a view is passed per frame and will stay this layout in 0.x.) */
+ * struct_size is new in API 0.4: a host whose context was created with
+ * api_version 0.3 or older passes the earlier layout (this one without
+ * struct_size), which is still read as such; from 0.4 on the view grows at the
+ * end like every other struct. */
 typedef struct exg_view {
+  uint32_t struct_size; /* sizeof(exg_view) */
   uint32_t width, height;
   float fx, fy, cx, cy;
   float rotation[9];
