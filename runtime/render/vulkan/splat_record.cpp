@@ -87,23 +87,32 @@ Status VulkanSplatRenderer::record_preprocess(VkCommandBuffer cmd, const SplatVi
   const VkApi& vk = m.vk;
   FrameSlot& slot = m.slots[m.current_slot];
 
-  // Sort (only when the camera pose or the sets changed).
+  // Sort (only when the camera pose, the sets or the levels drawn changed).
   const auto t0 = std::chrono::steady_clock::now();
   m.stats = SplatFrameStats{};
-  const bool same = m.order_sets_version == m.sets_version && std::memcmp(m.order_R, cam.R, sizeof m.order_R) == 0 &&
+  const bool selection_changed = m.select_levels(view);
+  const bool same = !selection_changed && m.order_sets_version == m.sets_version &&
+                    std::memcmp(m.order_R, cam.R, sizeof m.order_R) == 0 &&
                     std::memcmp(m.order_t, cam.t, sizeof m.order_t) == 0;
   if (!same) {
     const float* p = m.world_positions.data();
     float* depth = m.depths.data();
     const uint32_t n = m.total;
-    // The reference's view-space z, same operations and order.
-    m.desc.parallel.for_each(kDepthChunks, [&](uint32_t c) {
-      const uint32_t end = static_cast<uint32_t>(static_cast<uint64_t>(n) * (c + 1) / kDepthChunks);
-      for (uint32_t i = static_cast<uint32_t>(static_cast<uint64_t>(n) * c / kDepthChunks); i < end; ++i) {
-        const float* q = p + 3 * static_cast<size_t>(i);
-        depth[i] = cam.R[6] * q[0] + cam.R[7] * q[1] + cam.R[8] * q[2] + cam.t[2];
-      }
-    });
+    // Splats of levels not drawn (and of culled sets) fall behind the near plane.
+    std::fill(depth, depth + n, -1.0f);
+    for (const SplatSet& set : m.sets) {
+      if (!set.visible) continue;
+      const SplatLevel& level = set.levels[set.drawn_level];
+      const uint32_t begin = level.base, count = level.count;
+      // The reference's view-space z, same operations and order.
+      m.desc.parallel.for_each(kDepthChunks, [&](uint32_t c) {
+        const uint32_t end = begin + static_cast<uint32_t>(static_cast<uint64_t>(count) * (c + 1) / kDepthChunks);
+        for (uint32_t i = begin + static_cast<uint32_t>(static_cast<uint64_t>(count) * c / kDepthChunks); i < end; ++i) {
+          const float* q = p + 3 * static_cast<size_t>(i);
+          depth[i] = cam.R[6] * q[0] + cam.R[7] * q[1] + cam.R[8] * q[2] + cam.t[2];
+        }
+      });
+    }
     m.sorter.sort(depth, n, kNearZ, m.desc.parallel, m.order);
     m.order_sets_version = m.sets_version;
     std::memcpy(m.order_R, cam.R, sizeof m.order_R);
@@ -136,7 +145,8 @@ Status VulkanSplatRenderer::record_preprocess(VkCommandBuffer cmd, const SplatVi
 
   // Descriptor sets of every chunk for this slot.
   for (SplatSet& set : m.sets)
-    for (SplatChunk& c : set.chunks) {
+    for (SplatLevel& level : set.levels)
+    for (SplatChunk& c : level.chunks) {
       if (c.pool == VK_NULL_HANDLE) {
         VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2 * kMaxFramesInFlight};
         auto info = vk_struct<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
@@ -179,12 +189,14 @@ Status VulkanSplatRenderer::record_preprocess(VkCommandBuffer cmd, const SplatVi
   pc.zfar = view.zfar;
   vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, m.compute_pipeline);
   for (const SplatSet& set : m.sets) {
+    if (!set.visible) continue;  // nothing of it is in the order
+    const SplatLevel& level = set.levels[set.drawn_level];
     compose(cam, set, pc);
     pc.sh_degree = static_cast<uint32_t>(std::min(set.sh_degree, view.max_sh_degree));
     pc.stride = set.stride;
     pc.flags = (m.desc.reverse_z ? EXG_FLAG_REVERSE_Z : 0u) | (set.antialiased ? EXG_FLAG_ANTIALIASED : 0u);
-    for (const SplatChunk& c : set.chunks) {
-      pc.base = set.base + c.first;
+    for (const SplatChunk& c : level.chunks) {
+      pc.base = level.base + c.first;
       pc.count = c.count;
       vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, m.compute_pipeline_layout, 0, 1, &c.sets[m.current_slot],
                                  0, nullptr);

@@ -46,23 +46,26 @@ void VulkanSplatRenderer::Impl::collect_garbage() {
 }
 
 void VulkanSplatRenderer::Impl::release_set(SplatSet& set) {
-  for (SplatChunk& c : set.chunks) {
-    retire(c.data, c.pool);
-    retire(c.staging, VK_NULL_HANDLE);
+  for (SplatLevel& l : set.levels) {
+    for (SplatChunk& c : l.chunks) {
+      retire(c.data, c.pool);
+      retire(c.staging, VK_NULL_HANDLE);
+    }
+    l.chunks.clear();
   }
-  set.chunks.clear();
 }
 
 void VulkanSplatRenderer::Impl::record_staged_copies(VkCommandBuffer cmd) {
   bool copied = false;
   for (SplatSet& set : sets)
-    for (SplatChunk& c : set.chunks) {
-      if (c.staging.buffer == VK_NULL_HANDLE) continue;
-      const VkBufferCopy region{0, 0, c.staging.size};
-      vk.vkCmdCopyBuffer(cmd, c.staging.buffer, c.data.buffer, 1, &region);
-      retire(c.staging, VK_NULL_HANDLE);  // freed once this frame has completed
-      copied = true;
-    }
+    for (SplatLevel& l : set.levels)
+      for (SplatChunk& c : l.chunks) {
+        if (c.staging.buffer == VK_NULL_HANDLE) continue;
+        const VkBufferCopy region{0, 0, c.staging.size};
+        vk.vkCmdCopyBuffer(cmd, c.staging.buffer, c.data.buffer, 1, &region);
+        retire(c.staging, VK_NULL_HANDLE);  // freed once this frame has completed
+        copied = true;
+      }
   if (!copied) return;
   auto barrier = vk_struct<VkMemoryBarrier>(VK_STRUCTURE_TYPE_MEMORY_BARRIER);
   barrier.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -74,17 +77,20 @@ void VulkanSplatRenderer::Impl::record_staged_copies(VkCommandBuffer cmd) {
 // Flat world positions in projected-buffer order and a projected buffer that fits.
 Status VulkanSplatRenderer::Impl::rebuild_layout() {
   total = 0;
-  for (SplatSet& s : sets) {
-    s.base = total;
-    total += s.count;
-  }
+  for (SplatSet& s : sets)
+    for (SplatLevel& l : s.levels) {
+      l.base = total;
+      total += l.count;
+    }
   world_positions.resize(static_cast<size_t>(total) * 3);
   for (const SplatSet& s : sets) {
     const float* m = s.model;
-    float* out = &world_positions[static_cast<size_t>(s.base) * 3];
-    for (uint32_t i = 0; i < s.count; ++i) {
-      const float* p = &s.positions[3 * static_cast<size_t>(i)];
-      for (int r = 0; r < 3; ++r) out[3 * i + r] = m[r * 4] * p[0] + m[r * 4 + 1] * p[1] + m[r * 4 + 2] * p[2] + m[r * 4 + 3];
+    for (const SplatLevel& l : s.levels) {
+      float* out = &world_positions[static_cast<size_t>(l.base) * 3];
+      for (uint32_t i = 0; i < l.count; ++i) {
+        const float* p = &l.positions[3 * static_cast<size_t>(i)];
+        for (int r = 0; r < 3; ++r) out[3 * i + r] = m[r * 4] * p[0] + m[r * 4 + 1] * p[1] + m[r * 4 + 2] * p[2] + m[r * 4 + 3];
+      }
     }
   }
   depths.resize(total);
@@ -209,7 +215,7 @@ Status VulkanSplatRenderer::add_set(const GaussianScene& scene, const SplatSetDe
   SplatSet set;
   EXG_RETURN_IF_ERROR(impl_->upload_set(scene, desc, set));
   set.id = impl_->next_id++;
-  impl_->total += set.count;
+  impl_->total += set.count();
   impl_->sets.push_back(std::move(set));
   ++impl_->sets_version;
   if (out != nullptr) *out = impl_->sets.back().id;
@@ -227,7 +233,7 @@ Status VulkanSplatRenderer::remove_set(SplatSetId id) {
   SplatSet* s = find_set(*impl_, id);
   if (s == nullptr) return invalid("no splat set " + std::to_string(id));
   impl_->release_set(*s);
-  impl_->total -= s->count;
+  impl_->total -= s->count();
   impl_->sets.erase(impl_->sets.begin() + (s - impl_->sets.data()));
   ++impl_->sets_version;
   return Status::ok_status();
@@ -253,10 +259,10 @@ Status VulkanSplatRenderer::replace_set(SplatSetId id, const GaussianScene& scen
   if (s == nullptr) return invalid("no splat set " + std::to_string(id));
   SplatSet fresh;
   // The old set's splats do not count against the limit it replaces.
-  const uint32_t old_count = s->count;
+  const uint32_t old_count = s->count();
   impl_->total -= old_count;
   const Status st = impl_->upload_set(scene, desc, fresh);
-  impl_->total += st.ok() ? fresh.count : old_count;
+  impl_->total += st.ok() ? fresh.count() : old_count;
   if (!st.ok()) return st;
   fresh.id = id;
   impl_->release_set(*s);

@@ -93,6 +93,11 @@ struct VulkanRendererDesc {
 struct SplatSetDesc {
   const float* placement = nullptr;
   bool antialiased = false;  // Mip-splatting captures: opacity times the 2D filter's factor
+  // Levels of detail (lod/merge_levels.h): up to lod_levels coarser levels with
+  // cells of lod_cell * 2^k in object space (a generated set: its fine voxel);
+  // 0: full detail only.
+  float lod_cell = 0;
+  int lod_levels = 3;
 };
 
 using SplatSetId = uint32_t;
@@ -103,6 +108,14 @@ struct SplatView {
   float znear = 0.2f;     // the host's depth mapping: depth = zfar (z - znear) / (z (zfar - znear))
   float zfar = 1000.0f;
   int max_sh_degree = 3;  // 0..3
+  // Level of detail: each visible set draws its coarsest level whose cell
+  // projects (at the set's nearest depth) to at most lod_pixels pixels; it goes
+  // back to a coarser level only once that level's cell is below lod_pixels / 1.25
+  // (hysteresis: no flicker at the boundary). 0: full detail always.
+  float lod_pixels = 0;
+  // Most splats a frame draws (0: no limit): over it, the farthest sets drop to
+  // coarser levels first. Sets without coarser levels are drawn in full.
+  uint64_t splat_budget = 0;
 };
 
 struct SplatFrameStats {
@@ -110,6 +123,12 @@ struct SplatFrameStats {
   uint32_t sorted = 0;     // in front of the near plane, in the draw
   uint32_t chunks = 0;     // compute dispatches
   uint32_t draw_calls = 0;  // pieces of the draw (see VulkanRendererDesc::splats_per_draw)
+  uint32_t sets_drawn = 0;   // sets inside the view's frustum
+  uint32_t sets_culled = 0;  // sets wholly outside it (nothing projected or drawn)
+  uint32_t sets_at_level[4] = {};  // drawn sets by level (0: full detail; 3: level 3 and coarser)
+  uint32_t sets_coarsened = 0;  // sets the budget drew coarser than the pixel rule chose
+  uint64_t selected = 0;     // splats of the levels drawn (before the near-plane cull)
+  bool over_budget = false;  // every set at its coarsest and still above splat_budget
   bool resorted = false;   // the order was recomputed this frame
   double sort_ms = 0;      // CPU: depths, sort and copy into the frame's buffer
 };

@@ -26,6 +26,15 @@ struct SplatChunk {
   VkBuffer bound_projected[kMaxFramesInFlight] = {};  // what each frame's set points at
 };
 
+// One level of detail of a set: the full splats, or a merge of them per cell.
+struct SplatLevel {
+  std::vector<float> positions;  // object space, NaN for splats the preprocess must cull
+  std::vector<SplatChunk> chunks;
+  uint32_t count = 0;
+  uint32_t base = 0;  // first index in the projected buffer
+  float cell = 0;     // object-space side of the merged cells; 0: full detail
+};
+
 struct SplatSet {
   SplatSetId id = kInvalidSplatSet;
   int sh_degree = 0;
@@ -33,10 +42,18 @@ struct SplatSet {
   bool antialiased = false;
   float model[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};  // rows of object -> world
   float inverse[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
-  std::vector<float> positions;  // object space, NaN for splats the preprocess must cull
-  std::vector<SplatChunk> chunks;
-  uint32_t count = 0;
-  uint32_t base = 0;  // first index in the projected buffer
+  std::vector<SplatLevel> levels;  // full detail first, then coarser
+  // Object-space sphere holding every splat's 3-sigma ellipsoid (radius < 0: no finite splat).
+  float centre[3] = {0, 0, 0};
+  float radius = -1;
+  uint32_t quality_level = 0;  // what the pixel rule chose (with hysteresis), before the budget
+  uint32_t drawn_level = 0;    // after the budget
+  bool visible = true;
+  uint32_t count() const {
+    uint32_t n = 0;
+    for (const SplatLevel& l : levels) n += l.count;
+    return n;
+  }
 };
 
 struct FrameSlot {
@@ -82,6 +99,8 @@ struct VulkanSplatRenderer::Impl {
   std::vector<float> depths;
   GpuBuffer projected;
 
+  // What each set drew last frame (visibility and level): a change re-sorts.
+  std::vector<uint32_t> selection;
   // The cached order and what it was computed for.
   DepthSorter sorter;
   std::vector<uint32_t> order;
@@ -102,6 +121,10 @@ struct VulkanSplatRenderer::Impl {
   Status create_pipelines();
   void destroy_pipelines();
   Status upload_set(const GaussianScene& scene, const SplatSetDesc& d, SplatSet& set);
+  Status upload_level(const GaussianScene& scene, float cell, SplatSet& set);
+  // Per set: visibility against the view's frustum and the level drawn; true
+  // when anything differs from the last frame.
+  bool select_levels(const SplatView& v);
   Status rebuild_layout();
   void retire(GpuBuffer& b, VkDescriptorPool pool);
   void collect_garbage();

@@ -7,6 +7,7 @@
 #include <limits>
 #include <string>
 
+#include "lod/merge_levels.h"
 #include "scene/covariance.h"
 #include "render/vulkan/splat_renderer_impl.h"
 #include "splat_bindings.h"
@@ -51,6 +52,34 @@ bool parse_placement(const float* m, float model[12], float inverse[12], const c
   return true;
 }
 
+namespace {
+
+// Object-space sphere around every splat's 3-sigma ellipsoid: centres' box
+// centre, then the farthest centre plus that splat's largest 3 sigma.
+void bounding_sphere(const GaussianScene& scene, SplatSet& set) {
+  double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+  const std::vector<float>& p = set.levels[0].positions;  // NaN where the splat is culled
+  for (size_t i = 0; i < set.levels[0].count; ++i)
+    for (int a = 0; a < 3; ++a)
+      if (std::isfinite(p[3 * i + a])) lo[a] = std::min(lo[a], double(p[3 * i + a])), hi[a] = std::max(hi[a], double(p[3 * i + a]));
+  set.radius = -1;
+  if (!(lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2])) return;
+  double c[3], r = 0;
+  for (int a = 0; a < 3; ++a) c[a] = 0.5 * (lo[a] + hi[a]);
+  for (size_t i = 0; i < set.levels[0].count; ++i) {
+    if (!std::isfinite(p[3 * i])) continue;
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) d2 += (p[3 * i + a] - c[a]) * (p[3 * i + a] - c[a]);
+    const float* ls = &scene.log_scales[3 * i];
+    r = std::max(r, std::sqrt(d2) + 3.0 * std::exp(double(std::max({ls[0], ls[1], ls[2]}))));
+  }
+  if (!std::isfinite(r)) r = 3.4e38;  // a huge splat: never culled
+  for (int a = 0; a < 3; ++a) set.centre[a] = float(c[a]);
+  set.radius = float(r * (1.0 + 1e-5));  // float rounding of the centre
+}
+
+}  // namespace
+
 Status VulkanSplatRenderer::Impl::upload_set(const GaussianScene& scene, const SplatSetDesc& d, SplatSet& set) {
   const std::string bad = scene.check_consistent();
   if (!bad.empty()) return make_error(StatusCode::invalid_argument, "vulkan renderer", "scene: " + bad);
@@ -61,18 +90,40 @@ Status VulkanSplatRenderer::Impl::upload_set(const GaussianScene& scene, const S
     if (!parse_placement(d.placement, set.model, set.inverse, &reason))
       return make_error(StatusCode::invalid_argument, "vulkan renderer", reason);
   }
-  const size_t n = scene.size();
+  if (!(d.lod_cell >= 0) || !std::isfinite(d.lod_cell))
+    return make_error(StatusCode::invalid_argument, "vulkan renderer", "lod_cell must be finite and not negative");
+  std::vector<LodLevel> coarse;
+  if (d.lod_cell > 0 && d.lod_levels > 0) EXG_RETURN_IF_ERROR(build_lod_levels(scene, d.lod_cell, d.lod_levels, coarse));
+  uint64_t n = scene.size();
+  for (const LodLevel& c : coarse) n += c.scene.size();
   if (static_cast<uint64_t>(total) + n > max_total_splats_limit())
     return make_error(StatusCode::out_of_memory, "vulkan renderer",
-                      "set of " + std::to_string(n) + " splats refused: with the " + std::to_string(total) +
-                          " already added it exceeds the " + std::to_string(max_total_splats_limit()) +
+                      "set of " + std::to_string(n) + " splats (all levels of detail) refused: with the " +
+                          std::to_string(total) + " already added it exceeds the " +
+                          std::to_string(max_total_splats_limit()) +
                           " splats all sets may hold together (max_splats, or maxStorageBufferRange / " +
                           std::to_string(EXG_PROJECTED_BYTES) + " bytes of projected data a splat)");
   set.sh_degree = scene.sh_degree;
   set.stride = static_cast<uint32_t>(EXG_SPLAT_HEADER_FLOATS + 3 * scene.sh_coeffs());
   set.antialiased = d.antialiased;
-  set.count = static_cast<uint32_t>(n);
-  set.positions.assign(scene.positions.begin(), scene.positions.end());
+  EXG_RETURN_IF_ERROR(upload_level(scene, 0.0f, set));
+  for (const LodLevel& c : coarse) {
+    const Status st = upload_level(c.scene, c.cell, set);
+    if (!st.ok()) {
+      release_set(set);
+      return st;
+    }
+  }
+  bounding_sphere(scene, set);
+  return Status::ok_status();
+}
+Status VulkanSplatRenderer::Impl::upload_level(const GaussianScene& scene, float cell, SplatSet& set) {
+  set.levels.emplace_back();
+  SplatLevel& level = set.levels.back();
+  const size_t n = scene.size();
+  level.cell = cell;
+  level.count = static_cast<uint32_t>(n);
+  level.positions.assign(scene.positions.begin(), scene.positions.end());
   const uint64_t per_chunk = chunk_limit(set.stride);
   const size_t K3 = static_cast<size_t>(3 * scene.sh_coeffs());
   for (size_t first = 0; first < n; first += per_chunk) {
@@ -86,7 +137,7 @@ Status VulkanSplatRenderer::Impl::upload_set(const GaussianScene& scene, const S
     if (st.ok() && staged_upload)
       st = create_buffer(ctx, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUse::upload, chunk.staging);
     if (!st.ok()) {
-      set.chunks.push_back(chunk);  // released with the rest
+      level.chunks.push_back(chunk);  // released with the rest
       release_set(set);
       return st;
     }
@@ -97,12 +148,12 @@ Status VulkanSplatRenderer::Impl::upload_set(const GaussianScene& scene, const S
       const bool ok = gaussian_covariance3d(&scene.log_scales[3 * i], &scene.rotations[4 * i], sigma);
       // A NaN position is culled by the sort and by the preprocess alike.
       for (int c = 0; c < 3; ++c) out[c] = ok ? scene.positions[3 * i + c] : std::numeric_limits<float>::quiet_NaN();
-      if (!ok) std::memcpy(&set.positions[3 * i], out, 3 * sizeof(float));
+      if (!ok) std::memcpy(&level.positions[3 * i], out, 3 * sizeof(float));
       out[3] = sigmoid(scene.opacity_logits[i]);
       for (int c = 0; c < 6; ++c) out[4 + c] = ok ? sigma[c] : 0.0f;
       std::memcpy(out + EXG_SPLAT_HEADER_FLOATS, &scene.sh[i * K3], K3 * sizeof(float));
     }
-    set.chunks.push_back(chunk);
+    level.chunks.push_back(chunk);
   }
   return Status::ok_status();
 }
