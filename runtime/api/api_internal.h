@@ -60,6 +60,7 @@ struct exg_splats {
   void* block = nullptr;  // one host allocation holding every array
   exg_splats_data data{};
   exg_generate_stats stats{};
+  float voxel_size = 0;  // the generation's fine voxel in the splats' space (renderer LOD cells)
 };
 
 namespace exg::api {

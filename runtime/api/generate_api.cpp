@@ -140,6 +140,8 @@ exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_ge
     splats->stats.voxels = st.voxels;
     splats->stats.splats = st.splats;
     splats->stats.from_cache = cached.hit ? 1u : 0u;
+    // Canonical space spans [-1, 1]: a fine voxel is 2 / resolution, times the placement's scale.
+    splats->voxel_size = 2.0f / static_cast<float>(bundle->prepared.fine_resolution()) * params.placement.scale;
     if (cached.hit)
       ctx->log(EXG_LOG_INFO, EXG_MSG_CACHE_HIT,
                "exg_generate: " + std::to_string(n) + " splats from the generation cache in " +

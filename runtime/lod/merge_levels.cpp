@@ -12,6 +12,7 @@ namespace exg {
 namespace {
 
 constexpr double kMaxAlpha = 0.99;  // the rasterizer's clamp: optical depth stays finite
+constexpr double kPatchArea = 12.0 / 6.283185307179586;  // uniform square / Gaussian of equal second moments
 
 // Proper rotation matrix (row-major) as a unit w-first quaternion (Shepperd).
 void quaternion_of(const double m[9], float q[4]) {
@@ -163,9 +164,17 @@ GaussianScene merge_cells(const GaussianScene& scene, float cell) {
     double scales[3];
     const double floor_value = 1e-12 * std::max({values[0], values[1], values[2], 1e-30});
     for (int a = 0; a < 3; ++a) scales[a] = std::sqrt(std::max(values[a], floor_value));
-    // Optical depth spread over the merged footprint: one Gaussian alone is
-    // kept as it is, identical ones stacked compose like the blend does.
-    const double alpha = std::min(kMaxAlpha, -std::expm1(-depth_area / area_of(scales)));
+    // Coverage (alpha times area, in units of the two largest scales' product):
+    // the members' sum where they do not overlap, at most what their optical
+    // depth gives over the footprint of a uniform patch with the merged moments
+    // (12 / 2 pi times the Gaussian's), so a dense cell covers its patch and no
+    // more. A Gaussian alone keeps its opacity; a merge that would need alpha
+    // above the clamp widens instead, keeping the coverage.
+    const double area = area_of(scales), patch = kPatchArea * area;
+    const double coverage = std::min(weight, patch * -std::expm1(-depth_area / patch));
+    double alpha = coverage / area, widen = 1.0;
+    if (alpha > kMaxAlpha) widen = std::sqrt(alpha / kMaxAlpha), alpha = kMaxAlpha;
+    for (double& sc : scales) sc *= widen;
     const size_t o = out.size();
     out.resize(o + 1);
     for (int a = 0; a < 3; ++a) {

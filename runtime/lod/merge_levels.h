@@ -1,7 +1,8 @@
 // Coarser levels of detail for a splat set: the Gaussians inside each cell of a
 // regular grid merged into one that keeps their weighted mean and covariance
-// (the second moment of the mixture), their optical depth over the merged
-// footprint, and their colour weighted by opacity times projected area. Used
+// (the second moment of the mixture), their coverage (alpha times area, capped
+// by their optical depth over the merged footprint) and their colour weighted
+// by opacity times projected area. Used
 // by the renderer for sets whose cells project to about a pixel, where the
 // mixture and its moment-matched Gaussian render alike.
 #pragma once
@@ -12,6 +13,10 @@
 #include "scene/gaussian_scene.h"
 
 namespace exg {
+
+// A renderer's lod_pixels that keeps every level's picture within 35 dB of
+// full detail where it is first chosen (tests/unit/test_lod.cpp measures it).
+constexpr float kSuggestedLodPixels = 0.5f;
 
 // One level: the Gaussians of `scene` merged per cube of side `cell` (the grid
 // anchored at the origin of the scene's space). Gaussians with a non-finite

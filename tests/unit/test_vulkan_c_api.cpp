@@ -92,6 +92,35 @@ TEST_CASE("vulkan c api: generated splats render through the headless host like 
   CHECK(lit > 200);
   CHECK(p >= 40.0);
 
+  // Levels of detail through the C API: full detail unless the view asks; far
+  // away with lod_pixels the set draws a coarser level merged from the fine voxels.
+  exg_frame_stats fs;
+  std::memset(&fs, 0, sizeof fs);
+  fs.struct_size = sizeof fs;
+  REQUIRE(exg_renderer_frame_stats(r, &fs) == EXG_OK);
+  CHECK(fs.sets_at_level[0] == 1);
+  CHECK(fs.splats_selected == d.count);
+  {
+    Camera far_cam = Camera::with_fov(160, 120, 0.8f);
+    const float far_eye[3] = {3.0f, 4.0f, -26.0f};
+    far_cam.look_at(far_eye, target, up);
+    exg_view far = view;
+    std::memcpy(far.rotation, far_cam.R, sizeof far.rotation);
+    std::memcpy(far.translation, far_cam.t, sizeof far.translation);
+    far.lod_pixels = 0.5f;
+    REQUIRE(exg_headless_render(h, &far, nullptr, nullptr, nullptr) == EXG_OK);
+    REQUIRE(exg_renderer_frame_stats(r, &fs) == EXG_OK);
+    CHECK(fs.sets_at_level[0] == 0);
+    CHECK(fs.sets_drawn == 1);
+    CHECK(fs.splats_selected < d.count / 4);
+    MESSAGE("at 10x the distance with lod_pixels 0.5: " << fs.splats_selected << " of " << d.count << " splats drawn");
+    far.lod_pixels = -1.0f;
+    CHECK(exg_headless_render(h, &far, nullptr, nullptr, nullptr) == EXG_ERROR_INVALID_ARGUMENT);
+    fs.struct_size = 3;
+    CHECK(exg_renderer_frame_stats(r, &fs) == EXG_ERROR_STRUCT_SIZE);
+    fs.struct_size = sizeof fs;
+  }
+
   // exg_view's struct_size (API 0.4): other sizes are refused; a host whose
   // context says API 0.3 passes the earlier layout, without it, and gets the same picture.
   exg_view bad = view;

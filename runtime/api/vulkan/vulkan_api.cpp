@@ -1,4 +1,5 @@
 // The Vulkan renderer through the C API (EXG_WITH_VULKAN).
+#include <cmath>
 #include <cstring>
 #include <string>
 
@@ -24,8 +25,8 @@ struct ViewBeforeStructSize {
   float znear, zfar;
   uint32_t max_sh_degree;
 };
-static_assert(sizeof(ViewBeforeStructSize) + sizeof(uint32_t) == sizeof(exg_view),
-              "exg_view is the 0.3 layout with struct_size in front; new fields need OldestSize<exg_view>");
+static_assert(sizeof(ViewBeforeStructSize) + 3 * sizeof(uint32_t) == sizeof(exg_view),
+              "exg_view is the 0.3 layout with struct_size in front and the 0.4 LOD fields behind; new fields need OldestSize<exg_view>");
 
 template <class V>
 exg::SplatView to_view(const V& v) {
@@ -41,6 +42,13 @@ exg::SplatView to_view(const V& v) {
   return out;
 }
 
+exg::SplatView lod_view(const exg_view& v) {
+  exg::SplatView out = to_view(v);
+  out.lod_pixels = v.lod_pixels;
+  out.splat_budget = v.splat_budget;
+  return out;
+}
+
 }  // namespace
 
 exg_result read_view(const exg_context* ctx, const exg_view* view, const char* fn, exg::SplatView& out) {
@@ -52,7 +60,11 @@ exg_result read_view(const exg_context* ctx, const exg_view* view, const char* f
   }
   if (!accepted_size<exg_view>(view->struct_size))
     return ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE, size_message<exg_view>(fn, "view", "exg_view", view->struct_size));
-  out = to_view(widen(*view));
+  const exg_view host = widen(*view);
+  if (!(host.lod_pixels >= 0.0f) || !std::isfinite(host.lod_pixels))
+    return ctx->fail(EXG_ERROR_INVALID_ARGUMENT, EXG_MSG_INVALID_ARGUMENT,
+                     std::string(fn) + ": view lod_pixels must be finite and not negative");
+  out = lod_view(host);
   return EXG_OK;
 }
 
@@ -131,6 +143,7 @@ exg_result exg_renderer_add_splats(exg_renderer* r, const exg_splats* splats, co
   try {
     exg::SplatSetDesc d;
     d.placement = placement;
+    d.lod_cell = splats->voxel_size;  // levels merged per fine voxel, 2 and 4 of them
     exg::SplatSetId id = exg::kInvalidSplatSet;
     const exg::Status st = r->r->add_set(scene_of(*splats), d, &id);
     if (!st.ok()) return renderer_fail(r->ctx, st, "exg_renderer_add_splats");
@@ -167,6 +180,29 @@ exg_result exg_renderer_record_draw(exg_renderer* r, VkCommandBuffer cmd) {
   if (!cmd) return r->ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_renderer_record_draw: NULL command buffer");
   const exg::Status st = r->r->record_draw(cmd);
   return st.ok() ? EXG_OK : renderer_fail(r->ctx, st, "exg_renderer_record_draw");
+}
+
+exg_result exg_renderer_frame_stats(const exg_renderer* r, exg_frame_stats* out) {
+  if (!r) return EXG_ERROR_NULL_POINTER;
+  if (!out) return r->ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_renderer_frame_stats: out is NULL");
+  if (!exg::api::accepted_size<exg_frame_stats>(out->struct_size))
+    return r->ctx->fail(EXG_ERROR_STRUCT_SIZE, EXG_MSG_STRUCT_SIZE,
+                        exg::api::size_message<exg_frame_stats>("exg_renderer_frame_stats", "out", "exg_frame_stats",
+                                                                out->struct_size));
+  const exg::SplatFrameStats& s = r->r->stats();
+  exg_frame_stats f;
+  std::memset(&f, 0, sizeof f);
+  f.struct_size = out->struct_size;
+  f.sets_drawn = s.sets_drawn;
+  f.sets_culled = s.sets_culled;
+  for (int k = 0; k < 4; ++k) f.sets_at_level[k] = s.sets_at_level[k];
+  f.sets_coarsened = s.sets_coarsened;
+  f.over_budget = s.over_budget ? 1u : 0u;
+  f.splats_selected = s.selected;
+  f.splats_sorted = s.sorted;
+  f.sort_ms = s.sort_ms;
+  std::memcpy(out, &f, out->struct_size);  // up to the host's size
+  return EXG_OK;
 }
 
 }  // extern "C"

@@ -135,7 +135,7 @@ Status VulkanSplatRenderer::record_preprocess(VkCommandBuffer cmd, const SplatVi
     slot.order_count = static_cast<uint32_t>(m.order.size());
   }
   m.stats.sort_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  m.stats.splats = m.total;
+  for (const SplatSet& set : m.sets) m.stats.splats += set.levels[0].count;  // full detail, as added
   m.stats.sorted = slot.order_count;
   if (slot.bound_projected != m.projected.buffer || slot.bound_order != slot.order.buffer) {
     write_storage(vk, m.ctx.device, slot.draw_set, EXG_BIND_PROJECTED, m.projected.buffer, EXG_BIND_ORDER, slot.order.buffer);

@@ -119,7 +119,7 @@ struct SplatView {
 };
 
 struct SplatFrameStats {
-  uint64_t splats = 0;     // in all sets
+  uint64_t splats = 0;     // in all sets, at full detail
   uint32_t sorted = 0;     // in front of the near plane, in the draw
   uint32_t chunks = 0;     // compute dispatches
   uint32_t draw_calls = 0;  // pieces of the draw (see VulkanRendererDesc::splats_per_draw)

@@ -52,7 +52,28 @@ typedef struct exg_view {
   float translation[3];
   float znear, zfar; /* the host's depth mapping; 0: 0.2 and 1000 */
   uint32_t max_sh_degree; /* 0..3; values above 3 mean 3 */
+  /* Level of detail (new in 0.4): each visible set draws its coarsest level
+   * whose cell spans at most lod_pixels pixels at the set's nearest depth, with
+   * hysteresis (a coarser level waits until its cell is below lod_pixels / 1.25).
+   * 0: full detail always. 0.5 keeps every level within 35 dB (PSNR over the
+   * frame) of full detail where it is first chosen (tests/unit/test_lod.cpp). */
+  float lod_pixels;
+  /* Most splats a frame draws (0: no limit): over it the farthest sets drop to
+   * coarser levels first; with every set at its coarsest the frame is drawn anyway. */
+  uint32_t splat_budget;
 } exg_view;
+
+/* What the last record_preprocess drew (exg_renderer_frame_stats). */
+typedef struct exg_frame_stats {
+  uint32_t struct_size;
+  uint32_t sets_drawn, sets_culled; /* culled: wholly outside the view, neither sorted nor projected */
+  uint32_t sets_at_level[4];        /* drawn sets by level: 0 full detail, 3 level 3 or coarser */
+  uint32_t sets_coarsened;          /* drawn coarser than lod_pixels chose, for the budget */
+  uint32_t over_budget;             /* 1: every set at its coarsest and still above splat_budget */
+  uint64_t splats_selected;         /* splats of the levels drawn */
+  uint64_t splats_sorted;           /* of those, in front of the near plane */
+  double sort_ms;                   /* CPU: depths, sort and copy */
+} exg_frame_stats;
 
 /* Creates pipelines, buffers and its command state inside the host's device
  * (loaded through desc->get_instance_proc_addr; the library never links
@@ -64,8 +85,11 @@ EXG_API exg_result exg_renderer_create(exg_context* ctx, const exg_vulkan_desc* 
 /* Waits for the device to be idle, then frees everything (NULL, or a headless host's renderer: nothing). */
 EXG_API void exg_renderer_destroy(exg_renderer* renderer);
 
-/* Adds generated splats (copied; the exg_splats may be destroyed after). placement:
- * row-major 4x4 applied on top of the generation's own placement, NULL: none. */
+/* Adds generated splats (copied; the exg_splats may be destroyed after) with
+ * up to three coarser levels of detail, merged per cell of the generation's
+ * fine voxel times 1, 2 and 4 (mass, mean and covariance kept; a level is kept
+ * when it has at most 2/3 the splats of the one before). placement: row-major
+ * 4x4 applied on top of the generation's own placement, NULL: none. */
 EXG_API exg_result exg_renderer_add_splats(exg_renderer* renderer, const exg_splats* splats, const float* placement,
                                    uint32_t* set_id);
 /* Removes a set (EXG_ERROR_INVALID_ARGUMENT for an unknown id); its memory is
@@ -79,6 +103,8 @@ EXG_API exg_result exg_renderer_set_placement(exg_renderer* renderer, uint32_t s
  * draw, depth-tested against the host's depth, no depth writes). */
 EXG_API exg_result exg_renderer_record_preprocess(exg_renderer* renderer, VkCommandBuffer cmd, const exg_view* view);
 EXG_API exg_result exg_renderer_record_draw(exg_renderer* renderer, VkCommandBuffer cmd);
+/* Fills *out (set out->struct_size first) with what the last record_preprocess selected. */
+EXG_API exg_result exg_renderer_frame_stats(const exg_renderer* renderer, exg_frame_stats* out);
 
 #ifdef __cplusplus
 }
