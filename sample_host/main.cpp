@@ -7,6 +7,7 @@
 #include <excellgen/excellgen_headless.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -36,10 +37,14 @@ int usage() {
                "usage: sample_host --level FILE.gltf|.glb [--screenshot OUT.png] [--width 1280 --height 720]\n"
                "                   [--camera yaw,pitch,distance] [--no-generate] [--threads T] [--exact]\n"
                "                   [--root DIR] [--max-volumes N] [--max-level-cells N] [--cache DIR]\n"
+               "                   [--lod-pixels P] [--splat-budget N] [--frames N]\n"
                "  --root DIR           files the level names must stay inside DIR (default: the level's folder)\n"
                "  --max-volumes N      volume nodes past N are refused (default 1024)\n"
                "  --max-level-cells N  coarse cells over all volumes; volumes past it are refused (default 65536)\n"
-               "  --cache DIR          reuse generated volumes stored in DIR (made if missing); new ones are stored there\n");
+               "  --cache DIR          reuse generated volumes stored in DIR (made if missing); new ones are stored there\n"
+               "  --lod-pixels P       a set draws its coarsest level whose cell spans at most P pixels (default 1; 0: full detail)\n"
+               "  --splat-budget N     most splats a frame draws; the farthest volumes lose detail first (default 0: no limit)\n"
+               "  --frames N           with --screenshot: draw N frames (each re-sorted) and print the median frame time\n");
   return 2;
 }
 
@@ -57,6 +62,8 @@ int main(int argc, char** argv) {
   bool generate = true, have_camera = false;
   float camera[3] = {35, 28, 0};
   host::GenerationOptions options;
+  host::Detail detail;
+  unsigned frames = 1;
   level::LoadLimits limits;
   options.threads = std::max(1u, std::thread::hardware_concurrency());
   for (int i = 1; i < argc; ++i) {
@@ -82,6 +89,23 @@ int main(int argc, char** argv) {
       if (end == v || *end != '\0' || v[0] == '-' || n == 0 || n > (1ull << 40))
         return std::fprintf(stderr, "sample_host: %s needs a whole number in 1..2^40, not \"%s\"\n", a.c_str(), v), 2;
       (a == "--max-volumes" ? limits.max_volumes : options.max_level_cells) = static_cast<size_t>(n);
+    }
+    else if (a == "--lod-pixels") {
+      const char* v = value("--lod-pixels");
+      char* end = nullptr;
+      detail.lod_pixels = std::strtof(v, &end);
+      if (end == v || *end != '\0' || !(detail.lod_pixels >= 0.0f) || !std::isfinite(detail.lod_pixels))
+        return std::fprintf(stderr, "sample_host: --lod-pixels needs a number >= 0, not \"%s\"\n", v), 2;
+    } else if (a == "--splat-budget" || a == "--frames") {
+      const char* v = value(a.c_str());
+      char* end = nullptr;
+      const unsigned long long n = std::strtoull(v, &end, 10);
+      const unsigned long long top = a == "--frames" ? 1000 : 0xffffffffull;
+      if (end == v || *end != '\0' || v[0] == '-' || n > top || (a == "--frames" && n == 0))
+        return std::fprintf(stderr, "sample_host: %s needs a whole number in %s..%llu, not \"%s\"\n", a.c_str(),
+                            a == "--frames" ? "1" : "0", top, v), 2;
+      if (a == "--frames") frames = static_cast<unsigned>(n);
+      else detail.splat_budget = static_cast<uint32_t>(n);
     }
     else if (a == "--no-generate") generate = false;
     else if (a == "--exact") options.exact = true;
@@ -188,12 +212,16 @@ int main(int argc, char** argv) {
         rc = 1;
       }
       exg_renderer* renderer = exg_headless_renderer(headless);
+      const auto added_from = std::chrono::steady_clock::now();
       for (const host::VolumeResult& r : results) {
         uint32_t id = 0;
         const exg_result ar = r.splats ? exg_renderer_add_splats(renderer, r.splats, nullptr, &id) : EXG_OK;
         if (ar != EXG_OK) std::printf("volume %s: not drawn: %s\n", r.name.c_str(), exg_result_string(ar));
       }
-      const exg_view view = host::make_view(host::orbit_pose(centre, camera[0], camera[1], camera[2]), width, height);
+      std::printf("renderer: %zu volumes added in %.0f ms (levels of detail built)\n", results.size(),
+                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - added_from).count());
+      const exg_view view =
+          host::make_view(host::orbit_pose(centre, camera[0], camera[1], camera[2]), width, height, detail);
       Frame frame{&meshes, {}, width, height};
       host::view_projection(view, frame.vp);
       exg_headless_frame hf;
@@ -206,12 +234,32 @@ int main(int argc, char** argv) {
       };
       hf.opaque_user = &frame;
       std::vector<uint8_t> rgba(static_cast<size_t>(width) * height * 4);
-      exg_frame_timings t;
-      std::memset(&t, 0, sizeof t);
-      const exg_result fr = rc == 0 ? exg_headless_render(headless, &view, &hf, rgba.data(), &t) : EXG_ERROR_INTERNAL;
+      // Frames after the first turn the camera by a thousandth of a degree each,
+      // so every one re-sorts like a moving camera's; the picture is the first's.
+      std::vector<exg_frame_timings> runs(frames);
+      exg_result fr = rc == 0 ? EXG_OK : EXG_ERROR_INTERNAL;
+      for (unsigned k = 0; k < frames && fr == EXG_OK; ++k) {
+        std::memset(&runs[k], 0, sizeof runs[k]);
+        const exg_view turned = k == 0 ? view
+                                       : host::make_view(host::orbit_pose(centre, camera[0] + 0.001f * float(k), camera[1],
+                                                                          camera[2]),
+                                                         width, height, detail);
+        fr = exg_headless_render(headless, &turned, &hf, k == 0 ? rgba.data() : nullptr, &runs[k]);
+      }
+      std::sort(runs.begin(), runs.end(), [](const exg_frame_timings& a, const exg_frame_timings& b) { return a.frame_ms < b.frame_ms; });
+      const exg_frame_timings t = runs[runs.size() / 2];
+      exg_frame_stats fs;
+      std::memset(&fs, 0, sizeof fs);
+      fs.struct_size = sizeof fs;
+      if (fr == EXG_OK) fr = exg_renderer_frame_stats(renderer, &fs);
       if (fr == EXG_OK && host::write_png_atomic(screenshot, width, height, rgba, error)) {
-        std::printf("frame_ms: %.1f (sort %.1f, preprocess %.1f, draw %.1f; %llu splats, %u drawn)\n", t.frame_ms,
-                    t.sort_ms, t.preprocess_ms, t.draw_ms, static_cast<unsigned long long>(t.splats), t.drawn);
+        std::printf("frame_ms: %.1f (sort %.1f, preprocess %.1f, draw %.1f; %llu splats, %u drawn)%s\n", t.frame_ms,
+                    t.sort_ms, t.preprocess_ms, t.draw_ms, static_cast<unsigned long long>(t.splats), t.drawn,
+                    frames > 1 ? (" median of " + std::to_string(frames) + " frames").c_str() : "");
+        std::printf("detail: lod_pixels %g, budget %u: sets drawn %u (levels %u/%u/%u/%u), culled %u, coarsened %u%s\n",
+                    double(detail.lod_pixels), detail.splat_budget, fs.sets_drawn, fs.sets_at_level[0], fs.sets_at_level[1],
+                    fs.sets_at_level[2], fs.sets_at_level[3], fs.sets_culled, fs.sets_coarsened,
+                    fs.over_budget ? ", over budget" : "");
         std::printf("wrote: %s\n", screenshot.c_str());
       } else {
         std::fprintf(stderr, "sample_host: rendering failed: %s\n", fr != EXG_OK ? exg_result_string(fr) : error.c_str());
@@ -221,7 +269,7 @@ int main(int argc, char** argv) {
       exg_headless_destroy(headless);
     }
   } else {
-    rc = host::run_window(ctx, lvl, generator, results, options, centre, camera);
+    rc = host::run_window(ctx, lvl, generator, results, options, centre, camera, detail);
   }
   for (host::VolumeResult& r : results) exg_splats_destroy(r.splats);
   generator_storage.reset();

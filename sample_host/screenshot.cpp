@@ -21,10 +21,12 @@ CameraPose orbit_pose(const float c[3], float yaw_deg, float pitch_deg, float di
   return p;
 }
 
-exg_view make_view(const CameraPose& pose, uint32_t width, uint32_t height) {
+exg_view make_view(const CameraPose& pose, uint32_t width, uint32_t height, const Detail& detail) {
   exg_view v;
   std::memset(&v, 0, sizeof v);
   v.struct_size = sizeof v;
+  v.lod_pixels = detail.lod_pixels;
+  v.splat_budget = detail.splat_budget;
   v.width = width, v.height = height;
   v.fy = 0.5f * static_cast<float>(height) / std::tan(0.5f * pose.fov_y);
   v.fx = v.fy;

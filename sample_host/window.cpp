@@ -324,7 +324,7 @@ void scroll_callback(GLFWwindow* w, double, double dy) { static_cast<Input*>(glf
 }  // namespace
 
 int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, std::vector<VolumeResult>& results,
-               GenerationOptions options, const float centre[3], const float camera[3]) {
+               GenerationOptions options, const float centre[3], const float camera[3], const Detail& detail) {
   if (!glfwInit()) return std::fprintf(stderr, "sample_host: no display (GLFW init failed); use --screenshot OUT.png\n"), 1;
   glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
   glfwWindowHint(GLFW_RESIZABLE, GLFW_FALSE);
@@ -413,7 +413,7 @@ int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, 
       std::memcpy(pose.eye, in.eye, sizeof in.eye);
       for (int a = 0; a < 3; ++a) pose.target[a] = in.eye[a] + f[a];
     }
-    const exg_view view = make_view(pose, vk.extent.width, vk.extent.height);
+    const exg_view view = make_view(pose, vk.extent.width, vk.extent.height, detail);
     float vp[16];
     view_projection(view, vp);
 

@@ -16,7 +16,7 @@ namespace exg {
 
 // A renderer's lod_pixels that keeps every level's picture within 35 dB of
 // full detail where it is first chosen (tests/unit/test_lod.cpp measures it).
-constexpr float kSuggestedLodPixels = 0.5f;
+constexpr float kSuggestedLodPixels = 1.0f;
 
 // One level: the Gaussians of `scene` merged per cube of side `cell` (the grid
 // anchored at the origin of the scene's space). Gaussians with a non-finite

@@ -1,10 +1,12 @@
 // Vulkan splat renderer benchmark at 1280x720 (lavapipe unless VK_DRIVER_FILES
 // says otherwise): the plant and two 500k-splat scenes of jittered plant copies
-// (on a grid, and stacked in place), every frame re-sorted as when the camera moves. Prints a table of
+// (on a grid, and stacked in place), and a field of 16 plant sets receding from the camera with and
+// without levels of detail, every frame re-sorted as when the camera moves. Prints a table of
 // medians over the frames: total frame (record + submit + wait), GPU preprocess
 // and draw from timestamps, CPU sort. Not part of the test suite.
 // cpu_ms is the process's CPU time a frame, all threads (lavapipe's too).
-//   build/bin/bench_vulkan [frames=10] [threads=0 (all cores)] [plant: only the plant, all: every scene]
+//   build/bin/bench_vulkan [frames=10] [threads=0 (all cores)] [plant: only the plant, field: the plant and
+//                          the LOD field, all: every scene]
 //                          [splats_per_draw=0 (the renderer's default; 4294967295: one draw)]
 #include <algorithm>
 #include <cmath>
@@ -16,6 +18,7 @@
 #include <vector>
 
 #include "io/scene_io.h"
+#include "lod/merge_levels.h"
 #include "reference/raster/orbit_views.h"
 #include "support/vulkan_fixture.h"
 #include "util/thread_pool.h"
@@ -104,6 +107,76 @@ bool run(VulkanHeadless& h, const char* name, const GaussianScene& scene, int fr
   return h.renderer().remove_set(id).ok();
 }
 
+// A field of plant copies, one set each, in rows receding from the camera (row
+// k at 2^k times the first row's distance): what levels of detail are for.
+// Drawn with full detail and with each lod_pixels (cells: the plant's extent /
+// 64); prints frame times, splats drawn and the PSNR of each LOD frame against full detail.
+bool run_field(VulkanHeadless& h, const GaussianScene& plant, int frames, const std::vector<float>& lod_pixels) {
+  const SceneBounds box = robust_bounds(plant);
+  const float r = box.radius();
+  float centre[3];
+  box.center(centre);
+  SplatSetDesc d;
+  d.lod_cell = 2.0f * r / 64.0f;
+  std::vector<SplatSetId> ids;
+  const int columns = 4, rows = 4;
+  float row_z = 6.0f * r;
+  for (int k = 0; k < rows; ++k, row_z *= 2.0f)
+    for (int c = 0; c < columns; ++c) {
+      const float x = (float(c) - 0.5f * float(columns - 1)) * 2.2f * r * (row_z / (4.0f * r));
+      const float m[16] = {1, 0, 0, x - centre[0], 0, 1, 0, -centre[1], 0, 0, 1, row_z - centre[2], 0, 0, 0, 1};
+      SplatSetId id = 0;
+      Status st = h.renderer().add_set(plant, d, &id);
+      if (st.ok()) st = h.renderer().set_placement(id, m);
+      if (!st.ok()) {
+        std::fprintf(stderr, "field: %s\n", st.message().c_str());
+        return false;
+      }
+      ids.push_back(id);
+    }
+  SplatView view;
+  view.camera = Camera::with_fov(1280, 720, 0.8f);
+  // Capture axes (y down): eye above the first row, looking down the field.
+  const float eye[3] = {0, -1.5f * r, 0}, target[3] = {0, 0, 6.0f * r}, up[3] = {0, -1, 0};
+  view.camera.look_at(eye, target, up);
+  std::vector<uint8_t> full_px, lod_px;
+  std::vector<float> runs = {0.0f};
+  runs.insert(runs.end(), lod_pixels.begin(), lod_pixels.end());
+  for (float pixels : runs) {
+    view.lod_pixels = pixels;
+    std::vector<double> total, pre, sort, draw;
+    HeadlessTimings t;
+    HeadlessFrame frame;
+    for (int f = 0; f <= frames; ++f) {
+      h.renderer().invalidate_order();
+      frame.read_back = f == 0;
+      const Status st = h.render(view, frame, f == 0 ? (pixels == 0 ? &full_px : &lod_px) : nullptr, &t);
+      if (f == 0 && pixels > 0)
+        std::printf("field: lod_pixels %g frame against full detail: PSNR %.1f dB\n", double(pixels),
+                    test::psnr_rgba8(full_px, lod_px, 0x7));
+      if (!st.ok()) {
+        std::fprintf(stderr, "field: %s\n", st.message().c_str());
+        return false;
+      }
+      if (f == 0) continue;
+      total.push_back(t.frame_ms);
+      pre.push_back(t.preprocess_ms);
+      sort.push_back(t.sort_ms);
+      draw.push_back(t.draw_ms);
+    }
+    const SplatFrameStats& s = h.renderer().stats();
+    char name[32];
+    std::snprintf(name, sizeof name, "field lod %g", double(pixels));
+    std::printf("| %-12s | %8llu | %8u | %5u | %9.1f | %13.1f | %7.1f | %7.1f | levels %u/%u/%u/%u, culled %u |\n", name,
+                static_cast<unsigned long long>(s.splats), s.sorted, s.draw_calls, median(total), median(pre),
+                median(sort), median(draw), s.sets_at_level[0], s.sets_at_level[1], s.sets_at_level[2],
+                s.sets_at_level[3], s.sets_culled);
+  }
+  std::printf("field: %zu sets of %zu splats, rows at 6, 12, 24 and 48 plant radii\n", ids.size(), plant.size());
+  for (SplatSetId id : ids) (void)h.renderer().remove_set(id);
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -133,5 +206,7 @@ int main(int argc, char** argv) {
     ok = run(h, "500k grid", replicate(plant, 500000, 1.0f, 7), frames) && ok;
     ok = run(h, "500k stacked", replicate(plant, 500000, 0.0f, 7), frames) && ok;
   }
+  if (argc <= 3 || std::string(argv[3]) == "all" || std::string(argv[3]) == "field")
+    ok = run_field(h, plant, frames, {0.5f, kSuggestedLodPixels, 2.0f}) && ok;
   return ok ? 0 : 1;
 }

@@ -167,16 +167,14 @@ TEST_CASE("lod: levels shrink, and at the distance the pixel rule first picks ea
       const double fg = exg::test::psnr(full, coarse, true), all = exg::test::psnr(full, coarse, false);
       MESSAGE(c.name << ": cell " << l.cell << ", " << l.scene.size() << " of " << c.scene.size()
                      << " splats: PSNR against full detail " << all << " dB (covered pixels " << fg << " dB)");
-      double sa[2] = {0, 0}, sc[2][3] = {{0, 0, 0}, {0, 0, 0}};
-      for (size_t px = 0; px < full.rgba.size(); px += 4)
-        for (int im = 0; im < 2; ++im) {
-          const exg::Image& I = im ? coarse : full;
-          sa[im] += I.rgba[px + 3];
-          for (int ch = 0; ch < 3; ++ch) sc[im][ch] += I.rgba[px + ch];
-        }
-      MESSAGE("alpha sum " << sa[0] << " vs " << sa[1] << " rgb " << sc[0][0] << " " << sc[0][1] << " " << sc[0][2] << " vs " << sc[1][0] << " " << sc[1][1] << " " << sc[1][2]);
+      // Coverage kept: the picture's summed alpha (the merge keeps alpha times area).
+      double coverage[2] = {0, 0};
+      for (size_t px = 3; px < full.rgba.size(); px += 4) coverage[0] += full.rgba[px], coverage[1] += coarse.rgba[px];
+      MESSAGE("  summed alpha " << coverage[1] << " against " << coverage[0]);
+      CHECK(coverage[1] >= 0.8 * coverage[0]);
+      CHECK(coverage[1] <= 1.1 * coverage[0]);
       // Over the frame, as the issue measures. Over the covered pixels alone the
-      // figure is 15-31 dB at any lod_pixels from 1 down to 0.25 (measured): the
+      // figure is 16-32 dB at any lod_pixels from 1 down to 0.25 (measured): the
       // reference's 0.3 px^2 screen dilation widens every splat to at least
       // about half a pixel whatever its size, so thousands of sub-pixel splats
       // bloat a silhouette by a pixel or two that a few hundred merged ones do not.

@@ -107,24 +107,26 @@ TEST_CASE("vulkan lod: sets outside the view are culled without changing a byte;
   CHECK(with_hidden == alone);
   REQUIRE(t.h.renderer().remove_set(behind_id).ok());
 
-  // A far copy behind the first along the view: the budget takes detail from it first.
+  // A far copy behind the first along the view: the budget takes detail from it first
+  // (a small lod_pixels, so the pixel rule alone leaves the far copy finer than its coarsest).
+  const float fine = 0.25f;
   float fwd[3] = {cam.R[6], cam.R[7], cam.R[8]};  // camera z axis in world space
   const float far[16] = {1, 0, 0, 30 * fwd[0], 0, 1, 0, 30 * fwd[1], 0, 0, 1, 30 * fwd[2], 0, 0, 0, 1};
   REQUIRE(t.h.renderer().add_set(c.scene, d, &far_id).ok());
   REQUIRE(t.h.renderer().set_placement(far_id, far).ok());
-  t.draw(cam, exg::kSuggestedLodPixels);
+  t.draw(cam, fine);
   CHECK(t.stats().sets_drawn == 2);
   const uint64_t unbounded = t.stats().selected;
   CHECK(t.stats().sets_at_level[0] == 1);  // the near set in full
   std::vector<exg::LodLevel> levels;
   REQUIRE(exg::build_lod_levels(c.scene, c.cell, 3, levels).ok());
   const uint64_t budget = c.scene.size() + levels.back().scene.size();  // the near set in full, the far at its coarsest
-  t.draw(cam, exg::kSuggestedLodPixels, budget);
+  t.draw(cam, fine, budget);
   CHECK(t.stats().selected <= budget);
   CHECK(t.stats().selected < unbounded);
   CHECK(t.stats().sets_at_level[0] == 1);  // the near set kept full detail
   CHECK(!t.stats().over_budget);
   CHECK(t.stats().sets_coarsened == 1);
-  t.draw(cam, exg::kSuggestedLodPixels, 10);
+  t.draw(cam, fine, 10);
   CHECK(t.stats().over_budget);  // both at their coarsest and still above
 }

@@ -44,6 +44,10 @@ typedef struct exg_vulkan_desc {
  * api_version 0.3 or older passes the earlier layout (this one without
  * struct_size), which is still read as such; from 0.4 on the view grows at the
  * end like every other struct. */
+/* A lod_pixels for exg_view that keeps every level within 35 dB (PSNR over the
+ * frame) of full detail where it is first chosen. */
+#define EXG_SUGGESTED_LOD_PIXELS 1.0f
+
 typedef struct exg_view {
   uint32_t struct_size; /* sizeof(exg_view) */
   uint32_t width, height;
@@ -55,7 +59,7 @@ typedef struct exg_view {
   /* Level of detail (new in 0.4): each visible set draws its coarsest level
    * whose cell spans at most lod_pixels pixels at the set's nearest depth, with
    * hysteresis (a coarser level waits until its cell is below lod_pixels / 1.25).
-   * 0: full detail always. 0.5 keeps every level within 35 dB (PSNR over the
+   * 0: full detail always. EXG_SUGGESTED_LOD_PIXELS (1) keeps every level within 35 dB (PSNR over the
    * frame) of full detail where it is first chosen (tests/unit/test_lod.cpp). */
   float lod_pixels;
   /* Most splats a frame draws (0: no limit): over it the farthest sets drop to
