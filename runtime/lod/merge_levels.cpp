@@ -189,18 +189,23 @@ GaussianScene merge_cells(const GaussianScene& scene, float cell) {
   return out;
 }
 
-Status build_lod_levels(const GaussianScene& scene, float finest_cell, int max_levels, std::vector<LodLevel>& out) {
+Status build_lod_levels(const GaussianScene& scene, float finest_cell, int max_levels, std::vector<LodLevel>& out,
+                        const Parallel& par) {
   out.clear();
   if (!(finest_cell > 0) || !std::isfinite(finest_cell))
     return make_error(StatusCode::invalid_argument, "lod", "cell size " + std::to_string(finest_cell) + " is not finite and positive");
-  size_t previous = scene.size();
+  std::vector<LodLevel> candidates;
   float cell = finest_cell;
-  for (int level = 0; level < max_levels && std::isfinite(cell); ++level, cell *= 2.0f) {
-    GaussianScene merged = merge_cells(scene, cell);
-    if (merged.size() == 0) break;
-    if (3 * merged.size() > 2 * previous) continue;  // too little saved to be worth a level
-    previous = merged.size();
-    out.push_back(LodLevel{cell, std::move(merged)});
+  for (int level = 0; level < max_levels && std::isfinite(cell); ++level, cell *= 2.0f) candidates.push_back(LodLevel{cell, {}});
+  // Each level merges the full scene on its own: independent tasks.
+  par.for_each(static_cast<uint32_t>(candidates.size()),
+               [&](uint32_t k) { candidates[k].scene = merge_cells(scene, candidates[k].cell); });
+  size_t previous = scene.size();
+  for (LodLevel& c : candidates) {
+    if (c.scene.size() == 0) break;
+    if (3 * c.scene.size() > 2 * previous) continue;  // too little saved to be worth a level
+    previous = c.scene.size();
+    out.push_back(std::move(c));
   }
   return Status::ok_status();
 }

@@ -9,6 +9,7 @@
 
 #include <vector>
 
+#include "core/parallel.h"
 #include "core/status.h"
 #include "scene/gaussian_scene.h"
 
@@ -32,7 +33,9 @@ struct LodLevel {
 // Levels with cells finest_cell * 2^k, k = 0 .. max_levels - 1, each kept only
 // when it has at most 2/3 the Gaussians of the level kept before it (the full
 // scene first); invalid_argument for a cell that is not finite and positive.
-Status build_lod_levels(const GaussianScene& scene, float finest_cell, int max_levels, std::vector<LodLevel>& out);
+// The levels are merged in parallel through `par` (the same result for any thread count).
+Status build_lod_levels(const GaussianScene& scene, float finest_cell, int max_levels, std::vector<LodLevel>& out,
+                        const Parallel& par = Parallel{});
 
 // Symmetric 3x3 (xx xy xz yy yz zz) as eigenvalues and unit eigenvectors
 // (columns of `vectors`, row-major, a proper rotation) by cyclic Jacobi sweeps.
