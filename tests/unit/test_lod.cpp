@@ -183,3 +183,20 @@ TEST_CASE("lod: levels shrink, and at the distance the pixel rule first picks ea
     }
   }
 }
+
+TEST_CASE("lod: levels are the same bytes with 1 and 2 threads") {
+  const LodCase& c = exg::test::lawn_case();
+  std::vector<exg::LodLevel> serial, threaded;
+  REQUIRE(exg::build_lod_levels(c.scene, c.cell, 3, serial).ok());
+  exg::ThreadPool pool(2);
+  REQUIRE(exg::build_lod_levels(c.scene, c.cell, 3, threaded, pool.parallel()).ok());
+  REQUIRE(serial.size() == threaded.size());
+  for (size_t k = 0; k < serial.size(); ++k) {
+    CHECK(serial[k].cell == threaded[k].cell);
+    CHECK(serial[k].scene.positions == threaded[k].scene.positions);
+    CHECK(serial[k].scene.log_scales == threaded[k].scene.log_scales);
+    CHECK(serial[k].scene.rotations == threaded[k].scene.rotations);
+    CHECK(serial[k].scene.opacity_logits == threaded[k].scene.opacity_logits);
+    CHECK(serial[k].scene.sh == threaded[k].scene.sh);
+  }
+}
