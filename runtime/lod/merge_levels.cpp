@@ -12,6 +12,7 @@ namespace exg {
 namespace {
 
 constexpr double kMaxAlpha = 0.99;  // the rasterizer's clamp: optical depth stays finite
+constexpr double kScreenDilation = 0.3;  // px^2 the rasterizers add to every splat's 2D covariance
 constexpr double kPatchArea = 12.0 / 6.283185307179586;  // uniform square / Gaussian of equal second moments
 
 // Proper rotation matrix (row-major) as a unit w-first quaternion (Shepperd).
@@ -39,6 +40,13 @@ void quaternion_of(const double m[9], float q[4]) {
 double area_of(const double s[3]) {
   const double lo = std::min({s[0], s[1], s[2]});
   return s[0] * s[1] * s[2] / std::max(lo, 1e-30);
+}
+
+// The same with `dilation` (a variance) added on every axis: the footprint a
+// rasterizer's screen-space dilation gives the Gaussian.
+double dilated_area_of(const double s[3], double dilation) {
+  const double d[3] = {std::sqrt(s[0] * s[0] + dilation), std::sqrt(s[1] * s[1] + dilation), std::sqrt(s[2] * s[2] + dilation)};
+  return area_of(d);
 }
 
 struct Member {
@@ -100,7 +108,7 @@ void symmetric_eigen3(const double sigma[6], double values[3], double vectors[9]
   std::copy(v, v + 9, vectors);
 }
 
-GaussianScene merge_cells(const GaussianScene& scene, float cell) {
+GaussianScene merge_cells(const GaussianScene& scene, float cell, double dilation) {
   GaussianScene out;
   out.sh_degree = scene.sh_degree;
   out.axes = scene.axes;
@@ -130,7 +138,7 @@ GaussianScene merge_cells(const GaussianScene& scene, float cell) {
       double s[3];
       for (int a = 0; a < 3; ++a) s[a] = std::exp(double(scene.log_scales[3 * i + a]));
       const double alpha = std::min(kMaxAlpha, double(sigmoid(scene.opacity_logits[i])));
-      const double area = area_of(s);
+      const double area = dilated_area_of(s, dilation);
       const double w = alpha * area;
       weight += w;
       depth_area += -std::log1p(-alpha) * area;
@@ -147,7 +155,7 @@ GaussianScene merge_cells(const GaussianScene& scene, float cell) {
       const size_t i = members[m].index;
       double s[3];
       for (int a = 0; a < 3; ++a) s[a] = std::exp(double(scene.log_scales[3 * i + a]));
-      const double w = std::min(kMaxAlpha, double(sigmoid(scene.opacity_logits[i]))) * area_of(s);
+      const double w = std::min(kMaxAlpha, double(sigmoid(scene.opacity_logits[i]))) * dilated_area_of(s, dilation);
       const double d[3] = {scene.positions[3 * i] - mean[0], scene.positions[3 * i + 1] - mean[1],
                            scene.positions[3 * i + 2] - mean[2]};
       const float* si = &sigmas[6 * i];
@@ -170,11 +178,20 @@ GaussianScene merge_cells(const GaussianScene& scene, float cell) {
     // (12 / 2 pi times the Gaussian's), so a dense cell covers its patch and no
     // more. A Gaussian alone keeps its opacity; a merge that would need alpha
     // above the clamp widens instead, keeping the coverage.
-    const double area = area_of(scales), patch = kPatchArea * area;
+    const double area = dilated_area_of(scales, dilation), patch = kPatchArea * area;
     const double coverage = std::min(weight, patch * -std::expm1(-depth_area / patch));
-    double alpha = coverage / area, widen = 1.0;
-    if (alpha > kMaxAlpha) widen = std::sqrt(alpha / kMaxAlpha), alpha = kMaxAlpha;
-    for (double& sc : scales) sc *= widen;
+    double alpha = coverage / area;
+    if (alpha > kMaxAlpha) {
+      // Widen by k (scales times k) until the dilated footprint holds the
+      // coverage at the clamp: (k^2 a + D)(k^2 b + D) = q^2 for the two largest.
+      double sorted[3] = {scales[0] * scales[0], scales[1] * scales[1], scales[2] * scales[2]};
+      std::sort(sorted, sorted + 3);
+      const double a = sorted[1], b = sorted[2], q = coverage / kMaxAlpha, D = dilation;
+      const double k2 = (-D * (a + b) + std::sqrt(D * D * (a + b) * (a + b) - 4 * a * b * (D * D - q * q))) / (2 * a * b);
+      const double widen = std::sqrt(std::max(1.0, k2));
+      for (double& sc : scales) sc *= widen;
+      alpha = kMaxAlpha;
+    }
     const size_t o = out.size();
     out.resize(o + 1);
     for (int a = 0; a < 3; ++a) {
@@ -190,16 +207,23 @@ GaussianScene merge_cells(const GaussianScene& scene, float cell) {
 }
 
 Status build_lod_levels(const GaussianScene& scene, float finest_cell, int max_levels, std::vector<LodLevel>& out,
-                        const Parallel& par) {
+                        const Parallel& par, float lod_pixels) {
   out.clear();
   if (!(finest_cell > 0) || !std::isfinite(finest_cell))
     return make_error(StatusCode::invalid_argument, "lod", "cell size " + std::to_string(finest_cell) + " is not finite and positive");
+  if (!(lod_pixels > 0) || !std::isfinite(lod_pixels))
+    return make_error(StatusCode::invalid_argument, "lod", "lod_pixels " + std::to_string(lod_pixels) + " is not finite and positive");
   std::vector<LodLevel> candidates;
   float cell = finest_cell;
   for (int level = 0; level < max_levels && std::isfinite(cell); ++level, cell *= 2.0f) candidates.push_back(LodLevel{cell, {}});
   // Each level merges the full scene on its own: independent tasks.
-  par.for_each(static_cast<uint32_t>(candidates.size()),
-               [&](uint32_t k) { candidates[k].scene = merge_cells(scene, candidates[k].cell); });
+  // Where a level is drawn its cell spans about lod_pixels pixels, so a pixel
+  // is cell / lod_pixels there: the full detail's splats each carry the
+  // rasterizer's 0.3 px^2 dilation, whose coverage the merge must keep.
+  par.for_each(static_cast<uint32_t>(candidates.size()), [&](uint32_t k) {
+    const double pixel = double(candidates[k].cell) / double(lod_pixels);
+    candidates[k].scene = merge_cells(scene, candidates[k].cell, kScreenDilation * pixel * pixel);
+  });
   size_t previous = scene.size();
   for (LodLevel& c : candidates) {
     if (c.scene.size() == 0) break;

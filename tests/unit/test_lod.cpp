@@ -171,15 +171,12 @@ TEST_CASE("lod: levels shrink, and at the distance the pixel rule first picks ea
       double coverage[2] = {0, 0};
       for (size_t px = 3; px < full.rgba.size(); px += 4) coverage[0] += full.rgba[px], coverage[1] += coarse.rgba[px];
       MESSAGE("  summed alpha " << coverage[1] << " against " << coverage[0]);
-      CHECK(coverage[1] >= 0.8 * coverage[0]);
+      CHECK(coverage[1] >= 0.9 * coverage[0]);
       CHECK(coverage[1] <= 1.1 * coverage[0]);
-      // Over the frame, as the issue measures. Over the covered pixels alone the
-      // figure is 16-32 dB at any lod_pixels from 1 down to 0.25 (measured): the
-      // reference's 0.3 px^2 screen dilation widens every splat to at least
-      // about half a pixel whatever its size, so thousands of sub-pixel splats
-      // bloat a silhouette by a pixel or two that a few hundred merged ones do not.
+      // Over the frame, as the issue measures; over the covered pixels alone it
+      // is 19-34 dB (measured): edges of sub-pixel detail a merge cannot keep.
       CHECK(all >= 35.0);
-      CHECK(fg >= 12.0);
+      CHECK(fg >= 15.0);
     }
   }
 }

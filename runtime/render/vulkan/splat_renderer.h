@@ -45,6 +45,7 @@
 
 #include "core/parallel.h"
 #include "core/status.h"
+#include "lod/merge_levels.h"
 #include "render/camera.h"
 #include "scene/gaussian_scene.h"
 
@@ -98,6 +99,10 @@ struct SplatSetDesc {
   // 0: full detail only.
   float lod_cell = 0;
   int lod_levels = 3;
+  // The lod_pixels the levels are merged for (the screen dilation's coverage
+  // where each is drawn); views using another lod_pixels still work, a little
+  // less faithfully.
+  float lod_pixels = kSuggestedLodPixels;
 };
 
 using SplatSetId = uint32_t;

@@ -93,7 +93,7 @@ Status VulkanSplatRenderer::Impl::upload_set(const GaussianScene& scene, const S
   if (!(d.lod_cell >= 0) || !std::isfinite(d.lod_cell))
     return make_error(StatusCode::invalid_argument, "vulkan renderer", "lod_cell must be finite and not negative");
   std::vector<LodLevel> coarse;
-  if (d.lod_cell > 0 && d.lod_levels > 0) EXG_RETURN_IF_ERROR(build_lod_levels(scene, d.lod_cell, d.lod_levels, coarse, desc.parallel));
+  if (d.lod_cell > 0 && d.lod_levels > 0) EXG_RETURN_IF_ERROR(build_lod_levels(scene, d.lod_cell, d.lod_levels, coarse, desc.parallel, d.lod_pixels));
   uint64_t n = scene.size();
   for (const LodLevel& c : coarse) n += c.scene.size();
   if (static_cast<uint64_t>(total) + n > max_total_splats_limit())
