@@ -23,7 +23,7 @@
 namespace exg {
 
 // Bumped whenever generation would give other bytes for the same inputs.
-constexpr uint32_t kGeneratorVersion = 1;
+constexpr uint32_t kGeneratorVersion = 2;  // 2: the Dice occupancy term of the patch distance
 
 struct CacheKey {
   uint64_t a = 0, b = 0;

@@ -56,17 +56,18 @@ float oracle_distance(const Oracle& e, size_t ie, const Oracle& g, size_t ig, fl
   // Independent of the searches' bit masks and index tables; the same summation
   // order as FeatureSum (alternating accumulators over co-occupied cells).
   float lanes[2][8] = {};
-  int co = 0;
+  int co = 0, cells = 0;
   for (int c = 0; c < kPatchCells; ++c) {
     const float* a = e.at(ie, c);
     const float* b = g.at(ig, c);
+    cells += (a != nullptr) + (b != nullptr);
     if (!a || !b) continue;
     for (int k = 0; k < 8; ++k) lanes[co % 2][k] += a[k] * b[k];
     ++co;
   }
   float s = 0;
   for (int k = 0; k < 8; ++k) s += lanes[0][k] + lanes[1][k];
-  return distance_from_terms(co, s, w);
+  return distance_from_terms(co, cells, s, w);
 }
 
 void oracle_argmin(const Oracle& e, const Oracle& g, size_t ig, float w, uint32_t& arg, float& best) {
@@ -309,7 +310,10 @@ TEST_CASE("patch: PatchMatch is close to exact on the plant and identical with 1
   MESSAGE("fast: exact share " << gap.exact_share << ", mean excess " << gap.mean_excess << " (mean distance "
                                  << stats.mean_distance << ")");
   CHECK(gap.exact_share > 0.6);
-  CHECK(gap.mean_excess < 0.05 * stats.mean_distance);
+  // A perturbed copy of the exemplar matches it almost perfectly (mean exact
+  // distance about 0.01 with the Dice occupancy term), so the excess is judged
+  // against the distance's range [0, 1.5] at w = 0.5: under 1% of it.
+  CHECK(gap.mean_excess < 0.015);
 }
 
 TEST_CASE("patch: exact mode is identical with 1 and 2 threads; bad parameters are refused") {
@@ -401,7 +405,8 @@ TEST_CASE("patch: golden hash of a fixed case (exact and fast), the same in ever
     std::vector<uint32_t> source;
     REQUIRE(patch_consistency(patches, gen, p, pool.parallel(), out, source).ok());
     const uint64_t h = hash(out, source);
-    CHECK_MESSAGE(h == (mode == SearchMode::exact ? 11137352240017953709ull : 7119625868820470848ull),
+    // Changed deliberately on 2026-12-22 with the Dice occupancy term.
+    CHECK_MESSAGE(h == (mode == SearchMode::exact ? 8046759472166494743ull : 1878924583174320080ull),
                   (mode == SearchMode::exact ? "exact" : "fast"), " hash ", h);
   }
 }

@@ -1,7 +1,11 @@
 // The patch distance of sdk/docs/method.md section 5, w = weight of the feature term:
-//   d = (1 - w) (1 - co / 125) + w (1 - S / (2 co)),
-// co = cells occupied in both patches, S = sum over those cells of the 8-d
-// feature dot product (colour half + semantic half). Every search computes d
+//   d = (1 - w) (1 - 2 co / (ne + ng)) + w (1 - S / (2 co)),
+// co = cells occupied in both patches, ne and ng the cells occupied in each (a
+// Dice overlap: the paper's 1 - co / 125 rewards an exemplar patch for cells
+// the generated one lacks, so denser exemplar patches won and the result drew
+// on the exemplar's dense parts out of proportion; see method.md), S = sum
+// over the co-occupied cells of the 8-d feature dot product (colour half +
+// semantic half). Every search computes d
 // through patch_distance(), in one fixed order (cells ascending, channels
 // ascending), so the exact search, its oracle and the fast search agree to the bit.
 #pragma once
@@ -34,14 +38,20 @@ inline int co_occupied(const PatchSet& e, size_t ie, const PatchSet& g, size_t i
   return __builtin_popcountll(a[0] & b[0]) + __builtin_popcountll(a[1] & b[1]);
 }
 
-inline float distance_from_terms(int co, float s, float w) {
+inline int occupied_cells(const uint64_t* mask) { return __builtin_popcountll(mask[0]) + __builtin_popcountll(mask[1]); }
+
+// `cells` = ne + ng, the two patches' occupied cells together.
+inline float occupancy_term(int co, int cells) { return 1.0f - 2.0f * static_cast<float>(co) / static_cast<float>(cells); }
+
+inline float distance_from_terms(int co, int cells, float s, float w) {
   const float cof = static_cast<float>(co);
-  return (1.0f - w) * (1.0f - cof / static_cast<float>(kPatchCells)) + w * (1.0f - s / (2.0f * cof));
+  return (1.0f - w) * occupancy_term(co, cells) + w * (1.0f - s / (2.0f * cof));
 }
 
-// Exact lower bound of d over all pairs with `co` co-occupied cells.
-inline float distance_lower_bound(int co, float w, float feature_bound) {
-  return (1.0f - w) * (1.0f - static_cast<float>(co) / static_cast<float>(kPatchCells)) + w * (1.0f - feature_bound);
+// Exact lower bound of d over pairs with `co` co-occupied cells and `cells`
+// occupied in the two together.
+inline float distance_lower_bound(int co, int cells, float w, float feature_bound) {
+  return (1.0f - w) * occupancy_term(co, cells) + w * (1.0f - feature_bound);
 }
 
 // S accumulates per channel in two interleaved sets (the j-th co-occupied cell,
@@ -75,7 +85,7 @@ inline void add_products(Float8& lane, const float* a, const float* b) {
   lane += x * y;
 }
 
-// d over the co-occupied cells of masks a & b (co of them), the features of
+// d over the co-occupied cells of masks a & b (co of them; a and b give ne and ng), the features of
 // cell c coming from ex_cell(c) and gen_cell(c). Gives up (returns 4, more
 // than any d) once the cells still to add cannot lift S to s_needed: S is at
 // most the partial sum + remaining_bound[cells still to add], checked every 4
@@ -109,7 +119,7 @@ inline float distance_cutoff(const uint64_t* a, const uint64_t* b, ExCell ex_cel
     ++i;
     if ((i & 3) == 0 && (i < 16 || (i & 7) == 0) && i < co && sum.estimate() + remaining_bound[co - i] < s_needed) return 4.0f;
   }
-  return distance_from_terms(co, sum.total(), w);
+  return distance_from_terms(co, occupied_cells(a) + occupied_cells(b), sum.total(), w);
 }
 
 inline constexpr float kNoRemainingBound[kPatchCells + 1] = {};  // with s_needed = -inf: never read as a bound

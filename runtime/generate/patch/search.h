@@ -1,8 +1,8 @@
 // Nearest exemplar patch for every generated patch, two ways behind one call:
 //   exact  every generated patch gets its true argmin over ALL exemplar patches
 //          (ties to the lower exemplar index): the contract. Fast because of the
-//          distance's structure: co-occupancy (two popcounts a pair) bounds
-//          d >= (1-w)(1 - co/125) + w (1 - Ke Kg) (Ke, Kg the largest feature
+//          distance's structure: co-occupancy and the occupied counts (popcounts)
+//          bound d >= (1-w)(1 - 2co/(ne+ng)) + w (1 - Ke Kg) (Ke, Kg the largest feature
 //          half norms), so once a good candidate is known (a hint) only those
 //          whose bound can still win are scored, each with a partial-sum cut-off.
 //   fast   PatchMatch in 3D: each patch keeps a candidate, improves it from its

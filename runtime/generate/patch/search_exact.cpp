@@ -36,12 +36,23 @@ struct Query {
   // same without the centre cell.
   float top[kPatchCells + 1];
   float top_other[kPatchCells + 1];
-  // need[co]: the smallest centre dot with which a candidate of that co can
-  // still reach best (S <= centre dot + top_other[co - 1]); +inf where the
-  // co-occupancy bound alone rules the candidate out.
-  float need[kPatchCells + 1];
-  // s_needed[co]: the S a candidate of that co needs to reach best (the cut-off).
-  float s_needed[kPatchCells + 1];
+  int cells = 0;  // occupied cells of the query's patch (ng)
+  // thresholds(co, ne): the S a candidate with co co-occupied cells and ne
+  // occupied needs to reach best (the cut-off), and the smallest centre dot
+  // with which it still can (S <= centre dot + top_other[co - 1]); need = +inf
+  // where the bounds alone rule it out.
+  void thresholds(int co, int ne, float w, float& s_needed, float& need) const {
+    const int both = ne + cells;
+    if (distance_lower_bound(co, both, w, feature_bound) > best + kBoundSlack) {
+      need = INFINITY;
+      return;
+    }
+    // d <= best + slack  <=>  S >= 2 co (first + w - best - slack) / w; in double, less a margin for rounding.
+    const double first = (1.0 - w) * (1.0 - 2.0 * co / static_cast<double>(both));
+    const double sn = w > 0 ? 2.0 * co * (first + w - best - kBoundSlack) / w - 1e-5 * co : -INFINITY;
+    s_needed = static_cast<float>(sn);
+    need = sn > top[co] ? INFINITY : static_cast<float>(sn - top_other[co - 1]);
+  }
 
   // cell_bound[c]: an upper bound of cell c's dot product with any exemplar feature (0 where empty).
   void set_cell_bounds(const float* cell_bound) {
@@ -60,17 +71,7 @@ struct Query {
       }
     }
   }
-  void set_best(float d, uint32_t e, float w) {
-    best = d, best_e = e;
-    for (int co = 1; co <= kPatchCells; ++co) {
-      // d <= best + slack  <=>  S >= 2 co (first(co) + w - best - slack) / w; in double, less a margin for rounding.
-      const double first = (1.0 - w) * (1.0 - co / static_cast<double>(kPatchCells));
-      const double s = w > 0 ? 2.0 * co * (first + w - best - kBoundSlack) / w - 1e-5 * co : -INFINITY;
-      s_needed[co] = static_cast<float>(s);
-      const bool ruled_out = distance_lower_bound(co, w, feature_bound) > best + kBoundSlack || s > top[co];
-      need[co] = ruled_out ? INFINITY : static_cast<float>(s - top_other[co - 1]);
-    }
-  }
+  void set_best(float d, uint32_t e) { best = d, best_e = e; }
 };
 
 // A block's working set: its queries and their dense patch features.
@@ -165,7 +166,8 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
       // tightens the bound and the cut-off from the start; it cannot change the
       // result, which is the argmin over every exemplar patch either way.
       uint32_t first = hint != nullptr && (*hint)[g] < E ? (*hint)[g] : kernel.most_co_occupied(ex, q.mask);
-      q.set_best(patch_distance(ex, first, gen, g, w), first, w);
+      q.cells = occupied_cells(q.mask);
+      q.set_best(patch_distance(ex, first, gen, g, w), first);
       ++n;
     }
     const uint64_t local_scored = kernel.scan_exemplar(ex, w, queries, n, dense);

@@ -39,16 +39,19 @@ uint64_t scan_exemplar(const PatchSet& ex, float w, Query* queries, uint32_t n, 
       dots[v] = centre[0] * centres[0][v];
       for (int c = 1; c < 8; ++c) dots[v] += centre[c] * centres[c][v];
     }
+    const int ne = occupied_cells(a);
     for (uint32_t k = 0; k < n; ++k) {
       Query& q = queries[k];
       const int co = __builtin_popcountll(a[0] & q.mask[0]) + __builtin_popcountll(a[1] & q.mask[1]);
-      if (dots[k / 8][k % 8] < q.need[co]) continue;  // the bounds say it cannot win or tie
+      float s_needed = 0, need = 0;
+      q.thresholds(co, ne, w, s_needed, need);
+      if (dots[k / 8][k % 8] < need) continue;  // the bounds say it cannot win or tie
       ++scored;
       const float* qf = dense + static_cast<size_t>(k) * kPatchCells * 8;
       const float d = distance_cutoff(
           a, q.mask, [&](int c) { return fe + 8 * static_cast<size_t>(ce[c]); }, [&](int c) { return qf + 8 * c; }, w,
-          co, q.top, q.s_needed[co]);
-      if (better_match(d, e, q.best, q.best_e)) q.set_best(d, e, w);
+          co, q.top, s_needed);
+      if (better_match(d, e, q.best, q.best_e)) q.set_best(d, e);
     }
   }
   return scored;

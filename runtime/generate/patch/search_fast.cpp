@@ -75,7 +75,8 @@ Status search_fast(const PatchSet& ex, const DenseIndex& ex_index, const PatchSe
           ++local_bounded;
           const int co = co_occupied(ex, static_cast<size_t>(e), gen, g);
           const float sc = scale_of(static_cast<size_t>(e));
-          if (distance_lower_bound(co, w, feature_bound) * sc > best.d + kBoundSlack) return;
+          const int cells = occupied_cells(&ex.table.mask[2 * static_cast<size_t>(e)]) + occupied_cells(&gen.table.mask[2 * g]);
+          if (distance_lower_bound(co, cells, w, feature_bound) * sc > best.d + kBoundSlack) return;
           ++local_scored;
           const float d = patch_distance(ex, static_cast<size_t>(e), gen, g, w) * sc;
           if (better_match(d, static_cast<uint32_t>(e), best.d, best.e)) best.d = d, best.e = static_cast<uint32_t>(e);

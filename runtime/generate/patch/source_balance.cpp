@@ -48,7 +48,9 @@ Status balanced_sources(const PatchSet& ex, const PatchSet& gen, float w, float 
       for (size_t k = 0; k < E && sorted_r[k] <= r_hi; ++k) {
         const uint32_t e = by_r[k];
         // d >= its co-occupancy bound, so the scaled bound prunes exactly.
-        if (distance_lower_bound(co_occupied(ex, e, gen, g), w, feature_bound) * scale[e] > best + kBoundSlack) continue;
+        const int cells = occupied_cells(&ex.table.mask[2 * static_cast<size_t>(e)]) + occupied_cells(&gen.table.mask[2 * g]);
+        if (distance_lower_bound(co_occupied(ex, e, gen, g), cells, w, feature_bound) * scale[e] > best + kBoundSlack)
+          continue;
         const float d = patch_distance(ex, e, gen, g, w);
         const float v = d * scale[e];
         if (better_match(v, e, best, best_e)) best = v, best_e = e, best_d = d;
