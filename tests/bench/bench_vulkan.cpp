@@ -74,6 +74,35 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+struct Timings {
+  std::vector<double> total, pre, sort, draw, cpu;
+  HeadlessTimings last;
+};
+
+// frames + 1 renders of `view`, each re-sorted; frame 0 warms up (buffers,
+// pipelines) and is not timed, and its pixels go to `first` when given.
+bool time_frames(VulkanHeadless& h, const SplatView& view, int frames, std::vector<uint8_t>* first, Timings& t) {
+  HeadlessFrame frame;
+  for (int f = 0; f <= frames; ++f) {
+    h.renderer().invalidate_order();
+    frame.read_back = f == 0 && first != nullptr;
+    const double c0 = process_cpu_ms();
+    const Status st = h.render(view, frame, frame.read_back ? first : nullptr, &t.last);
+    const double cpu = process_cpu_ms() - c0;
+    if (!st.ok()) {
+      std::fprintf(stderr, "%s\n", st.message().c_str());
+      return false;
+    }
+    if (f == 0) continue;
+    t.total.push_back(t.last.frame_ms);
+    t.pre.push_back(t.last.preprocess_ms);
+    t.sort.push_back(t.last.sort_ms);
+    t.draw.push_back(t.last.draw_ms);
+    t.cpu.push_back(cpu);
+  }
+  return true;
+}
+
 bool run(VulkanHeadless& h, const char* name, const GaussianScene& scene, int frames) {
   SplatSetId id = 0;
   Status st = h.renderer().add_set(scene, SplatSetDesc{}, &id);
@@ -83,27 +112,14 @@ bool run(VulkanHeadless& h, const char* name, const GaussianScene& scene, int fr
   }
   SplatView view;
   view.camera = orbit_view(robust_bounds(scene), scene.axes, 0, 1280, 720);
-  std::vector<double> total, pre, sort, draw, cpu;
-  HeadlessFrame frame;
-  frame.read_back = false;
-  HeadlessTimings t;
-  for (int f = 0; f <= frames; ++f) {  // frame 0 warms up (buffers, pipelines)
-    h.renderer().invalidate_order();
-    const double c0 = process_cpu_ms();
-    st = h.render(view, frame, nullptr, &t);
-    cpu.push_back(process_cpu_ms() - c0);
-    if (!st.ok()) {
-      std::fprintf(stderr, "%s: %s\n", name, st.message().c_str());
-      return false;
-    }
-    if (f == 0) continue;
-    total.push_back(t.frame_ms);
-    pre.push_back(t.preprocess_ms);
-    sort.push_back(t.sort_ms);
-    draw.push_back(t.draw_ms);
+  Timings t;
+  if (!time_frames(h, view, frames, nullptr, t)) {
+    std::fprintf(stderr, "%s: rendering failed\n", name);
+    return false;
   }
   std::printf("| %-12s | %8zu | %8u | %5u | %9.1f | %13.1f | %7.1f | %7.1f | %7.1f |\n", name, scene.size(),
-              t.stats.sorted, t.stats.draw_calls, median(total), median(pre), median(sort), median(draw), median(cpu));
+              t.last.stats.sorted, t.last.stats.draw_calls, median(t.total), median(t.pre), median(t.sort), median(t.draw),
+              median(t.cpu));
   return h.renderer().remove_set(id).ok();
 }
 
@@ -144,32 +160,17 @@ bool run_field(VulkanHeadless& h, const GaussianScene& plant, int frames, const 
   runs.insert(runs.end(), lod_pixels.begin(), lod_pixels.end());
   for (float pixels : runs) {
     view.lod_pixels = pixels;
-    std::vector<double> total, pre, sort, draw;
-    HeadlessTimings t;
-    HeadlessFrame frame;
-    for (int f = 0; f <= frames; ++f) {
-      h.renderer().invalidate_order();
-      frame.read_back = f == 0;
-      const Status st = h.render(view, frame, f == 0 ? (pixels == 0 ? &full_px : &lod_px) : nullptr, &t);
-      if (f == 0 && pixels > 0)
-        std::printf("field: lod_pixels %g frame against full detail: PSNR %.1f dB\n", double(pixels),
-                    test::psnr_rgba8(full_px, lod_px, 0x7));
-      if (!st.ok()) {
-        std::fprintf(stderr, "field: %s\n", st.message().c_str());
-        return false;
-      }
-      if (f == 0) continue;
-      total.push_back(t.frame_ms);
-      pre.push_back(t.preprocess_ms);
-      sort.push_back(t.sort_ms);
-      draw.push_back(t.draw_ms);
-    }
+    Timings t;
+    if (!time_frames(h, view, frames, pixels == 0 ? &full_px : &lod_px, t)) return false;
+    if (pixels > 0)
+      std::printf("field: lod_pixels %g frame against full detail: PSNR %.1f dB\n", double(pixels),
+                  test::psnr_rgba8(full_px, lod_px, 0x7));
     const SplatFrameStats& s = h.renderer().stats();
     char name[32];
     std::snprintf(name, sizeof name, "field lod %g", double(pixels));
     std::printf("| %-12s | %8llu | %8u | %5u | %9.1f | %13.1f | %7.1f | %7.1f | levels %u/%u/%u/%u, culled %u |\n", name,
-                static_cast<unsigned long long>(s.splats), s.sorted, s.draw_calls, median(total), median(pre),
-                median(sort), median(draw), s.sets_at_level[0], s.sets_at_level[1], s.sets_at_level[2],
+                static_cast<unsigned long long>(s.splats), s.sorted, s.draw_calls, median(t.total), median(t.pre),
+                median(t.sort), median(t.draw), s.sets_at_level[0], s.sets_at_level[1], s.sets_at_level[2],
                 s.sets_at_level[3], s.sets_culled);
   }
   std::printf("field: %zu sets of %zu splats, rows at 6, 12, 24 and 48 plant radii\n", ids.size(), plant.size());

@@ -10,7 +10,6 @@
 namespace exg {
 namespace {
 
-constexpr float kNearZ = 0.2f;       // the preprocess's near cull
 constexpr float kMarginPixels = 4;   // the screen-space dilation reaches about 2 pixels beyond 3 sigma
 constexpr float kHysteresis = 1.25f;  // a coarser level waits until its cell is this much below the limit
 
@@ -66,8 +65,10 @@ uint32_t coarsest_within(const SplatSet& s, const Placed& p, const Camera& cam, 
 
 bool VulkanSplatRenderer::Impl::select_levels(const SplatView& v) {
   const Camera& cam = v.camera;
-  std::vector<uint32_t> next(sets.size());
-  std::vector<float> depth(sets.size(), 0.0f);
+  std::vector<uint32_t>& next = selection_next;
+  std::vector<float>& depth = set_depths;
+  next.assign(sets.size(), 0u);
+  depth.assign(sets.size(), 0.0f);
   uint64_t drawn = 0;
   for (size_t i = 0; i < sets.size(); ++i) {
     SplatSet& s = sets[i];
@@ -89,7 +90,7 @@ bool VulkanSplatRenderer::Impl::select_levels(const SplatView& v) {
   }
   stats.over_budget = false;
   if (v.splat_budget > 0 && drawn > v.splat_budget) {
-    std::vector<uint32_t> far_first(sets.size());
+    far_first.resize(sets.size());
     std::iota(far_first.begin(), far_first.end(), 0u);
     std::stable_sort(far_first.begin(), far_first.end(), [&](uint32_t a, uint32_t b) { return depth[a] > depth[b]; });
     for (uint32_t i : far_first) {

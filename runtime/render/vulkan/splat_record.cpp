@@ -12,7 +12,6 @@
 namespace exg {
 namespace {
 
-constexpr float kNearZ = 0.2f;  // the reference's near cull
 constexpr uint32_t kDepthChunks = 16;
 
 constexpr int kMaxViewSide = 32768;  // the projected rectangle packs pixel coordinates in 16 bits

@@ -14,6 +14,7 @@ namespace exg {
 constexpr uint32_t kMaxFramesInFlight = 4;
 constexpr uint32_t kMaxDrawPieces = 64;  // timestamps a frame slot reserves: one between two pieces
 constexpr uint32_t kCpuSplatsPerDraw = 16384;
+constexpr float kNearZ = 0.2f;  // the reference's near cull: the sort, the preprocess and the frustum test share it
 
 // A piece of one set small enough for one storage buffer binding.
 struct SplatChunk {
@@ -101,6 +102,8 @@ struct VulkanSplatRenderer::Impl {
 
   // What each set drew last frame (visibility and level): a change re-sorts.
   std::vector<uint32_t> selection;
+  std::vector<uint32_t> selection_next, far_first;  // select_levels' per-frame scratch
+  std::vector<float> set_depths;
   // The cached order and what it was computed for.
   DepthSorter sorter;
   std::vector<uint32_t> order;
