@@ -138,7 +138,20 @@ TEST_CASE("sample host: the sample level generates at load, composites, and surv
   CHECK(r.out.find("volume bad_degenerate_mesh: failed: conditioning: invalid argument (exg_conditioning_from_mesh: all 1 triangles of the mesh are degenerate") != std::string::npos);
   CHECK(r.out.find("volume bad_too_large: failed: the volume is too large for the grid") != std::string::npos);
   CHECK(r.out.find("load_ms: ") != std::string::npos);
+  CHECK(r.out.find("detail: lod_pixels 1, budget 0: sets drawn") != std::string::npos);
   CHECK(read_png(shot).width == 320);
+  // The detail options: a budget and several frames work; bad values are refused by name.
+  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + level + " --screenshot " + shot +
+                                            " --width 160 --height 90 --threads 2 --no-generate --frames 2 --splat-budget 1000 --lod-pixels 2");
+  CHECK_MESSAGE(r.exit_code == 0, r.out);
+  CHECK(r.out.find("median of 2 frames") != std::string::npos);
+  for (const char* bad : {"--lod-pixels -1", "--lod-pixels nan", "--lod-pixels 1x", "--frames 0", "--frames 1001",
+                          "--splat-budget -5", "--splat-budget 4294967296"}) {
+    r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + level + " --screenshot " + shot + " " + bad);
+    CHECK_MESSAGE(r.exit_code == 2, bad);
+    const std::string option = std::string(bad).substr(0, std::string(bad).find(' '));
+    CHECK_MESSAGE(r.out.find("sample_host: " + option + " needs") != std::string::npos, r.out);
+  }
   // Interactive mode, two frames in a virtual X display (where xvfb-run exists).
   if (std::system("command -v xvfb-run > /dev/null 2>&1") == 0) {
     r = run_program("EXG_HOST_FRAMES=2 xvfb-run -a -s '-screen 0 1280x720x24'",

@@ -4,6 +4,8 @@
 // the splat budget coarsening the farthest set first.
 #include <doctest/doctest.h>
 
+#include <cmath>
+#include <string>
 #include <vector>
 
 #include "lod/merge_levels.h"
@@ -48,6 +50,22 @@ TEST_CASE("vulkan lod: levels by distance with hysteresis, each drawn like its C
   exg::SplatSetDesc d;
   d.lod_cell = c.cell;
   exg::SplatSetId id = 0;
+  // Bad LOD parameters are refused by name, and nothing is added.
+  for (float cell : {-1.0f, NAN, INFINITY}) {
+    exg::SplatSetDesc bad = d;
+    bad.lod_cell = cell;
+    const exg::Status st = t.h.renderer().add_set(c.scene, bad, &id);
+    CHECK(st.code() == exg::StatusCode::invalid_argument);
+    CHECK(st.message().find("lod_cell") != std::string::npos);
+  }
+  {
+    exg::SplatSetDesc bad = d;
+    bad.lod_pixels = 0.0f;
+    const exg::Status st = t.h.renderer().add_set(c.scene, bad, &id);
+    CHECK(st.code() == exg::StatusCode::invalid_argument);
+    CHECK(st.message().find("lod_pixels") != std::string::npos);
+  }
+  CHECK(t.h.renderer().set_count() == 0);
   REQUIRE(t.h.renderer().add_set(c.scene, d, &id).ok());
   const float T = exg::kSuggestedLodPixels;
   auto at = [&](float cell, float pixels) { return exg::test::camera_where_cell_spans(c, cell, pixels, 320, 180); };
