@@ -182,24 +182,38 @@ TEST_CASE("patch: the exact search equals brute force on the plant (sampled quer
   CHECK(stats.pairs_scored < stats.pairs_bounded / 10);  // the co-occupancy bound prunes most pairs
 }
 
-TEST_CASE("patch: the exact search's baseline and AVX2-class kernels give the same bits on the plant") {
+// The plant's patches and a perturbed copy's, as both searches take them.
+struct PlantSearchSets {
   const VoxelSet& ex = plant_fine();
   const VoxelSet gen = perturbed(ex);
   DenseIndex ei, gi;
   const PatchSet ep = test::patch_set_of(ex, ei), gp = test::patch_set_of(gen, gi);
-  ThreadPool pool(2);
-  std::vector<std::vector<uint32_t>> matches;
-  std::vector<std::vector<float>> dists;
+};
+
+// Runs `search` once per kernel form this CPU has, baseline first; returns the forms run.
+template <class F>
+std::vector<int> for_each_kernel_form(F&& search) {
   std::vector<int> levels;
   for (int level : {0, 1}) {
     set_hot_kernel_level(level);
     if (hot_kernel_level() != level) continue;  // the CPU lacks that form
     levels.push_back(level);
-    matches.emplace_back();
-    dists.emplace_back();
-    REQUIRE(search_exact(ep, gp, 0.5f, pool.parallel(), matches.back(), dists.back()).ok());
+    search();
   }
   set_hot_kernel_level(-1);
+  return levels;
+}
+
+TEST_CASE("patch: the exact search's baseline and AVX2-class kernels give the same bits on the plant") {
+  const PlantSearchSets sets;
+  ThreadPool pool(2);
+  std::vector<std::vector<uint32_t>> matches;
+  std::vector<std::vector<float>> dists;
+  const std::vector<int> levels = for_each_kernel_form([&] {
+    matches.emplace_back();
+    dists.emplace_back();
+    REQUIRE(search_exact(sets.ep, sets.gp, 0.5f, pool.parallel(), matches.back(), dists.back()).ok());
+  });
   MESSAGE("kernel forms this CPU runs: " << levels.size());
   REQUIRE(!levels.empty());
   CHECK(levels[0] == 0);
@@ -207,6 +221,32 @@ TEST_CASE("patch: the exact search's baseline and AVX2-class kernels give the sa
     CHECK(matches[i] == matches[0]);
     CHECK(std::memcmp(dists[i].data(), dists[0].data(), dists[0].size() * sizeof(float)) == 0);
   }
+}
+
+TEST_CASE("patch: the fast search's baseline and AVX2-class rounds give the same bits on the plant") {
+  const PlantSearchSets sets;
+  ThreadPool pool(2);
+  std::vector<std::vector<uint32_t>> matches;
+  std::vector<std::vector<float>> dists;
+  std::vector<float> scale(sets.ex.size());
+  for (size_t e = 0; e < scale.size(); ++e) scale[e] = 1.0f + 0.01f * static_cast<float>(e % 7);
+  const std::vector<float>* no_scale = nullptr;
+  const std::vector<float>* with_scale = &scale;
+  const std::vector<int> levels = for_each_kernel_form([&] {
+    for (const std::vector<float>* sc : {no_scale, with_scale}) {
+      matches.emplace_back();
+      dists.emplace_back();
+      REQUIRE(search_fast(sets.ep, sets.ei, sets.gp, sets.gi, 0.5f, FastSearchParams(), 3, pool.parallel(),
+                          matches.back(), dists.back(), nullptr, sc).ok());
+    }
+  });
+  REQUIRE(!levels.empty());
+  CHECK(levels[0] == 0);
+  for (size_t i = 2; i < matches.size(); ++i) {  // the same scale (i % 2) under each form
+    CHECK(matches[i] == matches[i % 2]);
+    CHECK(std::memcmp(dists[i].data(), dists[i % 2].data(), dists[i % 2].size() * sizeof(float)) == 0);
+  }
+  CHECK(matches[0] != matches[1]);  // the scales change the ranking, so both paths ran
 }
 
 TEST_CASE("patch: voting follows the majority and mean rule (independent recomputation)") {

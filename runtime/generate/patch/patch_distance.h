@@ -122,6 +122,21 @@ inline float distance_cutoff(const uint64_t* a, const uint64_t* b, ExCell ex_cel
   return distance_from_terms(co, occupied_cells(a) + occupied_cells(b), sum.total(), w);
 }
 
+// Cell accessors for distance_cutoff: a patch's features through its voxel
+// indices, or a dense copy (cell c at 8 c). Plain structs defined here, outside
+// any wider-target region: a lambda written inside one (cpu_dispatch.h) gets
+// that target, so GCC cannot inline it into this baseline template and called
+// it out of line (18% of the exact search's time).
+struct IndexedCells {
+  const float* features;
+  const int32_t* cells;
+  const float* operator()(int c) const { return features + 8 * static_cast<size_t>(cells[c]); }
+};
+struct DenseCells {
+  const float* dense;
+  const float* operator()(int c) const { return dense + 8 * c; }
+};
+
 inline constexpr float kNoRemainingBound[kPatchCells + 1] = {};  // with s_needed = -inf: never read as a bound
 
 // d between exemplar patch ie and generated patch ig (the centres are always
@@ -132,8 +147,7 @@ inline float patch_distance(const PatchSet& e, size_t ie, const PatchSet& g, siz
   const float* fe = e.set->features.data();
   const float* fg = g.set->features.data();
   return distance_cutoff(&e.table.mask[2 * ie], &g.table.mask[2 * ig],
-                         [&](int c) { return fe + 8 * static_cast<size_t>(ce[c]); },
-                         [&](int c) { return fg + 8 * static_cast<size_t>(cg[c]); }, w, co_occupied(e, ie, g, ig),
+                         IndexedCells{fe, ce}, IndexedCells{fg, cg}, w, co_occupied(e, ie, g, ig),
                          kNoRemainingBound, -INFINITY);
 }
 

@@ -25,10 +25,18 @@ struct HalfNorms {
   }
 };
 
+// 1 / n for the two patches' occupied cells together (2..250).
+struct InverseTable {
+  double v[2 * kPatchCells + 1];
+  constexpr InverseTable() : v() {
+    for (int n = 1; n <= 2 * kPatchCells; ++n) v[n] = 1.0 / n;
+  }
+};
+constexpr InverseTable kInverse;
+
 struct Query {
   size_t g = 0;
   uint64_t mask[2] = {0, 0};
-  float feature_bound = 0;  // a cell's dot product is at most 2 feature_bound for this query
   float best = 3.0f;
   uint32_t best_e = 0;
   // top[m]: the sum of the m largest per-cell dot bounds over the query's
@@ -40,18 +48,22 @@ struct Query {
   // thresholds(co, ne): the S a candidate with co co-occupied cells and ne
   // occupied needs to reach best (the cut-off), and the smallest centre dot
   // with which it still can (S <= centre dot + top_other[co - 1]); need = +inf
-  // where the bounds alone rule it out.
-  void thresholds(int co, int ne, float w, float& s_needed, float& need) const {
+  // where the bounds alone rule it out (S <= top[co] always).
+  void thresholds(int co, int ne, float& s_needed, float& need) const {
     const int both = ne + cells;
-    if (distance_lower_bound(co, both, w, feature_bound) > best + kBoundSlack) {
-      need = INFINITY;
+    if (!(w > 0)) {  // the distance is the occupancy term alone
+      s_needed = -INFINITY;
+      need = (1.0f - w) * occupancy_term(co, both) > best + kBoundSlack ? INFINITY : -INFINITY;
       return;
     }
-    // d <= best + slack  <=>  S >= 2 co (first + w - best - slack) / w; in double, less a margin for rounding.
-    const double first = (1.0 - w) * (1.0 - 2.0 * co / static_cast<double>(both));
-    const double sn = w > 0 ? 2.0 * co * (first + w - best - kBoundSlack) / w - 1e-5 * co : -INFINITY;
-    s_needed = static_cast<float>(sn);
-    need = sn > top[co] ? INFINITY : static_cast<float>(sn - top_other[co - 1]);
+    // d <= best + slack <=> S >= 2 co (first + w - best - slack) / w, first = (1 - w)(1 - 2 co / both),
+    // i.e. S >= co (k1 - co k2 / both): in double with an inverse table (a division
+    // per pair was 15% of the scan), less a margin for rounding.
+    const double c = co;
+    const double sn = c * (k1 - c * k2 * kInverse.v[both]);
+    const double sm = sn - std::max(1e-5 * c, 1e-6 * std::fabs(sn));
+    s_needed = static_cast<float>(sm);
+    need = sm > top[co] ? INFINITY : static_cast<float>(sm - top_other[co - 1]);
   }
 
   // cell_bound[c]: an upper bound of cell c's dot product with any exemplar feature (0 where empty).
@@ -71,7 +83,16 @@ struct Query {
       }
     }
   }
-  void set_best(float d, uint32_t e) { best = d, best_e = e; }
+  float w = 0;
+  double k1 = 0, k2 = 0;  // 2 (1 - best - slack) / w and 4 (1 - w) / w
+  void set_weight(float weight) {
+    w = weight;
+    k2 = w > 0 ? 4.0 * (1.0 - w) / w : 0.0;
+  }
+  void set_best(float d, uint32_t e) {
+    best = d, best_e = e;
+    k1 = w > 0 ? 2.0 * (1.0 - static_cast<double>(best) - kBoundSlack) / w : 0.0;
+  }
 };
 
 // A block's working set: its queries and their dense patch features.
@@ -143,7 +164,6 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
       float* qf = dense + static_cast<size_t>(n) * kPatchCells * 8;
       std::fill(qf, qf + kPatchCells * 8, 0.0f);
       const int32_t* cg = gen.table.cells(g);
-      HalfNorms norms;
       float cell_bound[kPatchCells];
       for (int c = 0; c < kPatchCells; ++c) {
         cell_bound[c] = 0;
@@ -152,7 +172,6 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
         std::copy_n(f, 8, qf + 8 * c);
         HalfNorms cell;
         cell.include(f);
-        norms.include(f);
         // Cauchy-Schwarz per half, with a margin for the float sums of S.
         cell_bound[c] = (ex_norms.colour * cell.colour + ex_norms.semantic * cell.semantic) * (1.0f + 1e-5f) + 1e-30f;
       }
@@ -161,12 +180,12 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
       q.g = g;
       q.mask[0] = gen.table.mask[2 * g];
       q.mask[1] = gen.table.mask[2 * g + 1];
-      q.feature_bound = 0.5f * (ex_norms.colour * norms.colour + ex_norms.semantic * norms.semantic) * (1.0f + 1e-5f);
       // A good first candidate (the previous iteration's or PatchMatch's match)
       // tightens the bound and the cut-off from the start; it cannot change the
       // result, which is the argmin over every exemplar patch either way.
       uint32_t first = hint != nullptr && (*hint)[g] < E ? (*hint)[g] : kernel.most_co_occupied(ex, q.mask);
       q.cells = occupied_cells(q.mask);
+      q.set_weight(w);
       q.set_best(patch_distance(ex, first, gen, g, w), first);
       ++n;
     }

@@ -44,13 +44,12 @@ uint64_t scan_exemplar(const PatchSet& ex, float w, Query* queries, uint32_t n, 
       Query& q = queries[k];
       const int co = __builtin_popcountll(a[0] & q.mask[0]) + __builtin_popcountll(a[1] & q.mask[1]);
       float s_needed = 0, need = 0;
-      q.thresholds(co, ne, w, s_needed, need);
+      q.thresholds(co, ne, s_needed, need);
       if (dots[k / 8][k % 8] < need) continue;  // the bounds say it cannot win or tie
       ++scored;
       const float* qf = dense + static_cast<size_t>(k) * kPatchCells * 8;
       const float d = distance_cutoff(
-          a, q.mask, [&](int c) { return fe + 8 * static_cast<size_t>(ce[c]); }, [&](int c) { return qf + 8 * c; }, w,
-          co, q.top, s_needed);
+          a, q.mask, IndexedCells{fe, ce}, DenseCells{qf}, w, co, q.top, s_needed);
       if (better_match(d, e, q.best, q.best_e)) q.set_best(d, e);
     }
   }

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <atomic>
 
+#include "core/cpu_dispatch.h"
 #include "core/random.h"
 #include "generate/patch/search.h"
 
@@ -18,6 +19,35 @@ struct Candidate {
   float d = 3.0f;
   uint32_t e = 0xFFFFFFFFu;
 };
+
+// What a round reads (everything but cur is shared read-only) and writes (next).
+struct Round {
+  const PatchSet* ex;
+  const PatchSet* gen;
+  const DenseIndex* ex_index;
+  const DenseIndex* gen_index;
+  float w, feature_bound;
+  const std::vector<float>* scale;  // candidates rank by d * scale[e] (1 without scales: the same bits as d)
+  const FastSearchParams* params;
+  uint32_t call, round;
+  int32_t max_radius;
+  const Candidate* cur;
+  Candidate* next;
+  float scale_of(size_t e) const { return scale != nullptr ? (*scale)[e] : 1.0f; }
+};
+
+namespace kernel_base {
+#include "generate/patch/search_fast_kernels.inc"
+}  // namespace kernel_base
+#ifdef EXG_CPU_DISPATCH
+EXG_TARGET_BEGIN_HOT
+namespace kernel_hot {
+#include "generate/patch/search_fast_kernels.inc"
+}  // namespace kernel_hot
+EXG_TARGET_END
+#else
+namespace kernel_hot = kernel_base;
+#endif
 
 }  // namespace
 
@@ -62,55 +92,17 @@ Status search_fast(const PatchSet& ex, const DenseIndex& ex_index, const PatchSe
     }
   });
 
+  // The round's form, picked once per search from the CPU check (same bits either way).
+  auto* round_kernel = hot_kernel_level() >= 1 ? kernel_hot::round_range : kernel_base::round_range;
   const uint32_t rounds = warm ? params.rounds : params.cold_rounds;
   const int32_t max_radius = static_cast<int32_t>(ex_index.resolution()) / 2;
   for (uint32_t round = 0; round < rounds; ++round) {
+    const Round r{&ex, &gen, &ex_index, &gen_index, w, feature_bound, scale, &params, call, round, max_radius,
+                  cur.data(), next.data()};
     par.for_each(blocks, [&](uint32_t b) {
       uint64_t local_bounded = 0, local_scored = 0;
       const size_t end = std::min(G, static_cast<size_t>(b + 1) * kBlock);
-      for (size_t g = static_cast<size_t>(b) * kBlock; g < end; ++g) {
-        Candidate best = cur[g];
-        auto consider = [&](int32_t e) {
-          if (e < 0 || static_cast<uint32_t>(e) == best.e) return;
-          ++local_bounded;
-          const int co = co_occupied(ex, static_cast<size_t>(e), gen, g);
-          const float sc = scale_of(static_cast<size_t>(e));
-          const int cells = occupied_cells(&ex.table.mask[2 * static_cast<size_t>(e)]) + occupied_cells(&gen.table.mask[2 * g]);
-          if (distance_lower_bound(co, cells, w, feature_bound) * sc > best.d + kBoundSlack) return;
-          ++local_scored;
-          const float d = patch_distance(ex, static_cast<size_t>(e), gen, g, w) * sc;
-          if (better_match(d, static_cast<uint32_t>(e), best.d, best.e)) best.d = d, best.e = static_cast<uint32_t>(e);
-        };
-        uint32_t gc[3];
-        VoxelSet::coords_of(gen.set->keys[g], R, gc);
-        const int32_t gx = static_cast<int32_t>(gc[0]), gy = static_cast<int32_t>(gc[1]), gz = static_cast<int32_t>(gc[2]);
-        // Propagation: neighbour n = g + o matched to q suggests q - o for g.
-        for (const auto& o : kFaceOffsets) {
-          const int32_t n = gen_index.find(gx + o[0], gy + o[1], gz + o[2]);
-          if (n < 0) continue;
-          uint32_t qc[3];
-          VoxelSet::coords_of(ex.set->keys[cur[static_cast<size_t>(n)].e], ex.set->resolution, qc);
-          consider(ex_index.find(static_cast<int32_t>(qc[0]) - o[0], static_cast<int32_t>(qc[1]) - o[1],
-                                 static_cast<int32_t>(qc[2]) - o[2]));
-        }
-        // Random search around the current best at halving radii, then anywhere.
-        const uint64_t key = gen.set->keys[g];
-        uint64_t j = 0;
-        for (int32_t radius = max_radius; radius >= 1; radius /= 2) {
-          uint32_t bc[3];
-          VoxelSet::coords_of(ex.set->keys[best.e], ex.set->resolution, bc);
-          const uint64_t r = draw(params.seed, call, round, key, j++);
-          const int32_t span = 2 * radius + 1;
-          const int32_t dx = static_cast<int32_t>(r % static_cast<uint64_t>(span)) - radius;
-          const int32_t dy = static_cast<int32_t>((r >> 20) % static_cast<uint64_t>(span)) - radius;
-          const int32_t dz = static_cast<int32_t>((r >> 40) % static_cast<uint64_t>(span)) - radius;
-          consider(ex_index.find(static_cast<int32_t>(bc[0]) + dx, static_cast<int32_t>(bc[1]) + dy,
-                                 static_cast<int32_t>(bc[2]) + dz));
-        }
-        for (uint32_t k = 0; k < params.random_global; ++k)
-          consider(static_cast<int32_t>(draw(params.seed, call, round, key, j++) % E));
-        next[g] = best;
-      }
+      round_kernel(r, static_cast<size_t>(b) * kBlock, end, local_bounded, local_scored);
       bounded.fetch_add(local_bounded, std::memory_order_relaxed);
       scored.fetch_add(local_scored, std::memory_order_relaxed);
     });
