@@ -34,36 +34,45 @@ struct InverseTable {
 };
 constexpr InverseTable kInverse;
 
+// The screen: cells whose dot products are summed exactly for all of a block's
+// queries at once (vectorised, no gathers), the rest of S bounded per cell.
+// The centre alone (always co-occupied): adding its six face neighbours halved
+// the pairs scored on the plant (5.4% -> 2.7%) but cost more than it saved
+// (bench_patch: plant exact 728 -> 871 ms with 7 cells, 799 with 3).
+constexpr int kScreenCells = 1;
+constexpr int kScreenCell[kScreenCells] = {kPatchCentre};
+struct ScreenMask {
+  uint64_t word[2] = {0, 0};
+  constexpr ScreenMask() {
+    for (int c : kScreenCell) word[c / 64] |= uint64_t{1} << (c % 64);
+  }
+};
+constexpr ScreenMask kScreenMask;
+
 struct Query {
   size_t g = 0;
   uint64_t mask[2] = {0, 0};
   float best = 3.0f;
   uint32_t best_e = 0;
   // top[m]: the sum of the m largest per-cell dot bounds over the query's
-  // cells (any m co-occupied cells add at most this to S); top_other[m]: the
-  // same without the centre cell.
+  // cells (any m co-occupied cells add at most this to S); top_rest[m]: the
+  // same over the cells outside the screen.
   float top[kPatchCells + 1];
-  float top_other[kPatchCells + 1];
+  float top_rest[kPatchCells + 1];
   int cells = 0;  // occupied cells of the query's patch (ng)
-  // thresholds(co, ne): the S a candidate with co co-occupied cells and ne
-  // occupied needs to reach best (the cut-off), and the smallest centre dot
-  // with which it still can (S <= centre dot + top_other[co - 1]); need = +inf
-  // where the bounds alone rule it out (S <= top[co] always).
-  void thresholds(int co, int ne, float& s_needed, float& need) const {
+  // The S a candidate with co co-occupied cells and ne occupied needs to reach
+  // best (the cut-off); +inf where the bounds alone rule it out (S <= top[co]).
+  float s_needed(int co, int ne) const {
     const int both = ne + cells;
-    if (!(w > 0)) {  // the distance is the occupancy term alone
-      s_needed = -INFINITY;
-      need = (1.0f - w) * occupancy_term(co, both) > best + kBoundSlack ? INFINITY : -INFINITY;
-      return;
-    }
+    if (!(w > 0))  // the distance is the occupancy term alone
+      return (1.0f - w) * occupancy_term(co, both) > best + kBoundSlack ? INFINITY : -INFINITY;
     // d <= best + slack <=> S >= 2 co (first + w - best - slack) / w, first = (1 - w)(1 - 2 co / both),
     // i.e. S >= co (k1 - co k2 / both): in double with an inverse table (a division
     // per pair was 15% of the scan), less a margin for rounding.
     const double c = co;
     const double sn = c * (k1 - c * k2 * kInverse.v[both]);
     const double sm = sn - std::max(1e-5 * c, 1e-6 * std::fabs(sn));
-    s_needed = static_cast<float>(sm);
-    need = sm > top[co] ? INFINITY : static_cast<float>(sm - top_other[co - 1]);
+    return sm > top[co] ? INFINITY : static_cast<float>(sm);
   }
 
   // cell_bound[c]: an upper bound of cell c's dot product with any exemplar feature (0 where empty).
@@ -71,10 +80,12 @@ struct Query {
     float sorted[kPatchCells];
     for (int pass = 0; pass < 2; ++pass) {
       int n = 0;
-      for (int c = 0; c < kPatchCells; ++c)
-        if (cell_bound[c] > 0 && (pass == 0 || c != kPatchCentre)) sorted[n++] = cell_bound[c];
+      for (int c = 0; c < kPatchCells; ++c) {
+        const bool screened = (kScreenMask.word[c / 64] >> (c % 64)) & 1u;
+        if (cell_bound[c] > 0 && (pass == 0 || !screened)) sorted[n++] = cell_bound[c];
+      }
       std::sort(sorted, sorted + n, [](float x, float y) { return x > y; });
-      float* t = pass == 0 ? top : top_other;
+      float* t = pass == 0 ? top : top_rest;
       double sum = 0;
       t[0] = 0;
       for (int m = 1; m <= kPatchCells; ++m) {

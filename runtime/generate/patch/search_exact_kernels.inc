@@ -15,17 +15,19 @@ uint32_t most_co_occupied(const PatchSet& ex, const uint64_t* mask) {
 }
 
 // Every exemplar patch against the block's queries: co-occupancy bound, then a
-// screen on the centre cell alone (always co-occupied: S <= centre dot + 2 Kq
-// per other cell), then the distance with a cut-off at the query's best so far.
-// The centre dots of all the block's queries come from one vector pass per
-// exemplar patch over the queries' centre features laid out channel-major.
-// Returns the pairs scored.
+// screen on S: the exact dot products over the screen cells (kScreenCell) plus
+// a per-cell bound for the other co-occupied cells, then the distance with a
+// cut-off at the query's best so far. The screen dots of all the block's
+// queries come from one vector pass per exemplar patch over the queries'
+// screen features laid out channel-major (zeros where a cell is empty, so only
+// co-occupied cells add). Returns the pairs scored.
 uint64_t scan_exemplar(const PatchSet& ex, float w, Query* queries, uint32_t n, const float* dense) {
   constexpr uint32_t kVectors = kQueryBlock / 8;
-  Float8 centres[8][kVectors];
-  for (int c = 0; c < 8; ++c)
-    for (uint32_t k = 0; k < kQueryBlock; ++k)
-      centres[c][k / 8][k % 8] = k < n ? dense[static_cast<size_t>(k) * kPatchCells * 8 + 8 * kPatchCentre + c] : 0.0f;
+  Float8 screen[kScreenCells][8][kVectors];
+  for (int s = 0; s < kScreenCells; ++s)
+    for (int c = 0; c < 8; ++c)
+      for (uint32_t k = 0; k < kQueryBlock; ++k)
+        screen[s][c][k / 8][k % 8] = k < n ? dense[static_cast<size_t>(k) * kPatchCells * 8 + 8 * kScreenCell[s] + c] : 0.0f;
   uint64_t scored = 0;
   const size_t E = ex.set->size();
   const uint64_t* em = ex.table.mask.data();
@@ -33,26 +35,29 @@ uint64_t scan_exemplar(const PatchSet& ex, float w, Query* queries, uint32_t n, 
   for (uint32_t e = 0; e < E; ++e) {
     const uint64_t* a = em + 2 * static_cast<size_t>(e);
     const int32_t* ce = ex.table.cells(e);
-    const float* centre = fe + 8 * static_cast<size_t>(e);
     Float8 dots[kVectors];
-    for (uint32_t v = 0; v < kVectors; ++v) {
-      dots[v] = centre[0] * centres[0][v];
-      for (int c = 1; c < 8; ++c) dots[v] += centre[c] * centres[c][v];
+    for (uint32_t v = 0; v < kVectors; ++v) dots[v] = Float8{0, 0, 0, 0, 0, 0, 0, 0};
+    for (int s = 0; s < kScreenCells; ++s) {
+      if (ce[kScreenCell[s]] < 0) continue;
+      const float* f = fe + 8 * static_cast<size_t>(ce[kScreenCell[s]]);
+      for (uint32_t v = 0; v < kVectors; ++v)
+        for (int c = 0; c < 8; ++c) dots[v] += f[c] * screen[s][c][v];
     }
     const int ne = occupied_cells(a);
+    const uint64_t a_rest[2] = {a[0] & ~kScreenMask.word[0], a[1] & ~kScreenMask.word[1]};
     for (uint32_t k = 0; k < n; ++k) {
       Query& q = queries[k];
       const int co = __builtin_popcountll(a[0] & q.mask[0]) + __builtin_popcountll(a[1] & q.mask[1]);
-      float s_needed = 0, need = 0;
-      q.thresholds(co, ne, s_needed, need);
-      if (dots[k / 8][k % 8] < need) continue;  // the bounds say it cannot win or tie
+      const float s_needed = q.s_needed(co, ne);
+      if (s_needed == INFINITY) continue;  // the bounds say it cannot win or tie
+      // S <= the screen's dots + the rest's bound (+1e-4 for the float sums of both).
+      const int co_rest = __builtin_popcountll(a_rest[0] & q.mask[0]) + __builtin_popcountll(a_rest[1] & q.mask[1]);
+      if (dots[k / 8][k % 8] + q.top_rest[co_rest] + 1e-4f < s_needed) continue;
       ++scored;
       const float* qf = dense + static_cast<size_t>(k) * kPatchCells * 8;
-      const float d = distance_cutoff(
-          a, q.mask, IndexedCells{fe, ce}, DenseCells{qf}, w, co, q.top, s_needed);
+      const float d = distance_cutoff(a, q.mask, IndexedCells{fe, ce}, DenseCells{qf}, w, co, q.top, s_needed);
       if (better_match(d, e, q.best, q.best_e)) q.set_best(d, e);
     }
   }
   return scored;
 }
-
