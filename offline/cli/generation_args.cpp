@@ -8,7 +8,7 @@ void add_generation_options(std::set<std::string>& valued, std::set<std::string>
   valued.insert({"steps", "mode-steps", "patch-iterations", "vote-iterations", "fast-rounds", "fast-cold-rounds",
                  "fast-random", "source-balance", "budget-mb"});
   if (with_seed) valued.insert("seed");
-  flags.insert({"exact", "fast", "strict-vote"});
+  flags.insert({"exact", "fast", "strict-vote", "no-coarse-context"});
 }
 
 Status bind_generation_args(const Args& args, bool with_seed, GenerationConfig& c) {
@@ -41,6 +41,7 @@ Status bind_generation_args(const Args& args, bool with_seed, GenerationConfig& 
   c.fast_random = static_cast<uint32_t>(random);
   c.search = args.has("fast") ? patch::SearchMode::fast : patch::SearchMode::exact;
   c.keep_coverage = !args.has("strict-vote");
+  c.coarse_context = !args.has("no-coarse-context");
   c.memory_budget_bytes = static_cast<size_t>(budget_mb) << 20;
   std::vector<float> balance;
   EXG_RETURN_IF_ERROR(args.get_floats("source-balance", 1, balance));

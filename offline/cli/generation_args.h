@@ -2,7 +2,7 @@
 // GenerationConfig (defaults from generate/generation_defaults.h, the same the
 // C API's zero fields mean): --steps, --mode-steps, --patch-iterations,
 // --vote-iterations, --exact/--fast, --fast-rounds, --fast-cold-rounds,
-// --fast-random, --strict-vote, --source-balance, --budget-mb, and --seed where
+// --fast-random, --strict-vote, --no-coarse-context, --source-balance, --budget-mb, and --seed where
 // the command takes one seed.
 #pragma once
 

@@ -40,7 +40,7 @@ static void usage(FILE* to) {
                "                                 generate splats for a volume (GCA, patch consistency, assembly)\n"
                "     GENERATION OPTIONS (generate and eval): [--exact | --fast] [--steps 7 --mode-steps 1]\n"
                "       [--patch-iterations 7 --vote-iterations 5] [--fast-rounds 4 --fast-cold-rounds 8 --fast-random 2]\n"
-               "       [--strict-vote] [--source-balance 0.5 (0: plain nearest neighbour)] [--budget-mb M]\n"
+               "       [--strict-vote] [--no-coarse-context] [--source-balance 0.5 (0: plain nearest neighbour)] [--budget-mb M]\n"
                "  convert IN --out OUT [--spz-version 3|4]\n"
                "                                 rewrite a scene as .ply, .spz, .compressed.ply or .glb (by OUT's extension)\n"
                "  info FILE                      summary of a Gaussian scene (.ply, .splat, .spz, .glb/.gltf)\n"

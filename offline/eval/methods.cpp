@@ -107,6 +107,7 @@ Status run_method(Method m, const PreparedExemplar& ex, const VoxelSet& cond, co
   // The paper's variants: strict majority votes and plain nearest-neighbour sources.
   GenerationConfig paper = config;
   paper.keep_coverage = false;
+  paper.coarse_context = false;
   paper.source_balance = 0;
   GeneratedVoxels g;
   if (m == Method::patch_only) {

@@ -32,8 +32,10 @@ exg_result translate_desc(const exg_context* ctx, const exg_generate_desc& d, ex
     return bad("unknown search mode");
   p.search = search == static_cast<uint32_t>(EXG_SEARCH_FAST) ? exg::patch::SearchMode::fast : exg::patch::SearchMode::exact;
   p.memory_budget_bytes = d.memory_budget_bytes;
-  if (d.flags & ~(EXG_GENERATE_STRICT_VOTE | EXG_GENERATE_PLAIN_SOURCES)) return bad("unknown flag bits in flags");
+  if (d.flags & ~(EXG_GENERATE_STRICT_VOTE | EXG_GENERATE_PLAIN_SOURCES | EXG_GENERATE_NO_COARSE_CONTEXT))
+    return bad("unknown flag bits in flags");
   p.keep_coverage = (d.flags & EXG_GENERATE_STRICT_VOTE) == 0;
+  p.coarse_context = (d.flags & EXG_GENERATE_NO_COARSE_CONTEXT) == 0;
   if (d.flags & EXG_GENERATE_PLAIN_SOURCES) p.source_balance = 0;
   const exg::Status pst = exg::patch::validate_patch_params(exg::patch_stage(p, 1));
   if (!pst.ok()) return bad(pst.message());

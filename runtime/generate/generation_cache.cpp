@@ -94,6 +94,7 @@ CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& cond, const 
   h.value(p.fast_cold_rounds);
   h.value(p.fast_random);
   h.value(p.keep_coverage);
+  h.value(p.coarse_context);
   h.value(p.source_balance);
   h.value(p.max_scale_voxels);
   return CacheKey{h.a, h.b};

@@ -23,7 +23,8 @@
 namespace exg {
 
 // Bumped whenever generation would give other bytes for the same inputs.
-constexpr uint32_t kGeneratorVersion = 2;  // 2: the Dice occupancy term of the patch distance
+// 2: the Dice occupancy term of the patch distance; 3: the coarse context term.
+constexpr uint32_t kGeneratorVersion = 3;
 
 struct CacheKey {
   uint64_t a = 0, b = 0;

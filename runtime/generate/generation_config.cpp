@@ -38,6 +38,7 @@ patch::PatchParams patch_stage(const GenerationConfig& c, uint32_t coverage_cell
   p.fast.random_global = c.fast_random;
   p.fast.seed = c.seed;
   p.keep_coverage_cell = c.keep_coverage ? coverage_cell : 0;
+  p.context_cell = c.coarse_context ? coverage_cell : 0;
   p.source_balance = c.source_balance;
   return p;
 }

@@ -39,6 +39,11 @@ struct GenerationConfig {
   // against hub patches with this strength (0: the paper's plain nearest neighbour).
   bool keep_coverage = true;
   float source_balance = defaults::kSourceBalance;
+  // Beyond the paper: the patch distance also compares the patches' coarse
+  // context, the occupied conditioning cells around them (patch/coarse_context.h),
+  // so sources come from the exemplar's parts where the coarse shape says
+  // (false: the paper's fine patch alone).
+  bool coarse_context = true;
   // Assembly and result
   Similarity placement;  // canonical -> world (applied after the cache)
   float max_scale_voxels = defaults::kMaxScaleVoxels;

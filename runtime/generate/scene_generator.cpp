@@ -23,7 +23,8 @@ Status PreparedExemplar::prepare(const Bundle& bundle, const Parallel& par) {
   coarse_ = bundle.metadata().coarse_resolution;
   VoxelSet fine;
   EXG_RETURN_IF_ERROR(gca::exemplar_level(bundle, fine_, fine));
-  EXG_RETURN_IF_ERROR(patches_.build(fine, par));
+  // The conditioning cell (fine voxels a side) for the coarse context term.
+  EXG_RETURN_IF_ERROR(patches_.build(fine, par, coarse_ > 0 ? fine_ / coarse_ : 0));
   bundle_ = &bundle;
   return Status();
 }

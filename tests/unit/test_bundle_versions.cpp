@@ -41,15 +41,29 @@ std::vector<GoldenEntry> golden_entries() {
 }
 
 // sha256 of the PLY that `generate` writes for the golden settings.
-std::string generated_sha(const std::string& bundle, const std::string& mode) {
+std::string generated_sha(const std::string& bundle, const std::string& mode, const std::string& extra = "") {
   const std::string ply = "/tmp/exg_test_golden_" + mode + ".ply";
   const exg::test::RunResult r = exg::test::run_cli("generate " + bundle + " --volume exemplar --seed 5 --threads 1 --" +
-                                                    mode + " --out " + ply);
+                                                    mode + extra + " --out " + ply);
   if (r.exit_code != 0) return "generate failed: " + r.out;
   const exg::test::RunResult sha = exg::test::run_command("sha256sum " + ply);
   std::remove(ply.c_str());
   return sha.out.substr(0, 64);
 }
+
+}  // namespace
+
+// Without the coarse context term the distance is the one before it, and so
+// are the bytes: the hashes recorded before the term landed (expected.txt).
+TEST_CASE("bundle versions: --no-coarse-context generates the bytes recorded before the coarse context term") {
+  const std::string path = kGolden + "plant2000_v1.1.exgb";
+  CHECK(generated_sha(path, "fast", " --no-coarse-context") ==
+        "92e91025968470446afee4702336a7c19732757b264f49834dccd3cc6e410f89");
+  CHECK(generated_sha(path, "exact", " --no-coarse-context") ==
+        "e4ac69c1af90ec90ff395d835e1c41aa51283ed0eae274cfca378ab71e63af0d");
+}
+
+namespace {
 
 // The sections of a bundle file, as written (kind, flags, bytes).
 std::vector<exg::RawSection> sections_of(const std::vector<uint8_t>& file, uint32_t& header_flags) {

@@ -246,6 +246,11 @@ TEST_CASE("c api: generation is bit-identical with 1, 2 and 4 threads; budgets a
   REQUIRE(exg_generate(serial, b, &g, &s3) == EXG_OK);
   CHECK(hash_splats(s3) != balanced);
   exg_splats_destroy(s3);
+  // Without the coarse context term (the paper's fine patch distance): other matches.
+  g.flags = EXG_GENERATE_NO_COARSE_CONTEXT;
+  REQUIRE(exg_generate(serial, b, &g, &s3) == EXG_OK);
+  CHECK(hash_splats(s3) != balanced);
+  exg_splats_destroy(s3);
   g.flags = 0;
   exg_splats_destroy(s1);
   exg_conditioning_destroy(c);

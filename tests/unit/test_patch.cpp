@@ -150,6 +150,114 @@ TEST_CASE("patch: the exact search equals brute force on random small cases, tie
   }
 }
 
+// Coarse context straight from the definition: the coarse cells of the set
+// in a std::set, then each voxel's 27 neighbours looked up in it.
+std::vector<uint32_t> oracle_context(const VoxelSet& s, uint32_t cell) {
+  std::set<std::array<int, 3>> coarse;
+  for (uint32_t k : s.keys) {
+    uint32_t c[3];
+    VoxelSet::coords_of(k, s.resolution, c);
+    coarse.insert({static_cast<int>(c[0] / cell), static_cast<int>(c[1] / cell), static_cast<int>(c[2] / cell)});
+  }
+  std::vector<uint32_t> out;
+  for (uint32_t k : s.keys) {
+    uint32_t c[3];
+    VoxelSet::coords_of(k, s.resolution, c);
+    uint32_t bits = 0;
+    int bit = 0;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx, ++bit)
+          if (coarse.count({static_cast<int>(c[0] / cell) + dx, static_cast<int>(c[1] / cell) + dy,
+                            static_cast<int>(c[2] / cell) + dz}))
+            bits |= 1u << bit;
+    out.push_back(bits);
+  }
+  return out;
+}
+
+TEST_CASE("patch: coarse context signatures and term match their definition") {
+  const VoxelSet s = random_voxels(16, 0.05f, 3, false);
+  CoarseOccupancy coarse;
+  coarse.build(s, 4);
+  std::vector<uint32_t> sig;
+  context_signatures(s, coarse, sig);
+  CHECK(sig == oracle_context(s, 4));
+  CHECK(context_term(0x7u, 0x7u, 0.5f) == 0.0f);                   // the same context
+  CHECK(context_term(0x3u, 0xCu, 0.5f) == 0.5f);                   // disjoint
+  CHECK(context_term(0u, 0u, 0.5f) == 0.0f);                       // both empty
+  CHECK(context_term(0x7u, 0x1Fu, 1.0f) == doctest::Approx(1.0f - 6.0f / 8.0f));  // 3 and 5 cells, 3 shared
+  // A set whose voxels all sit in one coarse cell: only the centre bit (13).
+  VoxelSet one;
+  one.resolution = 16;
+  one.keys = {VoxelSet::key_of(5, 5, 5, 16), VoxelSet::key_of(6, 7, 4, 16)};
+  one.features.assign(16, 0.5f);
+  coarse.build(one, 4);
+  context_signatures(one, coarse, sig);
+  CHECK(sig == std::vector<uint32_t>{1u << 13, 1u << 13});
+}
+
+TEST_CASE("patch: with coarse context the exact search equals brute force, and the fast search reports its distances") {
+  for (uint32_t seed = 1; seed <= 4; ++seed) {
+    const VoxelSet ex = random_voxels(12, 0.2f + 0.1f * static_cast<float>(seed % 3), seed, seed == 3);
+    const VoxelSet gen = random_voxels(12, 0.25f, seed + 50, false);
+    DenseIndex ei, gi;
+    PatchSet ep = test::patch_set_of(ex, ei), gp = test::patch_set_of(gen, gi);
+    ep.context = oracle_context(ex, 4);
+    gp.context = oracle_context(gen, 4);
+    const float w = seed == 2 ? 0.2f : 0.5f;
+    std::vector<uint32_t> match, fast_match;
+    std::vector<float> dist, fast_dist;
+    REQUIRE(search_exact(ep, gp, w, Parallel{}, match, dist).ok());
+    REQUIRE(search_fast(ep, ei, gp, gi, w, FastSearchParams(), 1, Parallel{}, fast_match, fast_dist).ok());
+    const Oracle eo(ex), go(gen);
+    size_t wrong = 0, wrong_fast = 0, changed = 0;
+    for (size_t g = 0; g < gen.size(); ++g) {
+      float best = 1e30f, plain_best = 1e30f;
+      uint32_t arg = 0, plain_arg = 0;
+      for (size_t e = 0; e < ex.size(); ++e) {
+        const float plain = oracle_distance(eo, e, go, g, w);
+        const float d = plain + context_term(ep.context[e], gp.context[g], 1.0f - w);
+        if (d < best) best = d, arg = static_cast<uint32_t>(e);
+        if (plain < plain_best) plain_best = plain, plain_arg = static_cast<uint32_t>(e);
+      }
+      wrong += (arg != match[g] || best != dist[g]);
+      wrong_fast += fast_dist[g] != oracle_distance(eo, fast_match[g], go, g, w) +
+                                        context_term(ep.context[fast_match[g]], gp.context[g], 1.0f - w);
+      changed += arg != plain_arg;
+    }
+    CHECK(wrong == 0);
+    CHECK(wrong_fast == 0);
+    CHECK(changed > 0);  // the term does change matches here, so the comparison means something
+  }
+  // Signatures of the wrong length are refused.
+  const VoxelSet ex = random_voxels(8, 0.3f, 9, false);
+  DenseIndex ei;
+  PatchSet ep = test::patch_set_of(ex, ei);
+  ep.context.assign(ex.size() + 1, 0);
+  std::vector<uint32_t> match;
+  std::vector<float> dist;
+  const Status st = search_exact(ep, ep, 0.5f, Parallel{}, match, dist);
+  CHECK(st.code() == StatusCode::invalid_argument);
+  CHECK(st.message().find("context") != std::string::npos);
+}
+
+TEST_CASE("patch: consistency refuses a context cell the exemplar patches were not built with") {
+  const VoxelSet ex = random_voxels(12, 0.3f, 5, false);
+  ExemplarPatches plain, with_context;
+  REQUIRE(plain.build(ex, Parallel{}).ok());
+  REQUIRE(with_context.build(ex, Parallel{}, 4).ok());
+  PatchParams p;
+  p.context_cell = 4;
+  VoxelSet out;
+  std::vector<uint32_t> source;
+  const Status st = patch_consistency(plain, ex, p, Parallel{}, out, source);
+  CHECK(st.code() == StatusCode::invalid_argument);
+  CHECK(st.message().find("context cell 0") != std::string::npos);
+  REQUIRE(patch_consistency(with_context, ex, p, Parallel{}, out, source).ok());
+  CHECK(out.size() > 0);
+}
+
 TEST_CASE("patch: the exact search equals brute force on the plant (sampled queries)") {
   const VoxelSet& ex = plant_fine();
   REQUIRE(ex.size() > 5000);

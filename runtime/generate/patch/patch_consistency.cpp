@@ -181,7 +181,7 @@ uint64_t carry_unchanged(const PatchSet& gp, const VoxelSet& prev, const DenseIn
 
 }  // namespace
 
-Status ExemplarPatches::build(const VoxelSet& fine, const Parallel& par) {
+Status ExemplarPatches::build(const VoxelSet& fine, const Parallel& par, uint32_t context_cell) {
   EXG_RETURN_IF_ERROR(check_set(fine, "the exemplar's"));
   if (fine.size() == 0) return Status(StatusCode::invalid_argument, "patch consistency: the exemplar has no voxels");
   voxels_ = fine;
@@ -189,6 +189,13 @@ Status ExemplarPatches::build(const VoxelSet& fine, const Parallel& par) {
   patches_.set = &voxels_;
   patches_.max_half_norm = max_feature_half_norm(voxels_);
   build_patch_table(voxels_, index_, par, patches_.table);
+  context_cell_ = context_cell;
+  patches_.context.clear();
+  if (context_cell > 0) {
+    CoarseOccupancy coarse;
+    coarse.build(voxels_, context_cell);
+    context_signatures(voxels_, coarse, patches_.context);
+  }
   return Status();
 }
 
@@ -199,6 +206,8 @@ Status validate_patch_params(const PatchParams& p) {
   if (!(p.feature_weight >= 0 && p.feature_weight <= 1)) return bad("feature_weight must be in [0, 1]");
   if (!(p.geometry_limit_sq >= 1 && p.geometry_limit_sq <= 27)) return bad("geometry_limit_sq must be in [1, 27]");
   if (!(p.source_balance >= 0 && p.source_balance <= 1000)) return bad("source_balance must be in [0, 1000]");
+  if (p.context_cell > static_cast<uint32_t>(kMaxResolution))
+    return bad("context_cell must be at most " + std::to_string(kMaxResolution));
   if (p.keep_coverage_cell > static_cast<uint32_t>(kMaxResolution))
     return bad("keep_coverage_cell must be at most " + std::to_string(kMaxResolution));
   if (p.mode == SearchMode::fast && (p.fast.rounds == 0 || p.fast.rounds > 64 || p.fast.cold_rounds == 0 ||
@@ -220,6 +229,16 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
   PatchWorkspace& ws = workspace ? *workspace : local;
   PatchStats st;
 
+  // The coarse context (coarse_context.h): the generated side's coarse cells are
+  // those of the GCA output, fixed for all iterations, like the exemplar's.
+  CoarseOccupancy gen_coarse;
+  if (params.context_cell > 0) {
+    if (ex.context_cell() != params.context_cell)
+      return Status(StatusCode::invalid_argument, "patch consistency: the exemplar patches have context cell " +
+                                                      std::to_string(ex.context_cell()) + ", the parameters " +
+                                                      std::to_string(params.context_cell));
+    gen_coarse.build(gca_output, params.context_cell);
+  }
   const std::vector<uint32_t> allowed = dilate(gca_output, params.geometry_limit_sq);
   VoxelSet gen = gca_output, voted;
   std::vector<uint32_t> match;
@@ -227,17 +246,22 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
   std::vector<uint8_t> known;
   std::vector<uint32_t> hint;
   ws.prev = VoxelSet();
+  // The generated side's patches (and context signatures) for the current geometry.
+  auto generated_patches = [&](PatchSet& gp) {
+    ws.gen_index.build(gen);
+    gp.set = &gen;
+    gp.max_half_norm = max_feature_half_norm(gen);
+    build_patch_table(gen, ws.gen_index, par, gp.table);
+    if (params.context_cell > 0) context_signatures(gen, gen_coarse, gp.context);
+  };
   bool matched_current = false;
   for (uint32_t it = 0; it < params.iterations; ++it) {
     const auto ti = std::chrono::steady_clock::now();
     if (gen.size() == 0) break;
-    ws.gen_index.build(gen);
     PatchSet gp;
-    gp.set = &gen;
-    gp.max_half_norm = max_feature_half_norm(gen);
     gp.table.mask.swap(ws.gen_table.mask);
     gp.table.neighbour.swap(ws.gen_table.neighbour);
-    build_patch_table(gen, ws.gen_index, par, gp.table);
+    generated_patches(gp);
     if (params.mode == SearchMode::exact) {
       if (it > 0) {
         std::vector<uint32_t> prev_match = std::move(match);
@@ -294,20 +318,14 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
   }
   if (!matched_current && gen.size() > 0) {
     // The last iteration voted: match the final geometry once more for the sources.
-    ws.gen_index.build(gen);
     PatchSet gp;
-    gp.set = &gen;
-    gp.max_half_norm = max_feature_half_norm(gen);
-    build_patch_table(gen, ws.gen_index, par, gp.table);
+    generated_patches(gp);
     EXG_RETURN_IF_ERROR(patchmatch_hints(ex.patches(), ex.index(), gp, ws.gen_index, params.feature_weight, par, hint));
     EXG_RETURN_IF_ERROR(search_exact(ex.patches(), gp, params.feature_weight, par, match, dist, &st.search, nullptr, &hint));
   }
   if (params.source_balance > 0 && gen.size() > 0) {
-    ws.gen_index.build(gen);
     PatchSet gp;
-    gp.set = &gen;
-    gp.max_half_norm = max_feature_half_norm(gen);
-    build_patch_table(gen, ws.gen_index, par, gp.table);
+    generated_patches(gp);
     const auto tb = std::chrono::steady_clock::now();
     EXG_RETURN_IF_ERROR(balance_sources(ex.patches(), ex.index(), gp, ws.gen_index, params.feature_weight,
                                         params.source_balance, params.mode, params.fast, par, match, dist));

@@ -45,6 +45,10 @@ struct PatchParams {
   // would drop them all, the cell with the largest occupied share of its votes
   // (at least one) stays. Keeps thin parts a level designer painted; 0 = off.
   uint32_t keep_coverage_cell = 0;
+  // Beyond the paper: when > 0, the distance has the coarse context term
+  // (coarse_context.h) over cubes of this many voxels a side (the conditioning
+  // cell); the exemplar patches must be built with the same cell. 0 = off.
+  uint32_t context_cell = 0;
   // Beyond the paper: when > 0, the final sources are balanced (patch/source_balance.h)
   // with this strength, so a few hub patches do not supply most of the result.
   float source_balance = 0;
@@ -63,7 +67,9 @@ struct PatchStats {
 // The exemplar side, built once per bundle and reused by every generation.
 class ExemplarPatches {
  public:
-  Status build(const VoxelSet& fine_with_features, const Parallel& par);
+  // With context_cell > 0, every voxel also gets its coarse context signature.
+  Status build(const VoxelSet& fine_with_features, const Parallel& par, uint32_t context_cell = 0);
+  uint32_t context_cell() const { return context_cell_; }
   const VoxelSet& voxels() const { return voxels_; }
   const DenseIndex& index() const { return index_; }
   const PatchSet& patches() const { return patches_; }
@@ -77,6 +83,7 @@ class ExemplarPatches {
   VoxelSet voxels_;
   DenseIndex index_;
   PatchSet patches_;
+  uint32_t context_cell_ = 0;
 };
 
 // Reused buffers for the generated side (keep one per generating thread).

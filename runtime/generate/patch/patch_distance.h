@@ -5,7 +5,8 @@
 // the generated one lacks, so denser exemplar patches won and the result drew
 // on the exemplar's dense parts out of proportion; see method.md), S = sum
 // over the co-occupied cells of the 8-d feature dot product (colour half +
-// semantic half). Every search computes d
+// semantic half), plus the coarse context term when both sides carry
+// signatures (coarse_context.h; beyond the paper). Every search computes d
 // through patch_distance(), in one fixed order (cells ascending, channels
 // ascending), so the exact search, its oracle and the fast search agree to the bit.
 #pragma once
@@ -15,6 +16,7 @@
 #include <cstring>
 #include <vector>
 
+#include "generate/patch/coarse_context.h"
 #include "generate/patch/patch_table.h"
 
 namespace exg::patch {
@@ -25,6 +27,9 @@ struct PatchSet {
   PatchTable table;
   // Largest length of a feature half in the set: per-cell dot <= 2 Ke Kg bounds S.
   float max_half_norm = 0;
+  // Per voxel, its coarse context signature (coarse_context.h); empty: none.
+  // The distance has the context term only when both sides carry signatures.
+  std::vector<uint32_t> context;
 };
 
 // Length of a feature half (colour: f[0..3], semantic: f[4..7]).
@@ -139,6 +144,13 @@ struct DenseCells {
 
 inline constexpr float kNoRemainingBound[kPatchCells + 1] = {};  // with s_needed = -inf: never read as a bound
 
+// The coarse context term of a pair (0 unless both sets carry signatures),
+// added last to the fine distance by every search, so all agree to the bit.
+inline float pair_context(const PatchSet& e, size_t ie, const PatchSet& g, size_t ig, float w) {
+  if (e.context.empty() || g.context.empty()) return 0.0f;
+  return context_term(e.context[ie], g.context[ig], 1.0f - w);
+}
+
 // d between exemplar patch ie and generated patch ig (the centres are always
 // occupied, so co >= 1).
 inline float patch_distance(const PatchSet& e, size_t ie, const PatchSet& g, size_t ig, float w) {
@@ -148,7 +160,8 @@ inline float patch_distance(const PatchSet& e, size_t ie, const PatchSet& g, siz
   const float* fg = g.set->features.data();
   return distance_cutoff(&e.table.mask[2 * ie], &g.table.mask[2 * ig],
                          IndexedCells{fe, ce}, IndexedCells{fg, cg}, w, co_occupied(e, ie, g, ig),
-                         kNoRemainingBound, -INFINITY);
+                         kNoRemainingBound, -INFINITY) +
+         pair_context(e, ie, g, ig, w);
 }
 
 // Better match: smaller distance, ties to the lower exemplar index.

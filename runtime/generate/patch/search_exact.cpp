@@ -60,17 +60,18 @@ struct Query {
   float top[kPatchCells + 1];
   float top_rest[kPatchCells + 1];
   int cells = 0;  // occupied cells of the query's patch (ng)
-  // The S a candidate with co co-occupied cells and ne occupied needs to reach
-  // best (the cut-off); +inf where the bounds alone rule it out (S <= top[co]).
-  float s_needed(int co, int ne) const {
+  // The S a candidate with co co-occupied cells, ne occupied and context term
+  // ctx needs to reach best (the cut-off); +inf where the bounds alone rule it
+  // out (S <= top[co]).
+  float s_needed(int co, int ne, float ctx) const {
     const int both = ne + cells;
-    if (!(w > 0))  // the distance is the occupancy term alone
-      return (1.0f - w) * occupancy_term(co, both) > best + kBoundSlack ? INFINITY : -INFINITY;
-    // d <= best + slack <=> S >= 2 co (first + w - best - slack) / w, first = (1 - w)(1 - 2 co / both),
-    // i.e. S >= co (k1 - co k2 / both): in double with an inverse table (a division
+    if (!(w > 0))  // the distance is the occupancy (and context) term alone
+      return (1.0f - w) * occupancy_term(co, both) + ctx > best + kBoundSlack ? INFINITY : -INFINITY;
+    // d <= best + slack <=> S >= 2 co (first + ctx + w - best - slack) / w, first = (1 - w)(1 - 2 co / both),
+    // i.e. S >= co (k1 + 2 ctx / w - co k2 / both): in double with an inverse table (a division
     // per pair was 15% of the scan), less a margin for rounding.
     const double c = co;
-    const double sn = c * (k1 - c * k2 * kInverse.v[both]);
+    const double sn = c * (k1 + k3 * ctx - c * k2 * kInverse.v[both]);
     const double sm = sn - std::max(1e-5 * c, 1e-6 * std::fabs(sn));
     return sm > top[co] ? INFINITY : static_cast<float>(sm);
   }
@@ -95,10 +96,11 @@ struct Query {
     }
   }
   float w = 0;
-  double k1 = 0, k2 = 0;  // 2 (1 - best - slack) / w and 4 (1 - w) / w
+  double k1 = 0, k2 = 0, k3 = 0;  // 2 (1 - best - slack) / w, 4 (1 - w) / w and 2 / w
   void set_weight(float weight) {
     w = weight;
     k2 = w > 0 ? 4.0 * (1.0 - w) / w : 0.0;
+    k3 = w > 0 ? 2.0 / w : 0.0;
   }
   void set_best(float d, uint32_t e) {
     best = d, best_e = e;
@@ -128,7 +130,7 @@ namespace kernel_hot = kernel_base;
 // The kernels' form, picked once per search from the CPU check.
 struct Kernels {
   uint32_t (*most_co_occupied)(const PatchSet&, const uint64_t*);
-  uint64_t (*scan_exemplar)(const PatchSet&, float, Query*, uint32_t, const float*);
+  uint64_t (*scan_exemplar)(const PatchSet&, const PatchSet&, float, Query*, uint32_t, const float*);
 };
 Kernels kernels() {
   if (hot_kernel_level() >= 1) return {kernel_hot::most_co_occupied, kernel_hot::scan_exemplar};
@@ -142,6 +144,9 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
                     const std::vector<uint8_t>* known, const std::vector<uint32_t>* hint) {
   if (ex.set == nullptr || gen.set == nullptr || ex.table.size() != ex.set->size() || gen.table.size() != gen.set->size())
     return Status(StatusCode::invalid_argument, "patch search: patch tables do not match their sets");
+  if ((!ex.context.empty() && ex.context.size() != ex.set->size()) ||
+      (!gen.context.empty() && gen.context.size() != gen.set->size()))
+    return Status(StatusCode::invalid_argument, "patch search: context signatures do not match their sets");
   if (ex.set->size() == 0) return Status(StatusCode::invalid_argument, "patch search: the exemplar has no voxels");
   if (!(w >= 0 && w <= 1)) return Status(StatusCode::invalid_argument, "patch search: weight w must be in [0, 1]");
   const size_t E = ex.set->size(), G = gen.set->size();
@@ -200,7 +205,7 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
       q.set_best(patch_distance(ex, first, gen, g, w), first);
       ++n;
     }
-    const uint64_t local_scored = kernel.scan_exemplar(ex, w, queries, n, dense);
+    const uint64_t local_scored = kernel.scan_exemplar(ex, gen, w, queries, n, dense);
     for (uint32_t k = 0; k < n; ++k) {
       match[queries[k].g] = queries[k].best_e;
       dist[queries[k].g] = queries[k].best;

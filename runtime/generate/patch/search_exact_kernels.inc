@@ -21,7 +21,8 @@ uint32_t most_co_occupied(const PatchSet& ex, const uint64_t* mask) {
 // queries come from one vector pass per exemplar patch over the queries'
 // screen features laid out channel-major (zeros where a cell is empty, so only
 // co-occupied cells add). Returns the pairs scored.
-uint64_t scan_exemplar(const PatchSet& ex, float w, Query* queries, uint32_t n, const float* dense) {
+uint64_t scan_exemplar(const PatchSet& ex, const PatchSet& gen, float w, Query* queries, uint32_t n,
+                       const float* dense) {
   constexpr uint32_t kVectors = kQueryBlock / 8;
   Float8 screen[kScreenCells][8][kVectors];
   for (int s = 0; s < kScreenCells; ++s)
@@ -30,6 +31,9 @@ uint64_t scan_exemplar(const PatchSet& ex, float w, Query* queries, uint32_t n, 
         screen[s][c][k / 8][k % 8] = k < n ? dense[static_cast<size_t>(k) * kPatchCells * 8 + 8 * kScreenCell[s] + c] : 0.0f;
   uint64_t scored = 0;
   const size_t E = ex.set->size();
+  const bool context = !ex.context.empty() && !gen.context.empty();
+  uint32_t query_context[kQueryBlock] = {};
+  for (uint32_t k = 0; k < n && context; ++k) query_context[k] = gen.context[queries[k].g];
   const uint64_t* em = ex.table.mask.data();
   const float* fe = ex.set->features.data();
   for (uint32_t e = 0; e < E; ++e) {
@@ -48,14 +52,16 @@ uint64_t scan_exemplar(const PatchSet& ex, float w, Query* queries, uint32_t n, 
     for (uint32_t k = 0; k < n; ++k) {
       Query& q = queries[k];
       const int co = __builtin_popcountll(a[0] & q.mask[0]) + __builtin_popcountll(a[1] & q.mask[1]);
-      const float s_needed = q.s_needed(co, ne);
+      const float ctx = context ? context_term(ex.context[e], query_context[k], 1.0f - w) : 0.0f;
+      const float s_needed = q.s_needed(co, ne, ctx);
       if (s_needed == INFINITY) continue;  // the bounds say it cannot win or tie
       // S <= the screen's dots + the rest's bound (+1e-4 for the float sums of both).
       const int co_rest = __builtin_popcountll(a_rest[0] & q.mask[0]) + __builtin_popcountll(a_rest[1] & q.mask[1]);
       if (dots[k / 8][k % 8] + q.top_rest[co_rest] + 1e-4f < s_needed) continue;
       ++scored;
       const float* qf = dense + static_cast<size_t>(k) * kPatchCells * 8;
-      const float d = distance_cutoff(a, q.mask, IndexedCells{fe, ce}, DenseCells{qf}, w, co, q.top, s_needed);
+      // The same sum as patch_distance: the fine distance, then the context term.
+      const float d = distance_cutoff(a, q.mask, IndexedCells{fe, ce}, DenseCells{qf}, w, co, q.top, s_needed) + ctx;
       if (better_match(d, e, q.best, q.best_e)) q.set_best(d, e);
     }
   }

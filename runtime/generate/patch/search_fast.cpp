@@ -57,6 +57,9 @@ Status search_fast(const PatchSet& ex, const DenseIndex& ex_index, const PatchSe
                    const std::vector<float>* scale) {
   if (ex.set == nullptr || gen.set == nullptr || ex.table.size() != ex.set->size() || gen.table.size() != gen.set->size())
     return Status(StatusCode::invalid_argument, "patch search: patch tables do not match their sets");
+  if ((!ex.context.empty() && ex.context.size() != ex.set->size()) ||
+      (!gen.context.empty() && gen.context.size() != gen.set->size()))
+    return Status(StatusCode::invalid_argument, "patch search: context signatures do not match their sets");
   if (ex.set->size() == 0) return Status(StatusCode::invalid_argument, "patch search: the exemplar has no voxels");
   if (!(w >= 0 && w <= 1)) return Status(StatusCode::invalid_argument, "patch search: weight w must be in [0, 1]");
   if (!match.empty() && match.size() != gen.set->size())

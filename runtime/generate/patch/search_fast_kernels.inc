@@ -20,7 +20,8 @@ void round_range(const Round& r, size_t begin, size_t end, uint64_t& bounded, ui
       const int co = co_occupied(ex, static_cast<size_t>(e), gen, g);
       const float sc = r.scale_of(static_cast<size_t>(e));
       const int cells = occupied_cells(&ex.table.mask[2 * static_cast<size_t>(e)]) + occupied_cells(&gen.table.mask[2 * g]);
-      if (distance_lower_bound(co, cells, w, r.feature_bound) * sc > best.d + kBoundSlack) return;
+      const float ctx = pair_context(ex, static_cast<size_t>(e), gen, g, w);
+      if ((distance_lower_bound(co, cells, w, r.feature_bound) + ctx) * sc > best.d + kBoundSlack) return;
       ++scored;
       const float d = patch_distance(ex, static_cast<size_t>(e), gen, g, w) * sc;
       if (better_match(d, static_cast<uint32_t>(e), best.d, best.e)) best.d = d, best.e = static_cast<uint32_t>(e);

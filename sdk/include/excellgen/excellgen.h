@@ -254,6 +254,11 @@ typedef struct exg_generate_desc {
  * by default sources are balanced so a few exemplar patches do not supply most
  * of the result (see README, "Source balancing"). */
 #define EXG_GENERATE_PLAIN_SOURCES 0x2u
+/* The patch distance compares the fine 5^3 patches only, as in the paper; by
+ * default it also compares their coarse context (which conditioning cells around
+ * each are occupied), so the result draws on the exemplar's parts where the
+ * coarse shape says (see README, "Coarse context"). */
+#define EXG_GENERATE_NO_COARSE_CONTEXT 0x4u
 
 typedef struct exg_generate_stats {
   uint32_t struct_size;
