@@ -5,7 +5,9 @@
 // better the closer generated patches are to exemplar ones), then generated conditioned on its own coarse
 // voxels (2 threads), exact and fast search; then the quick start's trained
 // plant bundle. Prints a table, plots a PNG.
-//   build/bin/bench_generate [OUT.png [BUNDLE]]   (default out/bench_generate.png, out/plant.exgb)
+//   build/bin/bench_generate [OUT.png [BUNDLE [trained]]]   (default out/bench_generate.png, out/plant.exgb;
+//   trained: only the trained bundle's row, the median of 5 runs)
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -99,12 +101,18 @@ int main(int argc, char** argv) {
     EXG_RETURN_IF_ERROR(ex.prepare(bundle, pool.parallel()));
     VoxelSet cond;
     EXG_RETURN_IF_ERROR(gca::exemplar_level(bundle, ex.coarse_resolution(), cond));
+    // The trained row (not plotted) is short: the run with the median total of 5.
+    const int runs = plot ? 1 : 5;
     SceneGenerateStats se, sf;
     GaussianScene out;
-    GenerationConfig p;
-    EXG_RETURN_IF_ERROR(generate_scene(ex, cond, p, pool.parallel(), out, &se));
-    p.search = patch::SearchMode::fast;
-    EXG_RETURN_IF_ERROR(generate_scene(ex, cond, p, pool.parallel(), out, &sf));
+    for (patch::SearchMode mode : {patch::SearchMode::exact, patch::SearchMode::fast}) {
+      std::vector<SceneGenerateStats> all(static_cast<size_t>(runs));
+      GenerationConfig p;
+      p.search = mode;
+      for (SceneGenerateStats& s : all) EXG_RETURN_IF_ERROR(generate_scene(ex, cond, p, pool.parallel(), out, &s));
+      std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.total_ms < b.total_ms; });
+      (mode == patch::SearchMode::exact ? se : sf) = all[all.size() / 2];
+    }
     const size_t fine = ex.patches().voxels().size();
     std::printf("| %s | %zu | %u | %.0f | %.0f | %.0f | %.1f | %.0f | %.0f | %zu |\n", name.c_str(), fine, se.gca_voxels,
                 se.gca_ms, se.patch_ms, sf.patch_ms, se.assemble_ms, se.total_ms, sf.total_ms, se.splats);
@@ -116,6 +124,8 @@ int main(int argc, char** argv) {
     gca_series.values.push_back(static_cast<float>(se.gca_ms));
     return Status();
   };
+  // `trained` as the third argument: only the trained bundle's row.
+  if (argc > 3 && std::string(argv[3]) == "trained") variants.clear();
   for (Variant& v : variants) {
     BakeOptions o;
     o.source_name = v.name;
@@ -149,6 +159,7 @@ int main(int argc, char** argv) {
   } else {
     std::printf("(no %s: run the quick start for the trained plant's row)\n", trained_path.c_str());
   }
+  if (variants.empty()) return 0;
   st = write_line_plot(png, {total_exact, total_fast, gca_series}, 640, 360);
   if (!st.ok()) {
     std::fprintf(stderr, "bench_generate: %s\n", st.message().c_str());

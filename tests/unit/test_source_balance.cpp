@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/cpu_dispatch.h"
 #include "eval/structure.h"
 #include "generate/patch/patch_consistency.h"
 #include "generate/patch/source_balance.h"
@@ -17,12 +18,19 @@ using namespace exg;
 using namespace exg::patch;
 
 
-TEST_CASE("source balance: exact reverse and normalised searches equal brute force, on any thread count") {
+TEST_CASE("source balance: exact reverse and normalised searches equal brute force, on any thread count and kernel form") {
   for (uint32_t seed = 1; seed <= 5; ++seed) {
     const VoxelSet ex = test::random_voxels(10, 0.3f, seed, seed == 3);
     const VoxelSet gen = test::random_voxels(10, 0.25f, seed + 50, false);
     DenseIndex ei, gi;
-    const PatchSet ep = test::patch_set_of(ex, ei), gp = test::patch_set_of(gen, gi);
+    PatchSet ep = test::patch_set_of(ex, ei), gp = test::patch_set_of(gen, gi);
+    if (seed >= 4) {  // with the coarse context term (patch_distance includes it)
+      CoarseOccupancy ce, cg;
+      ce.build(ex, 4);
+      cg.build(gen, 4);
+      context_signatures(ex, ce, ep.context);
+      context_signatures(gen, cg, gp.context);
+    }
     const float w = 0.5f;
     std::vector<float> r;
     REQUIRE(nearest_to_result(ep, gp, w, Parallel{}, r).ok());
@@ -32,7 +40,9 @@ TEST_CASE("source balance: exact reverse and normalised searches equal brute for
       for (size_t g = 0; g < gen.size(); ++g) best = std::min(best, patch_distance(ep, e, gp, g, w));
       CHECK(r[e] == best);
     }
+    for (int level : {0, 1})
     for (float alpha : {0.05f, 0.3f, 3.0f}) {
+      set_hot_kernel_level(level);  // capped by the CPU: level 1 may run the baseline again
       std::vector<uint32_t> match(gen.size(), 0), match2;
       for (size_t g = 0; g < gen.size(); ++g) match[g] = static_cast<uint32_t>((g * 7) % ex.size());  // any hint
       match2 = match;
@@ -54,6 +64,7 @@ TEST_CASE("source balance: exact reverse and normalised searches equal brute for
         CHECK(dist[g] == patch_distance(ep, arg, gp, g, w));
       }
     }
+    set_hot_kernel_level(-1);
   }
 }
 

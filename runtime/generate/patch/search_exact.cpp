@@ -114,18 +114,8 @@ struct BlockScratch {
   Query queries[kQueryBlock];
 };
 
-namespace kernel_base {
-#include "generate/patch/search_exact_kernels.inc"
-}  // namespace kernel_base
-#ifdef EXG_CPU_DISPATCH
-EXG_TARGET_BEGIN_HOT
-namespace kernel_hot {
-#include "generate/patch/search_exact_kernels.inc"
-}  // namespace kernel_hot
-EXG_TARGET_END
-#else
-namespace kernel_hot = kernel_base;
-#endif
+#define EXG_KERNEL_FILE "generate/patch/search_exact_kernels.inc"
+#include "core/hot_kernels.inc"
 
 // The kernels' form, picked once per search from the CPU check.
 struct Kernels {

@@ -36,18 +36,8 @@ struct Round {
   float scale_of(size_t e) const { return scale != nullptr ? (*scale)[e] : 1.0f; }
 };
 
-namespace kernel_base {
-#include "generate/patch/search_fast_kernels.inc"
-}  // namespace kernel_base
-#ifdef EXG_CPU_DISPATCH
-EXG_TARGET_BEGIN_HOT
-namespace kernel_hot {
-#include "generate/patch/search_fast_kernels.inc"
-}  // namespace kernel_hot
-EXG_TARGET_END
-#else
-namespace kernel_hot = kernel_base;
-#endif
+#define EXG_KERNEL_FILE "generate/patch/search_fast_kernels.inc"
+#include "core/hot_kernels.inc"
 
 }  // namespace
 

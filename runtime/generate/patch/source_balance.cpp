@@ -2,17 +2,36 @@
 
 #include <algorithm>
 
+#include "core/cpu_dispatch.h"
+
 
 namespace exg::patch {
 
 namespace {
 constexpr float kBoundSlack = 1e-5f;
+
+// What the balanced scan reads (match and dist: the hints in, the result out).
+struct Scan {
+  const PatchSet* ex;
+  const PatchSet* gen;
+  float w, alpha, feature_bound;
+  const uint32_t* by_r;     // exemplar patches by r ascending
+  const float* sorted_r;    // their r
+  const float* scale;       // 1 / (alpha + r_e) by exemplar index
+  const int* occupied;      // occupied cells by exemplar index
+  uint32_t* match;
+  float* dist;
+};
+
+#define EXG_KERNEL_FILE "generate/patch/source_balance_kernels.inc"
+#include "core/hot_kernels.inc"
 }  // namespace
 
-Status nearest_to_result(const PatchSet& ex, const PatchSet& gen, float w, const Parallel& par, std::vector<float>& r) {
+Status nearest_to_result(const PatchSet& ex, const PatchSet& gen, float w, const Parallel& par, std::vector<float>& r,
+                         const std::vector<uint32_t>* hint) {
   // The exact search with the roles swapped: exemplar patches are the queries.
   std::vector<uint32_t> nearest;
-  return search_exact(gen, ex, w, par, nearest, r);
+  return search_exact(gen, ex, w, par, nearest, r, nullptr, nullptr, hint);
 }
 
 Status balanced_sources(const PatchSet& ex, const PatchSet& gen, float w, float alpha, const std::vector<float>& r,
@@ -36,28 +55,13 @@ Status balanced_sources(const PatchSet& ex, const PatchSet& gen, float w, float 
   dist.resize(G);
   constexpr uint32_t kBlock = 64;
   const uint32_t blocks = static_cast<uint32_t>((G + kBlock - 1) / kBlock);
+  std::vector<int> occupied(E);
+  for (size_t e = 0; e < E; ++e) occupied[e] = occupied_cells(&ex.table.mask[2 * e]);
+  const Scan scan{&ex, &gen, w, alpha, feature_bound, by_r.data(), sorted_r.data(), scale.data(), occupied.data(),
+                  match.data(), dist.data()};
+  auto* kernel = hot_kernel_level() >= 1 ? kernel_hot::scan_range : kernel_base::scan_range;
   par.for_each(blocks, [&](uint32_t b) {
-    const size_t end = std::min(G, static_cast<size_t>(b + 1) * kBlock);
-    for (size_t g = static_cast<size_t>(b) * kBlock; g < end; ++g) {
-      uint32_t best_e = match[g] < E ? match[g] : 0;
-      float best_d = patch_distance(ex, best_e, gen, g, w);
-      float best = best_d * scale[best_e];
-      const double slack = 1e-4;  // float rounding of the scaled values; the window only shrinks the scan
-      const double bw = best + slack;
-      const double r_hi = bw < 1 ? alpha * bw / (1 - bw) + slack : 1e30;
-      for (size_t k = 0; k < E && sorted_r[k] <= r_hi; ++k) {
-        const uint32_t e = by_r[k];
-        // d >= its co-occupancy bound, so the scaled bound prunes exactly.
-        const int cells = occupied_cells(&ex.table.mask[2 * static_cast<size_t>(e)]) + occupied_cells(&gen.table.mask[2 * g]);
-        if (distance_lower_bound(co_occupied(ex, e, gen, g), cells, w, feature_bound) * scale[e] > best + kBoundSlack)
-          continue;
-        const float d = patch_distance(ex, e, gen, g, w);
-        const float v = d * scale[e];
-        if (better_match(v, e, best, best_e)) best = v, best_e = e, best_d = d;
-      }
-      match[g] = best_e;
-      dist[g] = best_d;
-    }
+    kernel(scan, static_cast<size_t>(b) * kBlock, std::min(G, static_cast<size_t>(b + 1) * kBlock));
   });
   return Status::ok_status();
 }
@@ -76,7 +80,12 @@ Status balance_sources(const PatchSet& ex, const DenseIndex& ex_index, const Pat
   if (!(strength > 0)) return Status(StatusCode::invalid_argument, "source balance: the strength must be positive");
   std::vector<float> r;
   if (mode == SearchMode::exact) {
-    EXG_RETURN_IF_ERROR(nearest_to_result(ex, gen, w, par, r));
+    // A cold PatchMatch the other way gives the reverse exact search its hints
+    // (as patch consistency's first iteration does): the same r, found faster.
+    std::vector<uint32_t> hint;
+    std::vector<float> unused;
+    EXG_RETURN_IF_ERROR(search_fast(gen, gen_index, ex, ex_index, w, FastSearchParams(), 0xBA1C, par, hint, unused));
+    EXG_RETURN_IF_ERROR(nearest_to_result(ex, gen, w, par, r, &hint));
     return balanced_sources(ex, gen, w, balance_alpha(r, strength), r, par, match, dist);
   }
   // PatchMatch both ways; the forward search starts from the plain matching,

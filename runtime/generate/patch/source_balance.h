@@ -27,7 +27,8 @@
 namespace exg::patch {
 
 // r_e for every exemplar patch: its distance to the nearest generated patch.
-Status nearest_to_result(const PatchSet& ex, const PatchSet& gen, float w, const Parallel& par, std::vector<float>& r);
+Status nearest_to_result(const PatchSet& ex, const PatchSet& gen, float w, const Parallel& par, std::vector<float>& r,
+                         const std::vector<uint32_t>* hint = nullptr);
 
 // The normalised argmin for every generated patch. `match` holds a hint on
 // entry (gen's size, e.g. the plain matching; it only speeds the search up) and
