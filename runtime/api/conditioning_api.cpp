@@ -65,6 +65,26 @@ exg_result exg_conditioning_from_cells(exg_context* ctx, const exg_bundle* bundl
   }
 }
 
+exg_result exg_conditioning_from_points(exg_context* ctx, const exg_bundle* bundle, const float* positions,
+                                        size_t count, exg_conditioning** out) {
+  EXG_CONDITIONING_PROLOGUE("exg_conditioning_from_points");
+  if (count == 0)
+    return ctx->fail(EXG_ERROR_EMPTY_CONDITIONING, EXG_MSG_CONDITIONING_EMPTY, "exg_conditioning_from_points: no points given");
+  if (!positions) return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_conditioning_from_points: positions is NULL");
+  if (count > (size_t{1} << 32))
+    return ctx->fail(EXG_ERROR_INVALID_ARGUMENT, EXG_MSG_CONDITIONING_INVALID, "exg_conditioning_from_points: more than 2^32 points");
+  try {
+    exg::VoxelSet v;
+    const exg::Status st = exg::conditioning_from_points(std::vector<float>(positions, positions + 3 * count), coarse, v);
+    if (!st.ok() && st.message().find("covers no cell") != std::string::npos)  // finite points, none inside
+      return ctx->fail(EXG_ERROR_OUTSIDE_GRID, EXG_MSG_CONDITIONING_OUTSIDE_GRID,
+                       "exg_conditioning_from_points: every point lies outside the canonical cube [-1, 1)^3");
+    return finish(ctx, st, std::move(v), "exg_conditioning_from_points", out);
+  } catch (...) {
+    return ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_conditioning_from_points: out of memory");
+  }
+}
+
 exg_result exg_conditioning_from_box(exg_context* ctx, const exg_bundle* bundle, const float center[3],
                                      const float half_extents[3], const float* rotation, exg_conditioning** out) {
   EXG_CONDITIONING_PROLOGUE("exg_conditioning_from_box");

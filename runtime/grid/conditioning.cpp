@@ -323,6 +323,32 @@ Status conditioning_from_oriented_box(const float center[3], const float half_ex
   return finish(keys, r, out);
 }
 
+Status conditioning_from_points(const std::vector<float>& positions, uint32_t coarse_resolution, VoxelSet& out) {
+  const uint32_t r = coarse_resolution;
+  EXG_RETURN_IF_ERROR(check_resolution(r));
+  if (positions.size() % 3 != 0)
+    return bad("points need 3 coordinates each (" + std::to_string(positions.size()) + " values given)");
+  std::vector<uint32_t> keys;
+  for (size_t i = 0; i < positions.size(); i += 3) {
+    uint32_t c[3];
+    bool inside = true;
+    for (int a = 0; a < 3; ++a) {
+      const float v = positions[i + static_cast<size_t>(a)];
+      const std::string why = std::isfinite(v) && std::fabs(v) <= kMaxAbsCoordinate ? std::string() : coordinate_problem(v);
+      if (!why.empty()) return bad("point " + std::to_string(i / 3) + " " + kAxis[a] + " " + why);
+      // As the bake's voxel_index: floor((x + 1) / 2 * R) in float, x in [-1, 1).
+      if (!(v >= -1.0f && v < 1.0f)) {
+        inside = false;
+        continue;
+      }
+      const float t = (v + 1.0f) * 0.5f * static_cast<float>(r);
+      c[a] = std::min(static_cast<uint32_t>(std::floor(t)), r - 1);
+    }
+    if (inside) keys.push_back(VoxelSet::key_of(c[0], c[1], c[2], r));
+  }
+  return finish(keys, r, out);
+}
+
 Status conditioning_from_cells(const std::vector<uint32_t>& cell_xyz, uint32_t coarse_resolution, VoxelSet& out) {
   const uint32_t r = coarse_resolution;
   EXG_RETURN_IF_ERROR(check_resolution(r));

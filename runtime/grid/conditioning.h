@@ -29,6 +29,13 @@ Status conditioning_from_oriented_box(const float center[3], const float half_ex
 // [0, coarse_resolution); duplicates are merged.
 Status conditioning_from_cells(const std::vector<uint32_t>& cell_xyz, uint32_t coarse_resolution, VoxelSet& out);
 
+// Cells holding at least one point (canonical units, 3 floats each; points
+// outside [-1, 1)^3 are skipped): the bake's own rule for an exemplar's coarse
+// level (a cell is occupied iff a kept Gaussian's centre lies in it, the same
+// float arithmetic), so the kept Gaussians of another capture condition a
+// generation on that capture's shape (appearance transfer).
+Status conditioning_from_points(const std::vector<float>& positions, uint32_t coarse_resolution, VoxelSet& out);
+
 enum class MeshFill { surface, solid };
 
 // A triangle mesh (positions in canonical units, 3 floats per vertex; 3 indices

@@ -7,6 +7,7 @@
 //   2 exg_conditioning_from_mesh      3 exg_conditioning_from_height_field
 //   4 exg_bundle_load_memory (a flags byte, then the bundle, its CRCs resealed)
 //   5 exg_generate on a conditioning (the seed bundle is untrained: refusal path)
+//   6 exg_conditioning_from_points
 // run() returns what went wrong (nullptr: nothing): a failure that left a handle
 // behind, a success with an out-of-grid cell, a leaked handle, a bad log message.
 #pragma once
@@ -120,7 +121,7 @@ class CApiDriver {
   }
 
   void dispatch(Input in) {
-    const uint8_t which = in.take<uint8_t>() % 6;
+    const uint8_t which = in.take<uint8_t>() % 7;
     const uint8_t mode = in.take<uint8_t>();
     const bool null_a = (mode & 1) != 0, null_b = (mode & 2) != 0, raw = (mode & 4) != 0;
     exg_conditioning* c = nullptr;
@@ -145,6 +146,12 @@ class CApiDriver {
         check(exg_fuzz_conditioning_from_mesh(ctx_, bundle_, null_a ? nullptr : pos.data(), verts,
                                               null_b ? nullptr : idx.data(), index_count, fill, &c),
               c, coarse_);
+        break;
+      }
+      case 6: {
+        const size_t count = in.take<uint8_t>() % 64;
+        const std::vector<float> pos = floats(in, 3 * count);
+        check(exg_conditioning_from_points(ctx_, bundle_, null_a ? nullptr : pos.data(), count, &c), c, coarse_);
         break;
       }
       case 3: {

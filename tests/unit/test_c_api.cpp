@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <cstdlib>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -147,6 +148,22 @@ TEST_CASE("c api: bad bundles, untrained bundles and bad conditioning get their 
   CHECK(exg_conditioning_from_mesh(ctx, b, tri, 3, bad_index, 3, EXG_MESH_SURFACE, &c) == EXG_ERROR_INVALID_ARGUMENT);
   const float heights[4] = {5, 5, 5, 5};
   CHECK(exg_conditioning_from_height_field(ctx, b, heights, 2, 2, 1, &c) == EXG_ERROR_OUTSIDE_GRID);
+  // Points: every one outside, none given, NULL, NaN; two in one cell and one in another give 2 cells.
+  const float far_points[6] = {3, 0, 0, 0, -1.5f, 0};
+  CHECK(exg_conditioning_from_points(ctx, b, far_points, 2, &c) == EXG_ERROR_OUTSIDE_GRID);
+  CHECK(exg_conditioning_from_points(ctx, b, far_points, 0, &c) == EXG_ERROR_EMPTY_CONDITIONING);
+  CHECK(exg_conditioning_from_points(ctx, b, nullptr, 2, &c) == EXG_ERROR_NULL_POINTER);
+  const float nan_points[3] = {0, std::nanf(""), 0};
+  CHECK(exg_conditioning_from_points(ctx, b, nan_points, 1, &c) == EXG_ERROR_INVALID_ARGUMENT);
+  CHECK(host.messages.back().find("point 0 y is NaN") != std::string::npos);
+  const float points[9] = {0.01f, 0.01f, 0.01f, 0.1f, 0.1f, 0.1f, -0.5f, 0.9f, 0.3f};
+  REQUIRE(exg_conditioning_from_points(ctx, b, points, 3, &c) == EXG_OK);
+  const uint32_t* point_cells = nullptr;
+  size_t point_count = 0;
+  REQUIRE(exg_conditioning_cells(c, &point_cells, &point_count) == EXG_OK);
+  CHECK(point_count == 2);
+  exg_conditioning_destroy(c);
+  c = nullptr;
   REQUIRE(exg_conditioning_from_box(ctx, b, between, half, nullptr, &c) == EXG_OK);
   const uint32_t* cells = nullptr;
   size_t count = 0;

@@ -157,6 +157,44 @@ TEST_CASE("cli: eval names a bad volume; a trained bundle generates inside the c
   for (const char* suffix : {"", ".ckpt", ".loss.csv", ".loss.png"}) std::remove((bundle + suffix).c_str());
 }
 
+// The value of a `name: value` line of the CLI's output ("" when missing).
+std::string line_value(const std::string& out, const std::string& name) {
+  const size_t at = out.find(name + ": ");
+  if (at == std::string::npos) return "";
+  const size_t from = at + name.size() + 2;
+  return out.substr(from, out.find('\n', from) - from);
+}
+
+TEST_CASE("cli: scene and exemplar-box volumes: a capture's own occupancy is its bundle's exemplar volume") {
+  const std::string& bundle = exg::test::tiny_trained_bundle();  // baked from the whole plant, no selection
+  RunResult own = run("generate " + bundle + " --volume exemplar --seed 2 --fast --threads 2 --stats --out /tmp/exg_cli_scene_a.ply");
+  REQUIRE(own.exit_code == 0);
+  RunResult scene = run("generate " + bundle + " --volume scene:" + kPlant +
+                        " --seed 2 --fast --threads 2 --stats --out /tmp/exg_cli_scene_b.ply");
+  REQUIRE_MESSAGE(scene.exit_code == 0, scene.out);
+  CHECK(line_value(scene.out, "conditioning_cells") == line_value(own.out, "conditioning_cells"));
+  CHECK(!line_value(own.out, "voxel_digest").empty());
+  CHECK(line_value(scene.out, "voxel_digest") == line_value(own.out, "voxel_digest"));
+  // Another shape: the low-poly tree's mesh is not a splat scene; a missing file is named.
+  RunResult bad = run("generate " + bundle + " --volume scene:/nonexistent.ply --seed 1 --out /tmp/exg_cli_scene_c.ply");
+  CHECK(bad.exit_code == 1);
+  CHECK(bad.out.find("/nonexistent.ply") != std::string::npos);
+  // A part of the exemplar: its lower half holds fewer cells; a box missing it is refused by name.
+  RunResult half = run("generate " + bundle + " --volume exemplar-box:-1,-1,-1,1,0,1 --seed 2 --fast --threads 2 --stats "
+                       "--out /tmp/exg_cli_scene_d.ply");
+  REQUIRE_MESSAGE(half.exit_code == 0, half.out);
+  const long all = std::stol(line_value(own.out, "conditioning_cells")), part = std::stol(line_value(half.out, "conditioning_cells"));
+  CHECK(part > 0);
+  CHECK(part < all);
+  bad = run("generate " + bundle + " --volume exemplar-box:0.88,0.88,0.88,1,1,1 --seed 1 --out /tmp/exg_cli_scene_e.ply");
+  CHECK(bad.exit_code == 1);
+  CHECK(bad.out.find("holds none of the exemplar's") != std::string::npos);
+  bad = run("generate " + bundle + " --volume exemplar-box:0,0,0 --seed 1 --out /tmp/exg_cli_scene_e.ply");
+  CHECK(bad.exit_code == 1);
+  CHECK(bad.out.find("exemplar-box:x0,y0,z0,x1,y1,z1 needs 6 numbers") != std::string::npos);
+  for (const char* f : {"a", "b", "d"}) std::remove((std::string("/tmp/exg_cli_scene_") + f + ".ply").c_str());
+}
+
 TEST_CASE("cli: source balance and several-file renders name bad options; several files render side by side") {
   const std::string bundle = exg::test::tiny_trained_bundle();
   RunResult r = run("generate " + bundle + " --volume exemplar --out /tmp/exg_cli_sb.ply --source-balance -1");

@@ -321,6 +321,53 @@ TEST_CASE("conditioning: an explicit cell list is sorted and merged") {
   CHECK(out.features.empty());
 }
 
+TEST_CASE("conditioning: point cells equal a brute-force search of the cells containing them") {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.3f, 1.3f);
+  for (uint32_t r : {1u, 7u, 16u}) {
+    std::vector<float> p;
+    for (int i = 0; i < 3 * 400; ++i) p.push_back(u(rng));
+    VoxelSet out;
+    REQUIRE(exg::conditioning_from_points(p, r, out).ok());
+    // Oracle: every cell tested against every point with the half-open cell bounds in double.
+    std::vector<uint32_t> expected;
+    for (uint32_t z = 0; z < r; ++z)
+      for (uint32_t y = 0; y < r; ++y)
+        for (uint32_t x = 0; x < r; ++x) {
+          const uint32_t c[3] = {x, y, z};
+          for (size_t i = 0; i < p.size(); i += 3) {
+            bool in = true;
+            for (int a = 0; a < 3; ++a) {
+              const double lo = -1.0 + 2.0 * c[a] / r, hi = -1.0 + 2.0 * (c[a] + 1) / r;
+              in = in && p[i + a] >= lo && p[i + a] < hi;
+            }
+            if (in) {
+              expected.push_back(VoxelSet::key_of(x, y, z, r));
+              break;
+            }
+          }
+        }
+    std::sort(expected.begin(), expected.end());
+    CHECK(out.keys == expected);
+    CHECK(out.resolution == r);
+  }
+  // The cube's edges: -1 is in the first cell, just below 1 in the last, 1 itself outside.
+  VoxelSet out;
+  REQUIRE(exg::conditioning_from_points({-1.0f, std::nextafter(1.0f, 0.0f), 0.0f, 1.0f, 0.0f, 0.0f}, 16, out).ok());
+  CHECK(out.keys == std::vector<uint32_t>{VoxelSet::key_of(0, 15, 8, 16)});
+  // Bad input is named; points all outside cover no cell.
+  exg::Status s = exg::conditioning_from_points({0.0f, 0.0f}, 16, out);
+  CHECK(has_text(s, "3 coordinates each (2 values given)"));
+  s = exg::conditioning_from_points({0.0f, 0.0f, 0.0f, 0.5f, std::nanf(""), 0.0f}, 16, out);
+  CHECK(has_text(s, "point 1 y is NaN"));
+  s = exg::conditioning_from_points({0.0f, 0.0f, 5000.0f}, 16, out);
+  CHECK(has_text(s, "point 0 z = 5000 is outside +-1000"));
+  s = exg::conditioning_from_points({2.0f, 0.0f, 0.0f}, 16, out);
+  CHECK(has_text(s, "covers no cell"));
+  s = exg::conditioning_from_points({0.0f, 0.0f, 0.0f}, 0, out);
+  CHECK(has_text(s, "coarse resolution 0"));
+}
+
 TEST_CASE("conditioning: bad inputs give messages that name the problem") {
   VoxelSet out;
   out.resolution = 99;

@@ -213,6 +213,12 @@ typedef enum exg_mesh_fill { EXG_MESH_SURFACE = 0, EXG_MESH_SOLID = 1 } exg_mesh
 EXG_API exg_result exg_conditioning_from_mesh(exg_context* ctx, const exg_bundle* bundle, const float* positions,
                                       size_t vertex_count, const uint32_t* indices, size_t index_count,
                                       exg_mesh_fill fill, exg_conditioning** out);
+/* The cells holding at least one of count points (3 floats each, canonical units): the bake's rule
+ * for an exemplar's own coarse cells, so passing another capture's Gaussian centres (those above the
+ * bundle's opacity threshold, mapped into the canonical cube) generates this bundle's appearance in
+ * that capture's shape. Points outside [-1, 1)^3 are skipped; EXG_ERROR_OUTSIDE_GRID when all are. */
+EXG_API exg_result exg_conditioning_from_points(exg_context* ctx, const exg_bundle* bundle, const float* positions,
+                                        size_t count, exg_conditioning** out);
 /* samples_x * samples_z heights (canonical y) over the x-z square [-1, 1]^2, z outer. */
 EXG_API exg_result exg_conditioning_from_height_field(exg_context* ctx, const exg_bundle* bundle, const float* heights,
                                               uint32_t samples_x, uint32_t samples_z, uint32_t thickness,
