@@ -1,6 +1,7 @@
 #include "generate/patch/source_balance.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/cpu_dispatch.h"
 
@@ -19,6 +20,7 @@ struct Scan {
   const float* sorted_r;    // their r
   const float* scale;       // 1 / (alpha + r_e) by exemplar index
   const int* occupied;      // occupied cells by exemplar index
+  const float* remaining;   // [m]: the most m co-occupied cells can add to S (2 feature_bound each)
   uint32_t* match;
   float* dist;
 };
@@ -57,8 +59,10 @@ Status balanced_sources(const PatchSet& ex, const PatchSet& gen, float w, float 
   const uint32_t blocks = static_cast<uint32_t>((G + kBlock - 1) / kBlock);
   std::vector<int> occupied(E);
   for (size_t e = 0; e < E; ++e) occupied[e] = occupied_cells(&ex.table.mask[2 * e]);
+  float remaining[kPatchCells + 1];
+  for (int m = 0; m <= kPatchCells; ++m) remaining[m] = 2.0f * feature_bound * static_cast<float>(m) * (1.0f + 1e-5f) + 1e-6f;
   const Scan scan{&ex, &gen, w, alpha, feature_bound, by_r.data(), sorted_r.data(), scale.data(), occupied.data(),
-                  match.data(), dist.data()};
+                  remaining, match.data(), dist.data()};
   auto* kernel = hot_kernel_level() >= 1 ? kernel_hot::scan_range : kernel_base::scan_range;
   par.for_each(blocks, [&](uint32_t b) {
     kernel(scan, static_cast<size_t>(b) * kBlock, std::min(G, static_cast<size_t>(b + 1) * kBlock));

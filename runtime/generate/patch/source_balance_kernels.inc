@@ -7,23 +7,46 @@ void scan_range(const Scan& s, size_t begin, size_t end) {
   const PatchSet& ex = *s.ex;
   const PatchSet& gen = *s.gen;
   const size_t E = ex.set->size();
+  const float* fe = ex.set->features.data();
+  const float* fg = gen.set->features.data();
   for (size_t g = begin; g < end; ++g) {
     uint32_t best_e = s.match[g] < E ? s.match[g] : 0;
     float best_d = patch_distance(ex, best_e, gen, g, s.w);
     float best = best_d * s.scale[best_e];
+    // The window of r a candidate must lie in, narrowed as the best improves.
     const double slack = 1e-4;  // float rounding of the scaled values; the window only shrinks the scan
-    const double bw = best + slack;
-    const double r_hi = bw < 1 ? s.alpha * bw / (1 - bw) + slack : 1e30;
-    const int ng = occupied_cells(&gen.table.mask[2 * g]);
+    auto window = [&] {
+      const double bw = best + slack;
+      return bw < 1 ? s.alpha * bw / (1 - bw) + slack : 1e30;
+    };
+    double r_hi = window();
+    const uint64_t* mg = &gen.table.mask[2 * g];
+    const int32_t* cg = gen.table.cells(g);
+    const int ng = occupied_cells(mg);
     for (size_t k = 0; k < E && s.sorted_r[k] <= r_hi; ++k) {
       const uint32_t e = s.by_r[k];
       // d >= its co-occupancy bound, so the scaled bound prunes exactly.
       const int cells = s.occupied[e] + ng;
-      if (distance_lower_bound(co_occupied(ex, e, gen, g), cells, s.w, s.feature_bound) * s.scale[e] > best + kBoundSlack)
-        continue;
-      const float d = patch_distance(ex, e, gen, g, s.w);
+      const int co = co_occupied(ex, e, gen, g);
+      if (distance_lower_bound(co, cells, s.w, s.feature_bound) * s.scale[e] > best + kBoundSlack) continue;
+      // The S it needs for d * scale <= best (+ slack), as a cut-off for the feature sum: a candidate
+      // given up on cannot win, and one summed to the end has patch_distance's bits.
+      const float ctx = pair_context(ex, e, gen, g, s.w);
+      float s_needed = -INFINITY;
+      if (s.w > 0) {
+        const double c = co, dmax = (static_cast<double>(best) + slack) / s.scale[e];
+        const double first = (1.0 - s.w) * (1.0 - 2.0 * c / cells);
+        const double sn = 2.0 * c * (first + ctx + s.w - dmax) / s.w;
+        s_needed = static_cast<float>(sn - std::max(1e-5 * c, 1e-6 * std::fabs(sn)));
+      }
+      const float d = distance_cutoff(&ex.table.mask[2 * static_cast<size_t>(e)], mg, IndexedCells{fe, ex.table.cells(e)},
+                                      IndexedCells{fg, cg}, s.w, co, s.remaining, s_needed) +
+                      ctx;
       const float v = d * s.scale[e];
-      if (better_match(v, e, best, best_e)) best = v, best_e = e, best_d = d;
+      if (better_match(v, e, best, best_e)) {
+        best = v, best_e = e, best_d = d;
+        r_hi = window();
+      }
     }
     s.match[g] = best_e;
     s.dist[g] = best_d;
