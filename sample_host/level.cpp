@@ -135,9 +135,20 @@ bool parse_volume(const tinygltf::Model& m, const tinygltf::Node& node, const st
   const tinygltf::Value& bundle = e.Get("bundle");
   if (!bundle.IsString() || bundle.Get<std::string>().empty()) return why = "extras.excellgen.bundle must be a file path", false;
   const tinygltf::Value& seed = e.Get("seed");
-  if (seed.IsInt()) v.seed = static_cast<uint64_t>(seed.Get<int>());
-  else if (seed.IsNumber()) v.seed = static_cast<uint64_t>(seed.Get<double>());
-  else if (seed.Type() != tinygltf::NULL_TYPE) return why = "extras.excellgen.seed must be a number", false;
+  // A whole number in 0..2^31-1: tinygltf keeps JSON integers as int (it wraps larger
+  // ones before we see them) and larger numbers as doubles, whose conversion past 2^64
+  // is undefined (fuzz_level found 1e26).
+  const char* const kSeedRange = "extras.excellgen.seed must be a whole number in 0..2147483647";
+  if (seed.IsInt()) {
+    if (seed.Get<int>() < 0) return why = kSeedRange, false;
+    v.seed = static_cast<uint64_t>(seed.Get<int>());
+  } else if (seed.IsNumber()) {
+    const double d = seed.Get<double>();
+    if (!(d >= 0 && d <= 2147483647.0) || d != std::floor(d)) return why = kSeedRange, false;
+    v.seed = static_cast<uint64_t>(d);
+  } else if (seed.Type() != tinygltf::NULL_TYPE) {
+    return why = "extras.excellgen.seed must be a number", false;
+  }
   const tinygltf::Value& kind = e.Get("volume");
   const std::string k = kind.IsString() ? kind.Get<std::string>() : (node.mesh >= 0 ? "mesh" : "box");
   if (k != "mesh" && k != "box") return why = "extras.excellgen.volume must be \"mesh\" or \"box\", not \"" + k + "\"", false;

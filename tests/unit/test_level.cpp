@@ -87,6 +87,31 @@ TEST_CASE("level: a node graph with a cycle loads in bounded time and reports th
   CHECK(warned(lvl, "volume node 1: skipped: bundle \"/abs/plant.exgb\": absolute paths are refused"));
 }
 
+TEST_CASE("level: a seed out of range or not whole is refused by name (fuzz_level finding: 1e26)") {
+  // tests/fuzz/regressions/level/seed_out_of_range.gltf holds the fuzzer's input.
+  Tree tree;
+  const std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1, 2, 3, 4]}],
+    "nodes": [{"name": "huge", "extras": {"excellgen": {"bundle": "ok.exgb", "seed": 99999999999999999999999993}}},
+              {"name": "negative", "extras": {"excellgen": {"bundle": "ok.exgb", "seed": -3}}},
+              {"name": "fraction", "extras": {"excellgen": {"bundle": "ok.exgb", "seed": 2.5}}},
+              {"name": "largest", "extras": {"excellgen": {"bundle": "ok.exgb", "seed": 2147483647}}},
+              {"name": "ok", "extras": {"excellgen": {"bundle": "ok.exgb", "seed": 7}}}]})";
+  level::Level lvl;
+  std::string error;
+  REQUIRE(load_json(json, tree.levels(), lvl, error));
+  REQUIRE(lvl.volumes.size() == 2);
+  CHECK(lvl.volumes[0].name == "largest");
+  CHECK(lvl.volumes[0].seed == 2147483647u);
+  CHECK(lvl.volumes[1].seed == 7);
+  for (const char* name : {"huge", "negative", "fraction"}) {
+    CAPTURE(name);
+    bool named = false;
+    for (const std::string& w : lvl.warnings)
+      named = named || (w.find(name) != std::string::npos && w.find("seed must be a whole number in 0..2147483647") != std::string::npos);
+    CHECK(named);
+  }
+}
+
 TEST_CASE("level: volume extras are validated and named") {
   Tree tree;
   const std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1, 2]}],
