@@ -90,7 +90,11 @@ void vote(const ExemplarPatches& ex, const VoxelSet& gen, const DenseIndex& gen_
   std::vector<uint8_t> keep(n, 0);
   std::vector<uint16_t> votes_at(n, 0), occupied_at(n, 0);
   int offsets[kPatchCells][3];
-  for (int c = 0; c < kPatchCells; ++c) patch_offset(c, offsets[c]);
+  int64_t linear[kPatchCells];
+  for (int c = 0; c < kPatchCells; ++c) {
+    patch_offset(c, offsets[c]);
+    linear[c] = -gen_index.linear_offset(offsets[c][0], offsets[c][1], offsets[c][2]);
+  }
   const float* ef = ex.voxels().features.data();
   constexpr uint32_t kBlock = 512;
   const uint32_t blocks = static_cast<uint32_t>((n + kBlock - 1) / kBlock);
@@ -101,9 +105,11 @@ void vote(const ExemplarPatches& ex, const VoxelSet& gen, const DenseIndex& gen_
       VoxelSet::coords_of(allowed[i], gen.resolution, r);
       int votes = 0, occupied = 0;
       float sum[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      const int32_t x = static_cast<int32_t>(r[0]), y = static_cast<int32_t>(r[1]), z = static_cast<int32_t>(r[2]);
+      const bool inside = gen_index.interior(x, y, z, 2);  // most cells: no bounds checks
+      const int32_t* at = gen_index.data() + allowed[i];
       for (int c = 0; c < kPatchCells; ++c) {
-        const int32_t p = gen_index.find(static_cast<int32_t>(r[0]) - offsets[c][0], static_cast<int32_t>(r[1]) - offsets[c][1],
-                                         static_cast<int32_t>(r[2]) - offsets[c][2]);
+        const int32_t p = inside ? at[linear[c]] : gen_index.find(x - offsets[c][0], y - offsets[c][1], z - offsets[c][2]);
         if (p < 0) continue;
         ++votes;
         const int32_t q = ex.patches().table.cells(match[static_cast<size_t>(p)])[c];

@@ -20,7 +20,11 @@ void build_patch_table(const VoxelSet& set, const DenseIndex& index, const Paral
   out.mask.assign(2 * n, 0);
   out.neighbour.resize(n * kPatchCells);
   int offsets[kPatchCells][3];
-  for (int c = 0; c < kPatchCells; ++c) patch_offset(c, offsets[c]);
+  int64_t linear[kPatchCells];
+  for (int c = 0; c < kPatchCells; ++c) {
+    patch_offset(c, offsets[c]);
+    linear[c] = index.linear_offset(offsets[c][0], offsets[c][1], offsets[c][2]);
+  }
   constexpr uint32_t kBlock = 256;
   const uint32_t blocks = static_cast<uint32_t>((n + kBlock - 1) / kBlock);
   par.for_each(blocks, [&](uint32_t b) {
@@ -30,13 +34,15 @@ void build_patch_table(const VoxelSet& set, const DenseIndex& index, const Paral
       VoxelSet::coords_of(set.keys[i], set.resolution, xyz);
       int32_t* cells = &out.neighbour[i * kPatchCells];
       uint64_t m[2] = {0, 0};
-      for (int c = 0; c < kPatchCells; ++c) {
-        const int32_t v = index.find(static_cast<int32_t>(xyz[0]) + offsets[c][0],
-                                     static_cast<int32_t>(xyz[1]) + offsets[c][1],
-                                     static_cast<int32_t>(xyz[2]) + offsets[c][2]);
-        cells[c] = v;
-        if (v >= 0) m[c >> 6] |= 1ull << (c & 63);
+      const int32_t x = static_cast<int32_t>(xyz[0]), y = static_cast<int32_t>(xyz[1]), z = static_cast<int32_t>(xyz[2]);
+      if (index.interior(x, y, z, 2)) {  // most voxels: no bounds checks
+        const int32_t* at = index.data() + set.keys[i];
+        for (int c = 0; c < kPatchCells; ++c) cells[c] = at[linear[c]];
+      } else {
+        for (int c = 0; c < kPatchCells; ++c) cells[c] = index.find(x + offsets[c][0], y + offsets[c][1], z + offsets[c][2]);
       }
+      for (int c = 0; c < kPatchCells; ++c)
+        if (cells[c] >= 0) m[c >> 6] |= 1ull << (c & 63);
       out.mask[2 * i] = m[0];
       out.mask[2 * i + 1] = m[1];
     }

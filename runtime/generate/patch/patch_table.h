@@ -36,6 +36,16 @@ class DenseIndex {
     return index_[static_cast<size_t>(x) + static_cast<size_t>(r_) * (static_cast<size_t>(y) + static_cast<size_t>(r_) * static_cast<size_t>(z))];
   }
   int32_t resolution() const { return r_; }
+  // The same lookups without bounds checks, for callers that know a whole
+  // neighbourhood is inside: entry key + linear_offset(dx, dy, dz).
+  const int32_t* data() const { return index_.data(); }
+  int64_t linear_offset(int32_t dx, int32_t dy, int32_t dz) const {
+    return dx + static_cast<int64_t>(r_) * (dy + static_cast<int64_t>(r_) * dz);
+  }
+  // Is every cell within `reach` (Chebyshev) of (x, y, z) inside the grid?
+  bool interior(int32_t x, int32_t y, int32_t z, int32_t reach) const {
+    return x >= reach && y >= reach && z >= reach && x < r_ - reach && y < r_ - reach && z < r_ - reach;
+  }
 
  private:
   int32_t r_ = 0;

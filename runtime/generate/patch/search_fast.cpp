@@ -33,6 +33,10 @@ struct Round {
   int32_t max_radius;
   const Candidate* cur;
   Candidate* next;
+  // Grid coordinates of every voxel (3 each): a key's division by the resolution,
+  // done once per search instead of a dozen times per patch and round.
+  const int32_t* ex_xyz;
+  const int32_t* gen_xyz;
   float scale_of(size_t e) const { return scale != nullptr ? (*scale)[e] : 1.0f; }
 };
 
@@ -85,13 +89,25 @@ Status search_fast(const PatchSet& ex, const DenseIndex& ex_index, const PatchSe
     }
   });
 
+  std::vector<int32_t> ex_xyz(3 * static_cast<size_t>(E)), gen_xyz(3 * G);
+  auto fill_coords = [&](const VoxelSet& set, std::vector<int32_t>& xyz) {
+    par.for_ranges(set.size(), 4096, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) {
+        uint32_t c[3];
+        VoxelSet::coords_of(set.keys[i], set.resolution, c);
+        for (int a = 0; a < 3; ++a) xyz[3 * i + static_cast<size_t>(a)] = static_cast<int32_t>(c[a]);
+      }
+    });
+  };
+  fill_coords(*ex.set, ex_xyz);
+  fill_coords(*gen.set, gen_xyz);
   // The round's form, picked once per search from the CPU check (same bits either way).
   auto* round_kernel = hot_kernel_level() >= 1 ? kernel_hot::round_range : kernel_base::round_range;
   const uint32_t rounds = warm ? params.rounds : params.cold_rounds;
   const int32_t max_radius = static_cast<int32_t>(ex_index.resolution()) / 2;
   for (uint32_t round = 0; round < rounds; ++round) {
     const Round r{&ex, &gen, &ex_index, &gen_index, w, feature_bound, scale, &params, call, round, max_radius,
-                  cur.data(), next.data()};
+                  cur.data(), next.data(), ex_xyz.data(), gen_xyz.data()};
     par.for_each(blocks, [&](uint32_t b) {
       uint64_t local_bounded = 0, local_scored = 0;
       const size_t end = std::min(G, static_cast<size_t>(b + 1) * kBlock);

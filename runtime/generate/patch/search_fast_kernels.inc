@@ -10,7 +10,6 @@ void round_range(const Round& r, size_t begin, size_t end, uint64_t& bounded, ui
   const DenseIndex& ex_index = *r.ex_index;
   const DenseIndex& gen_index = *r.gen_index;
   const float w = r.w;
-  const uint32_t R = gen.set->resolution;
   const uint32_t E = static_cast<uint32_t>(ex.set->size());
   for (size_t g = begin; g < end; ++g) {
     Candidate best = r.cur[g];
@@ -26,31 +25,26 @@ void round_range(const Round& r, size_t begin, size_t end, uint64_t& bounded, ui
       const float d = patch_distance(ex, static_cast<size_t>(e), gen, g, w) * sc;
       if (better_match(d, static_cast<uint32_t>(e), best.d, best.e)) best.d = d, best.e = static_cast<uint32_t>(e);
     };
-    uint32_t gc[3];
-    VoxelSet::coords_of(gen.set->keys[g], R, gc);
-    const int32_t gx = static_cast<int32_t>(gc[0]), gy = static_cast<int32_t>(gc[1]), gz = static_cast<int32_t>(gc[2]);
+    const int32_t* gc = &r.gen_xyz[3 * g];
+    const int32_t gx = gc[0], gy = gc[1], gz = gc[2];
     // Propagation: neighbour n = g + o matched to q suggests q - o for g.
     for (const auto& o : kFaceOffsets) {
       const int32_t n = gen_index.find(gx + o[0], gy + o[1], gz + o[2]);
       if (n < 0) continue;
-      uint32_t qc[3];
-      VoxelSet::coords_of(ex.set->keys[r.cur[static_cast<size_t>(n)].e], ex.set->resolution, qc);
-      consider(ex_index.find(static_cast<int32_t>(qc[0]) - o[0], static_cast<int32_t>(qc[1]) - o[1],
-                             static_cast<int32_t>(qc[2]) - o[2]));
+      const int32_t* qc = &r.ex_xyz[3 * static_cast<size_t>(r.cur[static_cast<size_t>(n)].e)];
+      consider(ex_index.find(qc[0] - o[0], qc[1] - o[1], qc[2] - o[2]));
     }
     // Random search around the current best at halving radii, then anywhere.
     const uint64_t key = gen.set->keys[g];
     uint64_t j = 0;
     for (int32_t radius = r.max_radius; radius >= 1; radius /= 2) {
-      uint32_t bc[3];
-      VoxelSet::coords_of(ex.set->keys[best.e], ex.set->resolution, bc);
+      const int32_t* bc = &r.ex_xyz[3 * static_cast<size_t>(best.e)];
       const uint64_t v = draw(r.params->seed, r.call, r.round, key, j++);
       const int32_t span = 2 * radius + 1;
       const int32_t dx = static_cast<int32_t>(v % static_cast<uint64_t>(span)) - radius;
       const int32_t dy = static_cast<int32_t>((v >> 20) % static_cast<uint64_t>(span)) - radius;
       const int32_t dz = static_cast<int32_t>((v >> 40) % static_cast<uint64_t>(span)) - radius;
-      consider(ex_index.find(static_cast<int32_t>(bc[0]) + dx, static_cast<int32_t>(bc[1]) + dy,
-                             static_cast<int32_t>(bc[2]) + dz));
+      consider(ex_index.find(bc[0] + dx, bc[1] + dy, bc[2] + dz));
     }
     for (uint32_t k = 0; k < r.params->random_global; ++k)
       consider(static_cast<int32_t>(draw(r.params->seed, r.call, r.round, key, j++) % E));
