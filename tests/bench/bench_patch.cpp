@@ -1,4 +1,5 @@
-// Patch consistency benchmark: the 7 iterations, exact and fast, on the plant
+// Patch consistency benchmark: the 7 iterations, exact and fast (with the coarse
+// context term, as generation runs them; EXG_BENCH_NO_CONTEXT=1: without), on the plant
 // (its GCA output from a trained bundle) and on a dense 18k-voxel lawn, 2 threads;
 // per iteration time, the share of pairs the exact search scored, and for fast
 // mode its exact share and mean excess over the exact distances.
@@ -20,13 +21,18 @@ namespace {
 
 void run(const char* name, const VoxelSet& exemplar, const VoxelSet& generated, ThreadPool& pool) {
   patch::ExemplarPatches ex;
-  if (!ex.build(exemplar, pool.parallel()).ok()) return;
-  std::printf("%s: exemplar %zu voxels, generated %zu voxels\n", name, exemplar.size(), generated.size());
+  // As generation runs it: the coarse context term over 4^3 cells (64 fine / 16 coarse);
+  // EXG_BENCH_NO_CONTEXT=1 measures the fine distance alone.
+  const uint32_t context_cell = std::getenv("EXG_BENCH_NO_CONTEXT") != nullptr ? 0 : 4;
+  if (!ex.build(exemplar, pool.parallel(), context_cell).ok()) return;
+  std::printf("%s: exemplar %zu voxels, generated %zu voxels, coarse context %s\n", name, exemplar.size(), generated.size(),
+              context_cell ? "on" : "off");
   std::printf("| mode | ms (7 it.) | per iteration ms | scored pairs | mean distance | exact share | mean excess |\n|---|---|---|---|---|---|---|\n");
   const bool skip_exact = std::getenv("EXG_BENCH_FAST_ONLY") != nullptr;
   for (patch::SearchMode mode : {patch::SearchMode::exact, patch::SearchMode::fast}) {
     if (skip_exact && mode == patch::SearchMode::exact) continue;
     patch::PatchParams p;
+    p.context_cell = context_cell;
     p.mode = mode;
     if (const char* r = std::getenv("EXG_FAST_ROUNDS")) p.fast.rounds = static_cast<uint32_t>(std::atoi(r));
     if (const char* r = std::getenv("EXG_FAST_COLD_ROUNDS")) p.fast.cold_rounds = static_cast<uint32_t>(std::atoi(r));
