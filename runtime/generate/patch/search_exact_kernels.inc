@@ -36,6 +36,34 @@ uint64_t scan_exemplar(const PatchSet& ex, const PatchSet& gen, float w, Query* 
   for (uint32_t k = 0; k < n && context; ++k) query_context[k] = gen.context[queries[k].g];
   const uint64_t* em = ex.table.mask.data();
   const float* fe = ex.set->features.data();
+  // The prefilter's view of the block (structure of arrays, padded to the
+  // block with queries no candidate passes): a float lower bound of d from the
+  // occupancy and context terms and the feature term's floor w (1 - top[1] / 2)
+  // (S <= top[co] <= co top[1]), 8 queries to a vector. It only skips pairs the
+  // exact bound below would skip too (its margin exceeds the float error of
+  // both), so the result is the same; it saves the scalar bound's double
+  // arithmetic and division for the ~90% of pairs it rules out.
+  typedef int32_t Int8 __attribute__((vector_size(32)));
+  uint64_t qm0[kQueryBlock] = {}, qm1[kQueryBlock] = {};
+  uint32_t qctx[kQueryBlock] = {};
+  Float8 q_cells[kVectors], q_ctx_cells[kVectors], threshold[kVectors];
+  const float floor_margin = 1e-4f;
+  auto set_threshold = [&](uint32_t k) {
+    const Query& q = queries[k];
+    const float feature_floor = w * (1.0f - 0.5f * q.top[1]);
+    threshold[k / 8][k % 8] = q.best + kBoundSlack + floor_margin - feature_floor;
+  };
+  for (uint32_t k = 0; k < kQueryBlock; ++k) {
+    q_cells[k / 8][k % 8] = k < n ? static_cast<float>(queries[k].cells) : 0.0f;
+    q_ctx_cells[k / 8][k % 8] = k < n && context ? static_cast<float>(__builtin_popcount(query_context[k])) : 0.0f;
+    threshold[k / 8][k % 8] = -INFINITY;
+    if (k >= n) continue;
+    qm0[k] = queries[k].mask[0];
+    qm1[k] = queries[k].mask[1];
+    qctx[k] = context ? query_context[k] : 0u;
+    set_threshold(k);
+  }
+  const float occupancy_weight = 1.0f - w;
   for (uint32_t e = 0; e < E; ++e) {
     const uint64_t* a = em + 2 * static_cast<size_t>(e);
     const int32_t* ce = ex.table.cells(e);
@@ -49,7 +77,34 @@ uint64_t scan_exemplar(const PatchSet& ex, const PatchSet& gen, float w, Query* 
     }
     const int ne = occupied_cells(a);
     const uint64_t a_rest[2] = {a[0] & ~kScreenMask.word[0], a[1] & ~kScreenMask.word[1]};
-    for (uint32_t k = 0; k < n; ++k) {
+    // Prefilter: the block's co-occupied and co-context counts, then the float bound.
+    const uint32_t e_ctx = context ? ex.context[e] : 0u;
+    const float ne_f = static_cast<float>(ne), pe_f = static_cast<float>(__builtin_popcount(e_ctx));
+    int32_t co_count[kQueryBlock], ctx_count[kQueryBlock];
+    for (uint32_t k = 0; k < kQueryBlock; ++k) {
+      co_count[k] = __builtin_popcountll(a[0] & qm0[k]) + __builtin_popcountll(a[1] & qm1[k]);
+      ctx_count[k] = __builtin_popcount(e_ctx & qctx[k]);
+    }
+    uint32_t survivors[kQueryBlock];
+    uint32_t n_survivors = 0;
+    for (uint32_t v = 0; v < kVectors; ++v) {
+      Int8 co_v, cc_v;
+      std::memcpy(&co_v, co_count + 8 * v, sizeof co_v);
+      std::memcpy(&cc_v, ctx_count + 8 * v, sizeof cc_v);
+      const Float8 co_f = __builtin_convertvector(co_v, Float8), cc_f = __builtin_convertvector(cc_v, Float8);
+      const Float8 both = ne_f + q_cells[v];
+      const Float8 ctx_both = pe_f + q_ctx_cells[v];
+      const Float8 ctx_den = ctx_both > 0.0f ? ctx_both : Float8{} + 1.0f;
+      const Float8 ctx_v = ctx_both > 0.0f ? occupancy_weight * (1.0f - 2.0f * cc_f / ctx_den) : Float8{};
+      const Float8 bound = occupancy_weight * (1.0f - 2.0f * co_f / both) + ctx_v;
+      const Int8 pass = bound <= threshold[v];
+      for (uint32_t j = 0; j < 8; ++j) {
+        survivors[n_survivors] = 8 * v + j;
+        n_survivors += pass[j] != 0 ? 1u : 0u;
+      }
+    }
+    for (uint32_t i = 0; i < n_survivors; ++i) {
+      const uint32_t k = survivors[i];
       Query& q = queries[k];
       const int co = __builtin_popcountll(a[0] & q.mask[0]) + __builtin_popcountll(a[1] & q.mask[1]);
       const float ctx = context ? context_term(ex.context[e], query_context[k], 1.0f - w) : 0.0f;
@@ -62,7 +117,10 @@ uint64_t scan_exemplar(const PatchSet& ex, const PatchSet& gen, float w, Query* 
       const float* qf = dense + static_cast<size_t>(k) * kPatchCells * 8;
       // The same sum as patch_distance: the fine distance, then the context term.
       const float d = distance_cutoff(a, q.mask, IndexedCells{fe, ce}, DenseCells{qf}, w, co, q.top, s_needed) + ctx;
-      if (better_match(d, e, q.best, q.best_e)) q.set_best(d, e);
+      if (better_match(d, e, q.best, q.best_e)) {
+        q.set_best(d, e);
+        set_threshold(k);
+      }
     }
   }
   return scored;

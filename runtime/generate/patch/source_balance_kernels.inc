@@ -25,13 +25,13 @@ void scan_range(const Scan& s, size_t begin, size_t end) {
     const int ng = occupied_cells(mg);
     for (size_t k = 0; k < E && s.sorted_r[k] <= r_hi; ++k) {
       const uint32_t e = s.by_r[k];
-      // d >= its co-occupancy bound, so the scaled bound prunes exactly.
+      // d >= its co-occupancy bound plus its context term, so the scaled bound prunes exactly.
       const int cells = s.occupied[e] + ng;
       const int co = co_occupied(ex, e, gen, g);
-      if (distance_lower_bound(co, cells, s.w, s.feature_bound) * s.scale[e] > best + kBoundSlack) continue;
+      const float ctx = pair_context(ex, e, gen, g, s.w);
+      if ((distance_lower_bound(co, cells, s.w, s.feature_bound) + ctx) * s.scale[e] > best + kBoundSlack) continue;
       // The S it needs for d * scale <= best (+ slack), as a cut-off for the feature sum: a candidate
       // given up on cannot win, and one summed to the end has patch_distance's bits.
-      const float ctx = pair_context(ex, e, gen, g, s.w);
       float s_needed = -INFINITY;
       if (s.w > 0) {
         const double c = co, dmax = (static_cast<double>(best) + slack) / s.scale[e];
