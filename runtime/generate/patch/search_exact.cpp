@@ -2,6 +2,7 @@
 #include <atomic>
 #include <cmath>
 #include <memory>
+#include <vector>
 
 #include "core/cpu_dispatch.h"
 #include "generate/patch/search.h"
@@ -114,13 +115,42 @@ struct BlockScratch {
   Query queries[kQueryBlock];
 };
 
+// The exemplar patches in the order the scan visits them: grouped by coarse
+// context signature (then by index), so a group whose context term alone rules
+// out every query of a block is skipped as a whole. The order does not change
+// the result: the argmin with ties to the lower index is the same whatever
+// order the candidates come in. (Runs of equal occupied-cell count within a
+// group, skipped on their occupancy term's floor, cost more than they saved:
+// bench_patch plant exact 524 -> 560 ms.)
+struct ExemplarOrder {
+  std::vector<uint32_t> order;      // exemplar index by slot
+  std::vector<uint32_t> group_end;  // one past each context group's last slot
+  std::vector<int32_t> cells;       // occupied cells by slot
+  // by_context: group by signature (the search has the context term); otherwise one group.
+  ExemplarOrder(const PatchSet& ex, bool by_context) {
+    const uint32_t E = static_cast<uint32_t>(ex.set->size());
+    order.resize(E);
+    for (uint32_t e = 0; e < E; ++e) order[e] = e;
+    const bool context = by_context && !ex.context.empty();
+    auto signature = [&](uint32_t e) { return context ? ex.context[e] : 0u; };
+    if (context)
+      std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+        return signature(a) < signature(b) || (signature(a) == signature(b) && a < b);
+      });
+    cells.resize(E);
+    for (uint32_t s = 0; s < E; ++s) cells[s] = occupied_cells(&ex.table.mask[2 * static_cast<size_t>(order[s])]);
+    for (uint32_t s = 1; s <= E; ++s)
+      if (s == E || signature(order[s]) != signature(order[s - 1])) group_end.push_back(s);
+  }
+};
+
 #define EXG_KERNEL_FILE "generate/patch/search_exact_kernels.inc"
 #include "core/hot_kernels.inc"
 
 // The kernels' form, picked once per search from the CPU check.
 struct Kernels {
   uint32_t (*most_co_occupied)(const PatchSet&, const uint64_t*);
-  uint64_t (*scan_exemplar)(const PatchSet&, const PatchSet&, float, Query*, uint32_t, const float*);
+  uint64_t (*scan_exemplar)(const PatchSet&, const ExemplarOrder&, const PatchSet&, float, Query*, uint32_t, const float*);
 };
 Kernels kernels() {
   if (hot_kernel_level() >= 1) return {kernel_hot::most_co_occupied, kernel_hot::scan_exemplar};
@@ -152,6 +182,8 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
   for (size_t e = 0; e < E; ++e) ex_norms.include(&ex.set->features[8 * e]);
   const uint32_t blocks = static_cast<uint32_t>((G + kQueryBlock - 1) / kQueryBlock);
   const Kernels kernel = kernels();
+  // The context term counts only when both sides carry signatures (pair_context).
+  const ExemplarOrder order(ex, !ex.context.empty() && !gen.context.empty());
   std::atomic<uint64_t> scored{0}, bounded{0};
   par.for_each(blocks, [&](uint32_t b) {
     // Dense copies of the block's query patches: cell c's features at 8 c (zeros where empty).
@@ -195,7 +227,7 @@ Status search_exact(const PatchSet& ex, const PatchSet& gen, float w, const Para
       q.set_best(patch_distance(ex, first, gen, g, w), first);
       ++n;
     }
-    const uint64_t local_scored = kernel.scan_exemplar(ex, gen, w, queries, n, dense);
+    const uint64_t local_scored = kernel.scan_exemplar(ex, order, gen, w, queries, n, dense);
     for (uint32_t k = 0; k < n; ++k) {
       match[queries[k].g] = queries[k].best_e;
       dist[queries[k].g] = queries[k].best;

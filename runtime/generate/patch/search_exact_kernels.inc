@@ -21,8 +21,8 @@ uint32_t most_co_occupied(const PatchSet& ex, const uint64_t* mask) {
 // queries come from one vector pass per exemplar patch over the queries'
 // screen features laid out channel-major (zeros where a cell is empty, so only
 // co-occupied cells add). Returns the pairs scored.
-uint64_t scan_exemplar(const PatchSet& ex, const PatchSet& gen, float w, Query* queries, uint32_t n,
-                       const float* dense) {
+uint64_t scan_exemplar(const PatchSet& ex, const ExemplarOrder& order, const PatchSet& gen, float w, Query* queries,
+                       uint32_t n, const float* dense) {
   constexpr uint32_t kVectors = kQueryBlock / 8;
   Float8 screen[kScreenCells][8][kVectors];
   for (int s = 0; s < kScreenCells; ++s)
@@ -30,7 +30,6 @@ uint64_t scan_exemplar(const PatchSet& ex, const PatchSet& gen, float w, Query* 
       for (uint32_t k = 0; k < kQueryBlock; ++k)
         screen[s][c][k / 8][k % 8] = k < n ? dense[static_cast<size_t>(k) * kPatchCells * 8 + 8 * kScreenCell[s] + c] : 0.0f;
   uint64_t scored = 0;
-  const size_t E = ex.set->size();
   const bool context = !ex.context.empty() && !gen.context.empty();
   uint32_t query_context[kQueryBlock] = {};
   for (uint32_t k = 0; k < n && context; ++k) query_context[k] = gen.context[queries[k].g];
@@ -64,9 +63,54 @@ uint64_t scan_exemplar(const PatchSet& ex, const PatchSet& gen, float w, Query* 
     set_threshold(k);
   }
   const float occupancy_weight = 1.0f - w;
-  for (uint32_t e = 0; e < E; ++e) {
+  const uint32_t groups = static_cast<uint32_t>(order.group_end.size());
+  for (uint32_t group = 0; group < groups; ++group) {
+    const uint32_t first = group == 0 ? 0 : order.group_end[group - 1], last = order.group_end[group];
+    // The group's context term for every query (its exemplar patches share one
+    // signature): where it alone rules out every query, the group is skipped.
+    const uint32_t e_ctx = context ? ex.context[order.order[first]] : 0u;
+    const float pe_f = static_cast<float>(__builtin_popcount(e_ctx));
+    int32_t ctx_count[kQueryBlock];
+    for (uint32_t k = 0; k < kQueryBlock; ++k) ctx_count[k] = __builtin_popcount(e_ctx & qctx[k]);
+    Float8 ctx_v[kVectors];
+    Int8 any_alive = Int8{};
+    for (uint32_t v = 0; v < kVectors; ++v) {
+      Int8 cc_v;
+      std::memcpy(&cc_v, ctx_count + 8 * v, sizeof cc_v);
+      const Float8 cc_f = __builtin_convertvector(cc_v, Float8);
+      const Float8 ctx_both = pe_f + q_ctx_cells[v];
+      const Float8 ctx_den = ctx_both > 0.0f ? ctx_both : Float8{} + 1.0f;
+      ctx_v[v] = ctx_both > 0.0f ? occupancy_weight * (1.0f - 2.0f * cc_f / ctx_den) : Float8{};
+      any_alive |= ctx_v[v] <= threshold[v];
+    }
+    bool alive = false;
+    for (uint32_t j = 0; j < 8; ++j) alive |= any_alive[j] != 0;
+    if (!alive) continue;
+  for (uint32_t slot = first; slot < last; ++slot) {
+    const int ne = order.cells[slot];
+    const float ne_f = static_cast<float>(ne);
+    const uint32_t e = order.order[slot];
     const uint64_t* a = em + 2 * static_cast<size_t>(e);
     const int32_t* ce = ex.table.cells(e);
+    // Prefilter: the block's co-occupied counts, then the float bound.
+    int32_t co_count[kQueryBlock];
+    for (uint32_t k = 0; k < kQueryBlock; ++k)
+      co_count[k] = __builtin_popcountll(a[0] & qm0[k]) + __builtin_popcountll(a[1] & qm1[k]);
+    uint32_t survivors[kQueryBlock];
+    uint32_t n_survivors = 0;
+    for (uint32_t v = 0; v < kVectors; ++v) {
+      Int8 co_v;
+      std::memcpy(&co_v, co_count + 8 * v, sizeof co_v);
+      const Float8 co_f = __builtin_convertvector(co_v, Float8);
+      const Float8 both = ne_f + q_cells[v];
+      const Float8 bound = occupancy_weight * (1.0f - 2.0f * co_f / both) + ctx_v[v];
+      const Int8 pass = bound <= threshold[v];
+      for (uint32_t j = 0; j < 8; ++j) {
+        survivors[n_survivors] = 8 * v + j;
+        n_survivors += pass[j] != 0 ? 1u : 0u;
+      }
+    }
+    if (n_survivors == 0) continue;
     Float8 dots[kVectors];
     for (uint32_t v = 0; v < kVectors; ++v) dots[v] = Float8{0, 0, 0, 0, 0, 0, 0, 0};
     for (int s = 0; s < kScreenCells; ++s) {
@@ -75,34 +119,7 @@ uint64_t scan_exemplar(const PatchSet& ex, const PatchSet& gen, float w, Query* 
       for (uint32_t v = 0; v < kVectors; ++v)
         for (int c = 0; c < 8; ++c) dots[v] += f[c] * screen[s][c][v];
     }
-    const int ne = occupied_cells(a);
     const uint64_t a_rest[2] = {a[0] & ~kScreenMask.word[0], a[1] & ~kScreenMask.word[1]};
-    // Prefilter: the block's co-occupied and co-context counts, then the float bound.
-    const uint32_t e_ctx = context ? ex.context[e] : 0u;
-    const float ne_f = static_cast<float>(ne), pe_f = static_cast<float>(__builtin_popcount(e_ctx));
-    int32_t co_count[kQueryBlock], ctx_count[kQueryBlock];
-    for (uint32_t k = 0; k < kQueryBlock; ++k) {
-      co_count[k] = __builtin_popcountll(a[0] & qm0[k]) + __builtin_popcountll(a[1] & qm1[k]);
-      ctx_count[k] = __builtin_popcount(e_ctx & qctx[k]);
-    }
-    uint32_t survivors[kQueryBlock];
-    uint32_t n_survivors = 0;
-    for (uint32_t v = 0; v < kVectors; ++v) {
-      Int8 co_v, cc_v;
-      std::memcpy(&co_v, co_count + 8 * v, sizeof co_v);
-      std::memcpy(&cc_v, ctx_count + 8 * v, sizeof cc_v);
-      const Float8 co_f = __builtin_convertvector(co_v, Float8), cc_f = __builtin_convertvector(cc_v, Float8);
-      const Float8 both = ne_f + q_cells[v];
-      const Float8 ctx_both = pe_f + q_ctx_cells[v];
-      const Float8 ctx_den = ctx_both > 0.0f ? ctx_both : Float8{} + 1.0f;
-      const Float8 ctx_v = ctx_both > 0.0f ? occupancy_weight * (1.0f - 2.0f * cc_f / ctx_den) : Float8{};
-      const Float8 bound = occupancy_weight * (1.0f - 2.0f * co_f / both) + ctx_v;
-      const Int8 pass = bound <= threshold[v];
-      for (uint32_t j = 0; j < 8; ++j) {
-        survivors[n_survivors] = 8 * v + j;
-        n_survivors += pass[j] != 0 ? 1u : 0u;
-      }
-    }
     for (uint32_t i = 0; i < n_survivors; ++i) {
       const uint32_t k = survivors[i];
       Query& q = queries[k];
@@ -122,6 +139,7 @@ uint64_t scan_exemplar(const PatchSet& ex, const PatchSet& gen, float w, Query* 
         set_threshold(k);
       }
     }
+  }
   }
   return scored;
 }
