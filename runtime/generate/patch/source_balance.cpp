@@ -19,7 +19,11 @@ struct Scan {
   const uint32_t* by_r;     // exemplar patches by r ascending
   const float* sorted_r;    // their r
   const float* scale;       // 1 / (alpha + r_e) by exemplar index
-  const int* occupied;      // occupied cells by exemplar index
+  // By position in by_r (the scan reads these in order, not gathered by index):
+  const uint64_t* sorted_mask;    // the patch masks, two words each
+  const int* sorted_occupied;     // occupied cells
+  const float* sorted_scale;      // 1 / (alpha + r_e)
+  const uint32_t* sorted_context; // context signatures (empty when the search has no context term)
   const float* remaining;   // [m]: the most m co-occupied cells can add to S (2 feature_bound each)
   uint32_t* match;
   float* dist;
@@ -57,12 +61,36 @@ Status balanced_sources(const PatchSet& ex, const PatchSet& gen, float w, float 
   dist.resize(G);
   constexpr uint32_t kBlock = 64;
   const uint32_t blocks = static_cast<uint32_t>((G + kBlock - 1) / kBlock);
-  std::vector<int> occupied(E);
-  for (size_t e = 0; e < E; ++e) occupied[e] = occupied_cells(&ex.table.mask[2 * e]);
+  const bool context = !ex.context.empty() && !gen.context.empty();
+  std::vector<uint64_t> sorted_mask(2 * E);
+  std::vector<int> sorted_occupied(E);
+  std::vector<float> sorted_scale(E);
+  std::vector<uint32_t> sorted_context(context ? E : 0);
+  for (size_t k = 0; k < E; ++k) {
+    const uint32_t e = by_r[k];
+    sorted_mask[2 * k] = ex.table.mask[2 * static_cast<size_t>(e)];
+    sorted_mask[2 * k + 1] = ex.table.mask[2 * static_cast<size_t>(e) + 1];
+    sorted_occupied[k] = occupied_cells(&sorted_mask[2 * k]);
+    sorted_scale[k] = scale[e];
+    if (context) sorted_context[k] = ex.context[e];
+  }
   float remaining[kPatchCells + 1];
   for (int m = 0; m <= kPatchCells; ++m) remaining[m] = 2.0f * feature_bound * static_cast<float>(m) * (1.0f + 1e-5f) + 1e-6f;
-  const Scan scan{&ex, &gen, w, alpha, feature_bound, by_r.data(), sorted_r.data(), scale.data(), occupied.data(),
-                  remaining, match.data(), dist.data()};
+  const Scan scan{&ex,
+                  &gen,
+                  w,
+                  alpha,
+                  feature_bound,
+                  by_r.data(),
+                  sorted_r.data(),
+                  scale.data(),
+                  sorted_mask.data(),
+                  sorted_occupied.data(),
+                  sorted_scale.data(),
+                  context ? sorted_context.data() : nullptr,
+                  remaining,
+                  match.data(),
+                  dist.data()};
   auto* kernel = hot_kernel_level() >= 1 ? kernel_hot::scan_range : kernel_base::scan_range;
   par.for_each(blocks, [&](uint32_t b) {
     kernel(scan, static_cast<size_t>(b) * kBlock, std::min(G, static_cast<size_t>(b + 1) * kBlock));
