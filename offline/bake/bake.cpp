@@ -143,6 +143,35 @@ void voxel_features(const GaussianScene& c, const std::vector<VoxelGrid>& levels
 
 }  // namespace
 
+namespace {
+
+// Metres per source unit from the options: given, or from the kept Gaussians'
+// height (canonical y is up; a canonical unit is half the region's edge).
+Status physical_scale(const BakeOptions& o, const GaussianScene& canonical, float region_size, float& out) {
+  auto bad = [](const std::string& m) { return Status(StatusCode::invalid_argument, "bake: " + m); };
+  out = 0;
+  if (o.metres_per_unit != 0 && o.height_m != 0) return bad("give the physical scale once: --metres-per-unit or --height-m");
+  if (o.metres_per_unit != 0) {
+    if (!(std::isfinite(o.metres_per_unit) && o.metres_per_unit > 0)) return bad("--metres-per-unit must be a positive number");
+    out = o.metres_per_unit;
+    return Status();
+  }
+  if (o.height_m == 0) return Status();
+  if (!(std::isfinite(o.height_m) && o.height_m > 0)) return bad("--height-m must be a positive number of metres");
+  float lo = INFINITY, hi = -INFINITY;
+  for (size_t i = 0; i < canonical.size(); ++i)
+    if (sigmoid(canonical.opacity_logits[i]) > o.opacity_threshold) {
+      lo = std::min(lo, canonical.positions[3 * i + 1]);
+      hi = std::max(hi, canonical.positions[3 * i + 1]);
+    }
+  const double height_units = (static_cast<double>(hi) - lo) * region_size / 2.0;
+  if (!(height_units > 0)) return bad("--height-m needs kept Gaussians spread along up (the selection is flat or empty)");
+  out = static_cast<float>(o.height_m / height_units);
+  return Status();
+}
+
+}  // namespace
+
 Status bake_exemplar(const GaussianScene& scene, const BakeOptions& o, const Parallel& par, BakeResult& out) {
   out = BakeResult();
   const auto t_start = std::chrono::steady_clock::now();
@@ -201,6 +230,7 @@ Status bake_exemplar(const GaussianScene& scene, const BakeOptions& o, const Par
   m.kmeans_seed = o.selection.clustering.seed;
   m.source_gaussians = scene.size();
   m.selected_gaussians = canonical.size();
+  EXG_RETURN_IF_ERROR(physical_scale(o, canonical, region.size, m.metres_per_unit));
 
   out.contents.weights.trained = false;
   out.contents.weights.architecture = "untrained";

@@ -21,6 +21,11 @@ struct BakeOptions {
   uint32_t fine_resolution = 64;
   uint32_t coarse_resolution = 16;
   SelectionSpec selection;  // clustering and steps (select/selection_spec.h); default: everything
+  // The capture's physical scale (at most one of the two; neither: not recorded):
+  // metres per source unit, or the height in metres of what the bake keeps
+  // (the kept Gaussians' centres along up), from which it is derived.
+  float metres_per_unit = 0;
+  float height_m = 0;
   std::string source_name;
   std::string credit;
   std::string licence;

@@ -32,6 +32,11 @@ void print_bundle_info(const std::string& path, const Bundle& b) {
   std::printf("region: centre [%.6g, %.6g, %.6g], size %.6g, yaw %.6g deg, up [%.3g, %.3g, %.3g]\n",
               m.region_center[0], m.region_center[1], m.region_center[2], m.region_size, m.region_yaw_degrees,
               m.source_up[0], m.source_up[1], m.source_up[2]);
+  if (m.metres_per_unit > 0)
+    std::printf("physical_scale: %.6g m per source unit; coarse cell %.4g m, fine voxel %.4g m\n", m.metres_per_unit,
+                m.coarse_cell_metres(), m.coarse_cell_metres() * m.coarse_resolution / m.fine_resolution);
+  else
+    std::printf("physical_scale: not recorded (bake --height-m H or --metres-per-unit U)\n");
   std::printf("semantic_features: %s\n", str(m.semantic_source).c_str());
   std::printf("selection: %u clusters, kept", m.kmeans_clusters);
   for (uint32_t c : m.kept_clusters) std::printf(" %u", c);

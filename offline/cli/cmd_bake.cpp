@@ -86,6 +86,10 @@ Status parse_bake_options(const Args& args, BakeOptions& o, long& threads) {
   if (!v.empty()) o.region.yaw_degrees = v[0];
   EXG_RETURN_IF_ERROR(args.get_floats("opacity-threshold", 1, v));
   if (!v.empty()) o.opacity_threshold = v[0];
+  EXG_RETURN_IF_ERROR(args.get_floats("height-m", 1, v));
+  if (!v.empty()) o.height_m = v[0];
+  EXG_RETURN_IF_ERROR(args.get_floats("metres-per-unit", 1, v));
+  if (!v.empty()) o.metres_per_unit = v[0];
   long finest, fine, coarse;
   EXG_RETURN_IF_ERROR(args.get_int("finest", 1, 1024, 128, finest));
   EXG_RETURN_IF_ERROR(args.get_int("fine", 1, 1024, 64, fine));
@@ -109,7 +113,7 @@ int cmd_bake(int argc, char** argv) {
   Args args;
   Status st = args.parse(argc, argv,
                          {"out", "center", "size", "yaw", "up", "finest", "fine", "coarse", "opacity-threshold",
-                          "clusters", "kmeans-iterations", "seed", "keep-clusters", "drop-clusters", "selection", "smooth-radius", "iterations",
+                          "height-m", "metres-per-unit", "clusters", "kmeans-iterations", "seed", "keep-clusters", "drop-clusters", "selection", "smooth-radius", "iterations",
                           "threads", "credit", "credit-file", "licence", "licence-file", "preset", "batch", "lr",
                           "train-seed", "width", "levels", "blocks", "checkpoint", "loss-log", "loss-plot", "preview"},
                          {"quality", "resume"});

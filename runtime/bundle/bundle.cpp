@@ -64,6 +64,7 @@ std::string check_metadata(const schema::Metadata& m) {
   if (!m.region_center() || m.region_center()->size() != 3 || !all_finite(m.region_center()))
     return "region_center is not 3 finite floats";
   if (!(m.region_size() > 0) || !std::isfinite(m.region_size())) return "region_size is not positive";
+  if (!(m.metres_per_unit() >= 0) || !std::isfinite(m.metres_per_unit())) return "metres_per_unit is not a finite number >= 0";
   if (!(m.opacity_threshold() >= 0 && m.opacity_threshold() < 1)) return "opacity_threshold outside [0, 1)";
   if (m.sh_degree() > 3) return "sh_degree " + std::to_string(m.sh_degree()) + " > 3";
   const uint32_t k = (m.sh_degree() + 1) * (m.sh_degree() + 1);

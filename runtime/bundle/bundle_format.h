@@ -14,7 +14,8 @@
 // new optional FlatBuffers fields (old readers ignore them). Readers accept
 // any minor version; a section of unknown kind without the optional flag is
 // refused as needing a newer runtime. Released: 1.0 (minor 0; the bytes now
-// called minor_version were reserved zero), 1.1 (the optional-section rule).
+// called minor_version were reserved zero), 1.1 (the optional-section rule),
+// 1.2 (Metadata.metres_per_unit, the capture's physical scale).
 // Bundles of each are kept in tests/data/golden/ and must keep loading.
 #pragma once
 
@@ -24,7 +25,7 @@ namespace exg::bundle {
 
 constexpr char kMagic[4] = {'E', 'X', 'G', 'B'};
 constexpr uint32_t kFormatVersion = 1;
-constexpr uint32_t kFormatMinorVersion = 1;  // what this writer writes
+constexpr uint32_t kFormatMinorVersion = 2;  // what this writer writes
 constexpr uint32_t kSectionAlignment = 16;
 constexpr uint32_t kMaxSections = 16;
 

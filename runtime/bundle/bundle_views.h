@@ -34,6 +34,12 @@ struct BundleMetadataView {
   Span<uint32_t> kept_clusters;
   uint64_t source_gaussians = 0, selected_gaussians = 0;
   std::string_view selection, selection_features;  // empty in bundles from before selection files
+  float metres_per_unit = 0;  // metres per source unit; 0: not recorded
+  // The exemplar's coarse cell in metres (0 when the scale is not recorded):
+  // the canonical cube spans region_size source units in coarse_resolution cells.
+  double coarse_cell_metres() const {
+    return coarse_resolution == 0 ? 0.0 : static_cast<double>(metres_per_unit) * region_size / coarse_resolution;
+  }
 };
 
 struct VoxelLevelView {

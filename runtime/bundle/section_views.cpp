@@ -58,6 +58,7 @@ BundleMetadataView view_of(const schema::Metadata& m) {
   out.selected_gaussians = m.selected_gaussians();
   out.selection = text_of(m.selection());
   out.selection_features = text_of(m.selection_features());
+  out.metres_per_unit = m.metres_per_unit();
   return out;
 }
 

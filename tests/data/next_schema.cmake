@@ -4,7 +4,7 @@
 #   cmake -DIN=bundle.fbs -DOUT=bundle_next.fbs -P next_schema.cmake
 file(READ "${IN}" schema)
 string(REPLACE "namespace exg.schema;" "namespace exg.schema_next;" schema "${schema}")
-string(REPLACE "  selection_features: string;" "  selection_features: string;\n  next_note: string;\n  next_count: uint64;"
+string(REPLACE "  metres_per_unit: float;" "  metres_per_unit: float;\n  next_note: string;\n  next_count: uint64;"
        schema "${schema}")
 if(NOT schema MATCHES "next_note" OR NOT schema MATCHES "exg.schema_next")
   message(FATAL_ERROR "next_schema.cmake: ${IN} no longer has the Metadata field this script extends after")

@@ -261,3 +261,43 @@ TEST_CASE("bake: the decoded bank differs from the unquantised selection only by
   CHECK(any > 0);                              // it is quantised
   CHECK(worst <= voxel * 0.5f / 256.0f + 1e-6f);  // by at most half a position bin
 }
+
+TEST_CASE("bake: --height-m records the capture's physical scale; it survives loading; bad values are refused") {
+  BakeOptions o;
+  o.finest_resolution = 16, o.fine_resolution = 8, o.coarse_resolution = 4, o.selection.clustering.clusters = 3;
+  o.height_m = 0.4f;
+  const GaussianScene scene = tiny_exemplar();
+  BakeResult r;
+  REQUIRE(bake_exemplar(scene, o, Parallel{}, r).ok());
+  const contents::Metadata& m = r.contents.metadata;
+  // Independently: the kept Gaussians' extent along canonical y (the stored transform, in double)
+  // in source units (a canonical unit is half the region's edge).
+  double lo = 1e30, hi = -1e30;
+  for (size_t i = 0; i < scene.size(); ++i) {
+    double y = m.to_canonical[7];
+    for (int k = 0; k < 3; ++k) y += static_cast<double>(m.to_canonical[static_cast<size_t>(4 + k)]) * scene.positions[3 * i + k];
+    lo = std::min(lo, y), hi = std::max(hi, y);
+  }
+  const double expected = 0.4 / ((hi - lo) * m.region_size / 2.0);
+  CHECK(m.metres_per_unit == doctest::Approx(expected).epsilon(1e-4));
+  Bundle b;
+  const std::vector<uint8_t> bytes = serialize_bundle(r.contents);
+  REQUIRE(Bundle::load_memory(bytes.data(), bytes.size(), "tiny.exgb", BundleLoadOptions(), b).ok());
+  CHECK(b.metadata().metres_per_unit == m.metres_per_unit);
+  CHECK(b.metadata().coarse_cell_metres() ==
+        doctest::Approx(static_cast<double>(m.metres_per_unit) * m.region_size / 4.0));
+  // Given directly, and not at all (0: not recorded).
+  o.height_m = 0, o.metres_per_unit = 0.25f;
+  REQUIRE(bake_exemplar(scene, o, Parallel{}, r).ok());
+  CHECK(r.contents.metadata.metres_per_unit == 0.25f);
+  o.metres_per_unit = 0;
+  REQUIRE(bake_exemplar(scene, o, Parallel{}, r).ok());
+  CHECK(r.contents.metadata.metres_per_unit == 0.0f);
+  for (auto [h, u, what] : {std::tuple<float, float, const char*>{0.4f, 0.25f, "once"}, {-1.0f, 0.0f, "--height-m"},
+                            {0.0f, std::nanf(""), "--metres-per-unit"}}) {
+    o.height_m = h, o.metres_per_unit = u;
+    const Status st = bake_exemplar(scene, o, Parallel{}, r);
+    CHECK(!st.ok());
+    CHECK(st.message().find(what) != std::string::npos);
+  }
+}

@@ -28,6 +28,7 @@ struct Metadata {
   std::optional<PcaBasis> semantic_pca;
   uint32_t kmeans_clusters = 0, kmeans_iterations = 0;
   uint64_t kmeans_seed = 0;
+  float metres_per_unit = 0;  // 0: the physical scale is not recorded
   std::vector<uint32_t> kept_clusters;
   uint64_t source_gaussians = 0, selected_gaussians = 0;
   std::string selection, selection_features;

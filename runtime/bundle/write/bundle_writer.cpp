@@ -59,6 +59,7 @@ schema::MetadataT to_schema(const contents::Metadata& m) {
   o.selected_gaussians = m.selected_gaussians;
   o.selection = m.selection;
   o.selection_features = m.selection_features;
+  o.metres_per_unit = m.metres_per_unit;
   return o;
 }
 
@@ -219,6 +220,7 @@ void unpack_bundle(const Bundle& b, BundleContents& out) {
   o.selected_gaussians = m.selected_gaussians;
   o.selection = std::string(m.selection);
   o.selection_features = std::string(m.selection_features);
+  o.metres_per_unit = m.metres_per_unit;
   for (const VoxelLevelView& l : b.voxel_levels()) out.voxels.levels.push_back({l.resolution, copy_of(l.keys), copy_of(l.features)});
   const GaussianBankView& k = b.bank();
   contents::GaussianBank& bank = out.bank;
