@@ -9,6 +9,7 @@ file(GLOB EXG_RUNTIME_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/gca/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/patch/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/assemble/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/tiles/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp)

@@ -88,13 +88,7 @@ int cmd_generate(int argc, char** argv) {
   }
   if (!st.ok()) return fail("generate", st.message());
   const std::string out = args.get("out");
-  auto ends_with = [&out](const char* ext) {
-    const size_t n = std::strlen(ext);
-    return out.size() > n && out.compare(out.size() - n, n, ext) == 0;
-  };
-  st = ends_with(".spz") ? io::write_spz_file(scene, out)
-       : ends_with(".glb") ? io::write_gltf_splats_file(scene, out)
-                           : io::write_ply_file(scene, out);
+  st = io::write_scene_by_extension(scene, out);
   if (!st.ok()) return fail("generate", st.message());
   std::printf("wrote: %s (%zu splats)\n", out.c_str(), scene.size());
   if (args.has("stats")) {

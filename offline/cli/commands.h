@@ -13,6 +13,7 @@ int cmd_bake(int argc, char** argv);
 int cmd_eval(int argc, char** argv);
 int cmd_select(int argc, char** argv);
 int cmd_generate(int argc, char** argv);
+int cmd_tiles(int argc, char** argv);
 
 // Prints "excellgen <command>: <message>" to stderr and returns 1.
 int fail(const char* command, const std::string& message);

@@ -23,7 +23,7 @@ static void usage(FILE* to) {
                "usage: excellgen <command> [options]\n"
                "commands:\n"
                "  bake EXEMPLAR --out NAME.exgb [--center x,y,z --size S --yaw DEG --up x,y,z]\n"
-               "       [--finest 128 --fine 64 --coarse 16] [--opacity-threshold 0.1]\n"
+               "       [--finest 128 --fine 64 --coarse 16] [--opacity-threshold 0.1] [--height-m H | --metres-per-unit U]\n"
                "       [--selection S.json | --clusters 10 --kmeans-iterations 10 --seed 1 --smooth-radius 2\n"
                "        --keep-clusters a,b --drop-clusters a,b]\n"
                "       [--preset default|paper|tiny] [--iterations N (0: untrained)] [--batch B] [--lr X] [--train-seed S]\n"
@@ -40,7 +40,11 @@ static void usage(FILE* to) {
                "       [--render G.png] [--threads T] [--translate x,y,z --yaw DEG --scale S] [GENERATION OPTIONS]\n"
                "       [--cache DIR]    (reuse or store the result in the generation cache DIR)\n"
                "                                 generate splats for a volume (GCA, patch consistency, assembly)\n"
-               "     GENERATION OPTIONS (generate and eval): [--exact | --fast] [--steps 7 --mode-steps 1]\n"
+               "  tiles BUNDLE --box x0,y0,z0,x1,y1,z1 | --band MESH.glb,HEIGHT_M[,x0,z0,x1,z1] --seed N --out field.ply\n"
+               "       [--metres-per-unit U] [--margin CELLS] [--order forward|reverse|interleaved] [--limit-tiles K]\n"
+               "       [--threads T] [--stats] [--seams] [GENERATION OPTIONS]\n"
+               "                                 an exemplar-scale volume (metres, any extent) generated in seamless tiles\n"
+               "     GENERATION OPTIONS (generate, eval and tiles): [--exact | --fast] [--steps 7 --mode-steps 1]\n"
                "       [--patch-iterations 7 --vote-iterations 5] [--fast-rounds 4 --fast-cold-rounds 8 --fast-random 2]\n"
                "       [--strict-vote] [--no-coarse-context] [--source-balance 0.5 (0: plain nearest neighbour)] [--budget-mb M]\n"
                "  convert IN --out OUT [--spz-version 3|4]\n"
@@ -80,6 +84,7 @@ int main(int argc, char** argv) {
   if (cmd == "bake") return exg::cli::cmd_bake(argc - 2, argv + 2);
   if (cmd == "eval") return exg::cli::cmd_eval(argc - 2, argv + 2);
   if (cmd == "generate") return exg::cli::cmd_generate(argc - 2, argv + 2);
+  if (cmd == "tiles") return exg::cli::cmd_tiles(argc - 2, argv + 2);
   if (cmd == "select") return exg::cli::cmd_select(argc - 2, argv + 2);
   std::fprintf(stderr, "excellgen: error: unknown command '%s'\n", cmd.c_str());
   usage(stderr);

@@ -73,4 +73,15 @@ Status read_scene_file(const std::string& path, GaussianScene& out, SceneFormat*
                     "unknown scene format (expected .ply, .splat, .spz, PlayCanvas compressed .ply or SOG (.sog, meta.json), or glTF .glb/.gltf)");
 }
 
+Status write_scene_by_extension(const GaussianScene& scene, const std::string& path) {
+  auto ends_with = [&path](const char* ext) {
+    const size_t n = std::strlen(ext);
+    return path.size() > n && path.compare(path.size() - n, n, ext) == 0;
+  };
+  if (ends_with(".spz")) return write_spz_file(scene, path);
+  if (ends_with(".glb")) return write_gltf_splats_file(scene, path);
+  if (ends_with(".compressed.ply")) return write_compressed_ply_file(scene, path);
+  return write_ply_file(scene, path);
+}
+
 }  // namespace exg::io

@@ -76,4 +76,7 @@ Status write_compressed_ply_file(const GaussianScene& scene, const std::string& 
 Status encode_gltf_splats(const GaussianScene& scene, std::vector<uint8_t>& out);
 Status write_gltf_splats_file(const GaussianScene& scene, const std::string& path);
 
+// Writes the format the path's extension names: .spz, .glb, .compressed.ply, else .ply.
+Status write_scene_by_extension(const GaussianScene& scene, const std::string& path);
+
 }  // namespace exg::io

@@ -22,6 +22,20 @@ void GaussianScene::resize(size_t n) {
 
 void GaussianScene::clear() { resize(0); }
 
+void GaussianScene::append(const GaussianScene& other) {
+  if (size() == 0) {
+    *this = other;
+    return;
+  }
+  auto add = [](std::vector<float>& to, const std::vector<float>& from) { to.insert(to.end(), from.begin(), from.end()); };
+  add(positions, other.positions);
+  add(log_scales, other.log_scales);
+  add(rotations, other.rotations);
+  add(opacity_logits, other.opacity_logits);
+  add(sh, other.sh);
+  add(features, other.features);
+}
+
 std::string GaussianScene::check_consistent() const {
   const size_t n = size();
   if (sh_degree < 0 || sh_degree > 3) return "sh_degree " + std::to_string(sh_degree) + " outside 0..3";

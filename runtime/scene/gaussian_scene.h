@@ -51,6 +51,8 @@ struct GaussianScene {
   // Resizes every array for n Gaussians at the current SH degree and feature count.
   void resize(size_t n);
   void clear();
+  // Appends `other`'s Gaussians (same SH degree and feature channels; an empty scene takes other's as they are).
+  void append(const GaussianScene& other);
   // Checks that every array has the size n Gaussians need; returns "" or the reason.
   std::string check_consistent() const;
 };

@@ -485,9 +485,10 @@ TEST_CASE("patch: exact mode is identical with 1 and 2 threads; bad parameters a
   bad = PatchParams();
   bad.feature_weight = 2;
   CHECK(!patch_consistency(patches, gen, bad, Parallel{}, a, sa).ok());
-  VoxelSet other = gen;
-  other.resolution = 16;
-  CHECK(!patch_consistency(patches, other, PatchParams(), Parallel{}, a, sa).ok());
+  VoxelSet other = gen;  // keys beyond a smaller grid (a grid of another size is allowed: tile windows)
+  other.resolution = 8;
+  st = patch_consistency(patches, other, PatchParams(), Parallel{}, a, sa);
+  CHECK(st.message().find("inside its grid") != std::string::npos);
   ExemplarPatches empty;
   CHECK(!patch_consistency(empty, gen, PatchParams(), Parallel{}, a, sa).ok());
 }

@@ -7,6 +7,9 @@
 // output features' halves are scaled to unit length, like the exemplar's.
 #pragma once
 
+#include <array>
+#include <vector>
+
 #include "core/status.h"
 #include "generate/generation_defaults.h"
 #include "generate/gca/unet.h"
@@ -14,11 +17,37 @@
 
 namespace exg::gca {
 
+// Part of a GCA state: cells (x, y, z), sorted by z, then y, then x, unique, with 8 features each.
+struct StateCells {
+  std::vector<std::array<int32_t, 3>> voxels;
+  std::vector<float> features;
+};
+
+// Fixed content (tiled generation, generate/tiles): inside `region` (a dense
+// R^3 mask over the fine grid, index x + R (y + R z)) the state at step k
+// (0: the start, k: after step k) is exactly steps[k], a neighbour's own
+// trajectory there: the automaton grows the rest next to content that grew as
+// it would have, step by step (a finished neighbour's voxels at every step
+// would be out of the states it was trained on, and group norm spreads that to
+// the whole sample).
+struct FrozenTrajectory {
+  std::vector<uint8_t> region;
+  std::vector<StateCells> steps;  // stochastic_steps + mode_steps + 1, each inside the region
+};
+
+// Records the state at every step (0: the start), restricted to `region`.
+struct TrajectoryRecorder {
+  std::vector<uint8_t> region;
+  std::vector<StateCells> steps;  // output
+};
+
 struct GenerateParams {
   uint32_t stochastic_steps = defaults::kGcaSteps;
   uint32_t mode_steps = defaults::kGcaModeSteps;
   uint64_t seed = defaults::kSeed;
   uint32_t max_voxels = defaults::kMaxGcaVoxels;  // refuse to grow a state beyond this (memory bound)
+  const FrozenTrajectory* frozen = nullptr;        // none by default; must outlive the call
+  TrajectoryRecorder* record = nullptr;            // none by default
 };
 
 struct GenerateStats {

@@ -21,6 +21,12 @@ Status check_set(const VoxelSet& s, const char* what) {
                                                     std::to_string(kMaxResolution));
   if (s.features.size() != 8 * s.size())
     return Status(StatusCode::invalid_argument, std::string("patch consistency: ") + what + " needs 8 features per voxel");
+  const uint64_t cells = static_cast<uint64_t>(s.resolution) * s.resolution * s.resolution;
+  for (size_t i = 0; i < s.size(); ++i)
+    if (s.keys[i] >= cells || (i > 0 && s.keys[i] <= s.keys[i - 1]))
+      return Status(StatusCode::invalid_argument, std::string("patch consistency: ") + what +
+                                                      " keys must be sorted, unique and inside its grid of " +
+                                                      std::to_string(s.resolution) + "^3");
   return Status();
 }
 
@@ -135,6 +141,41 @@ void vote(const ExemplarPatches& ex, const VoxelSet& gen, const DenseIndex& gen_
     }
 }
 
+Status check_frozen(const FrozenVoxels& f, uint32_t resolution) {
+  auto bad = [](const std::string& m) { return Status(StatusCode::invalid_argument, "patch consistency: frozen voxels: " + m); };
+  const size_t R = resolution;
+  if (f.region.size() != R * R * R) return bad("the region mask needs one entry per cell of the generated grid");
+  if (f.voxels.resolution != resolution) return bad("their resolution is not the generated set's");
+  if (f.voxels.features.size() != 8 * f.voxels.size()) return bad("they need 8 features each");
+  for (size_t i = 0; i < f.voxels.size(); ++i) {
+    if (f.voxels.keys[i] >= R * R * R || !f.region[f.voxels.keys[i]]) return bad("a voxel lies outside the frozen region");
+    if (i > 0 && f.voxels.keys[i] <= f.voxels.keys[i - 1]) return bad("keys must be sorted and unique");
+  }
+  return Status();
+}
+
+// `s` with its content inside the frozen region replaced by the frozen voxels (a sorted merge).
+void apply_frozen(const FrozenVoxels& f, VoxelSet& s) {
+  VoxelSet merged;
+  merged.resolution = s.resolution;
+  merged.keys.reserve(s.size() + f.voxels.size());
+  merged.features.reserve(8 * (s.size() + f.voxels.size()));
+  size_t j = 0;
+  auto take_frozen = [&] {
+    merged.keys.push_back(f.voxels.keys[j]);
+    merged.features.insert(merged.features.end(), &f.voxels.features[8 * j], &f.voxels.features[8 * j + 8]);
+    ++j;
+  };
+  for (size_t i = 0; i < s.size(); ++i) {
+    while (j < f.voxels.size() && f.voxels.keys[j] < s.keys[i]) take_frozen();
+    if (f.region[s.keys[i]]) continue;
+    merged.keys.push_back(s.keys[i]);
+    merged.features.insert(merged.features.end(), &s.features[8 * i], &s.features[8 * i + 8]);
+  }
+  while (j < f.voxels.size()) take_frozen();
+  s = std::move(merged);
+}
+
 constexpr uint32_t kNoHint = 0xFFFFFFFFu;
 
 // Hints for an exact search without a previous iteration: a cold PatchMatch
@@ -229,24 +270,32 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
   if (!ex.built()) return Status(StatusCode::invalid_argument, "patch consistency: the exemplar patches are not built");
   EXG_RETURN_IF_ERROR(validate_patch_params(params));
   EXG_RETURN_IF_ERROR(check_set(gca_output, "the generated set's"));
-  if (gca_output.resolution != ex.voxels().resolution)
-    return Status(StatusCode::invalid_argument, "patch consistency: generated and exemplar voxels have different resolutions");
+  if (params.frozen != nullptr) EXG_RETURN_IF_ERROR(check_frozen(*params.frozen, gca_output.resolution));
   PatchWorkspace local;
   PatchWorkspace& ws = workspace ? *workspace : local;
   PatchStats st;
 
   // The coarse context (coarse_context.h): the generated side's coarse cells are
-  // those of the GCA output, fixed for all iterations, like the exemplar's.
+  // those of the GCA output (with any frozen content), fixed for all iterations, like the exemplar's.
   CoarseOccupancy gen_coarse;
   if (params.context_cell > 0) {
     if (ex.context_cell() != params.context_cell)
       return Status(StatusCode::invalid_argument, "patch consistency: the exemplar patches have context cell " +
                                                       std::to_string(ex.context_cell()) + ", the parameters " +
                                                       std::to_string(params.context_cell));
-    gen_coarse.build(gca_output, params.context_cell);
   }
-  const std::vector<uint32_t> allowed = dilate(gca_output, params.geometry_limit_sq);
   VoxelSet gen = gca_output, voted;
+  if (params.frozen != nullptr) apply_frozen(*params.frozen, gen);
+  if (params.context_cell > 0) gen_coarse.build(gen, params.context_cell);
+  std::vector<uint32_t> allowed = dilate(gen, params.geometry_limit_sq);
+  if (params.vote_envelope != nullptr) {
+    if (params.vote_envelope->resolution != gen.resolution)
+      return Status(StatusCode::invalid_argument, "patch consistency: the vote envelope's resolution is not the generated set's");
+    VoxelSet envelope = *params.vote_envelope;
+    envelope.features.assign(8 * envelope.size(), 0.0f);
+    if (params.frozen != nullptr) apply_frozen(*params.frozen, envelope);
+    allowed = dilate(envelope, params.geometry_limit_sq);
+  }
   std::vector<uint32_t> match;
   std::vector<float> dist;
   std::vector<uint8_t> known;
@@ -297,6 +346,7 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
     matched_current = true;
     if (it < params.vote_iterations) {
       vote(ex, gen, ws.gen_index, match, allowed, params.keep_coverage_cell, par, voted);
+      if (params.frozen != nullptr) apply_frozen(*params.frozen, voted);
       if (voted.size() > 0) {
         if (params.mode == SearchMode::fast) {
           // Warm start for the new geometry: a voxel that stays keeps its match.
@@ -316,6 +366,7 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
     } else {
       const float* ef = ex.voxels().features.data();
       for (size_t g = 0; g < gen.size(); ++g) std::copy_n(ef + 8 * static_cast<size_t>(match[g]), 8, &gen.features[8 * g]);
+      if (params.frozen != nullptr) apply_frozen(*params.frozen, gen);
     }
     ws.gen_table.mask.swap(gp.table.mask);
     ws.gen_table.neighbour.swap(gp.table.neighbour);
@@ -338,12 +389,14 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
     if (params.vote_iterations < params.iterations) {
       const float* ef = ex.voxels().features.data();
       for (size_t g = 0; g < gen.size(); ++g) std::copy_n(ef + 8 * static_cast<size_t>(match[g]), 8, &gen.features[8 * g]);
+      if (params.frozen != nullptr) apply_frozen(*params.frozen, gen);
     }
     st.balance_ms = ms_since(tb);
   }
   double sum = 0;
   for (float d : dist) sum += d;
   st.mean_distance = dist.empty() ? 0 : sum / static_cast<double>(dist.size());
+  if (stats) st.voxel_distance = dist;
   out = std::move(gen);
   source = std::move(match);
   st.ms = ms_since(t0);

@@ -32,6 +32,18 @@ struct MatchObserver {
   void* user = nullptr;
 };
 
+// Fixed content for a tile (generate/tiles): inside `region` (a dense R^3 mask
+// over the generated grid, index x + R (y + R z)) the voxels are exactly those of
+// `voxels` (keys at the generated resolution, 8 features each, all inside the
+// region), whatever the GCA or a vote puts there. Patch consistency matches them
+// like any other voxel, so the voxels next to them come to agree with them, but
+// never changes them: a tile generated next to finished neighbours continues
+// their content across the border.
+struct FrozenVoxels {
+  VoxelSet voxels;
+  std::vector<uint8_t> region;
+};
+
 struct PatchParams {
   uint32_t iterations = defaults::kPatchIterations;
   uint32_t vote_iterations = defaults::kVoteIterations;
@@ -52,6 +64,12 @@ struct PatchParams {
   // Beyond the paper: when > 0, the final sources are balanced (patch/source_balance.h)
   // with this strength, so a few hub patches do not supply most of the result.
   float source_balance = 0;
+  // Fixed content (tiled generation); null: none. Must outlive the call.
+  const FrozenVoxels* frozen = nullptr;
+  // The voxels whose neighbourhood (geometry_limit_sq) a vote may fill; null:
+  // the input's. A tile that starts part of its window from finished content
+  // passes the GCA's output, so that part can grow no further than a first pass would.
+  const VoxelSet* vote_envelope = nullptr;
 };
 
 struct PatchStats {
@@ -62,6 +80,7 @@ struct PatchStats {
   uint64_t patches_reused = 0;  // exact mode: patches unchanged since the last iteration keep their match
   double mean_distance = 0;   // of the last matching: the coherence of the result
   double balance_ms = 0;      // source balancing, of ms (0 when off)
+  std::vector<float> voxel_distance;  // per output voxel: the patch distance to its source
 };
 
 // The exemplar side, built once per bundle and reused by every generation.
@@ -95,8 +114,10 @@ struct PatchWorkspace {
 
 Status validate_patch_params(const PatchParams& p);
 
-// `gca_output`: fine voxels with 8 features at the exemplar's resolution. Output:
-// the consistent voxels and, per voxel, the index of its exemplar source voxel.
+// `gca_output`: fine voxels with 8 features on a grid of the exemplar's voxel
+// size (its resolution may differ: a tile's window is larger than the exemplar's
+// cube). Output: the consistent voxels and, per voxel, the index of its exemplar
+// source voxel; stats->voxel_distance gets each voxel's final patch distance.
 Status patch_consistency(const ExemplarPatches& exemplar, const VoxelSet& gca_output, const PatchParams& params,
                          const Parallel& par, VoxelSet& out, std::vector<uint32_t>& source,
                          PatchStats* stats = nullptr, PatchWorkspace* workspace = nullptr);
