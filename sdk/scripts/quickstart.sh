@@ -22,8 +22,9 @@ selection=sdk/selections/plant_foliage.json
 $exg select "$plant" --selection "$selection" --preview out/plant_clusters.png --sheet out/plant_cluster_sheet.png \
   --out out/plant_foliage_selection.ply
 $exg render out/plant_foliage_selection.ply --out out/plant_foliage_selection.png --width 1280 --height 720 --view 0
+# 0.4 m per capture unit: the capture is about 1 unit tall, a houseplant of its kind about 0.4 m.
 $exg bake "$plant" --out out/plant.exgb --selection "$selection" --preset "${EXG_PRESET:-default}" \
-  --credit "$credit" --licence "CC-BY-4.0" --quality
+  --credit "$credit" --licence "CC-BY-4.0" --quality --metres-per-unit 0.4
 $exg info out/plant.exgb
 $exg generate out/plant.exgb --volume exemplar --seed 1 --out out/plant_generated.ply --stats \
   --render out/plant_generated.png
@@ -32,6 +33,10 @@ $exg generate out/plant.exgb --volume exemplar --seed 2 --out out/plant_generate
 $exg render out/plant_foliage_selection.ply out/plant_generated.ply out/plant_generated_seed2.ply --view 0 \
   --width 640 --height 360 --out out/plant_vs_generated.png
 $exg eval out/plant.exgb --volume exemplar --seeds 1,2 --fast
+# Ground cover at the plant's own scale: a 10 cm band over 1 m x 1 m of the terrain, in seamless tiles.
+$exg tiles out/plant.exgb --band "$data/meshes/terrain.glb,0.1,-1,3,0,4" --seed 1 --fast --out out/ground_cover.ply \
+  --stats --seams
+$exg render out/ground_cover.ply --view 0 --width 1280 --height 720 --out out/ground_cover.png
 ./build/bin/make_sample_level --terrain "$data/meshes/terrain.glb" --bundle plant.exgb \
   --out out/sample_level.gltf
 VK_DRIVER_FILES="${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json}" \
@@ -43,4 +48,5 @@ echo "training curve:   $root/out/plant.exgb.loss.png"
 echo "bundle:           $root/out/plant.exgb"
 echo "generated plant:  $root/out/plant_generated.png ($root/out/plant_generated.ply)"
 echo "capture vs two seeds: $root/out/plant_vs_generated.png"
+echo "ground cover:     $root/out/ground_cover.png (out/ground_cover.ply, tiles at the plant's scale)"
 echo "sample level:     $root/out/sample_level.png (load timings above: volume lines and load_ms)"
