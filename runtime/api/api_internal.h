@@ -67,6 +67,12 @@ namespace exg::api {
 
 exg_result result_of(StatusCode code);
 
+// A result block from the host's allocator holding the scene's arrays (stats:
+// the splat count; the caller fills the rest). EXG_ERROR_OUT_OF_MEMORY, logged as FN's, when it fails.
+exg_result make_splats(exg_context* ctx, const GaussianScene& scene, const char* fn, exg_splats** out);
+// exg_generate_desc's zero-means-default translation, errors logged as FN's.
+exg_result translate_generate_desc(const exg_context* ctx, const exg_generate_desc& d, GenerationConfig& out, const char* fn);
+
 // The value a host stored in an enum parameter or field, as its bits. C lets a
 // host store any value of the enum's integer type there; C++ makes loading an
 // out-of-range value as the enum undefined (UBSan: "not a valid value for

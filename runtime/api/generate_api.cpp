@@ -12,9 +12,9 @@ size_t align64(size_t n) { return (n + 63) / 64 * 64; }
 
 // The one translation from the C descriptor: a zero field means the documented
 // default (generate/generation_defaults.h), the same the CLI uses.
-exg_result translate_desc(const exg_context* ctx, const exg_generate_desc& d, exg::GenerationConfig& p) {
+exg_result translate_desc(const exg_context* ctx, const exg_generate_desc& d, exg::GenerationConfig& p, const char* fn) {
   auto bad = [&](const std::string& m) {
-    return ctx->fail(EXG_ERROR_INVALID_ARGUMENT, EXG_MSG_INVALID_ARGUMENT, "exg_generate: " + m);
+    return ctx->fail(EXG_ERROR_INVALID_ARGUMENT, EXG_MSG_INVALID_ARGUMENT, std::string(fn) + ": " + m);
   };
   namespace defaults = exg::defaults;
   p = exg::GenerationConfig();
@@ -65,6 +65,44 @@ exg_result translate_desc(const exg_context* ctx, const exg_generate_desc& d, ex
 
 }  // namespace
 
+namespace exg::api {
+
+exg_result translate_generate_desc(const exg_context* ctx, const exg_generate_desc& d, GenerationConfig& out, const char* fn) {
+  return translate_desc(ctx, d, out, fn);
+}
+
+exg_result make_splats(exg_context* ctx, const GaussianScene& scene, const char* fn, exg_splats** out) {
+  *out = nullptr;
+  const size_t n = scene.size();
+  const size_t sizes[5] = {scene.positions.size(), scene.log_scales.size(), scene.rotations.size(),
+                           scene.opacity_logits.size(), scene.sh.size()};
+  size_t total = 0;
+  for (size_t s : sizes) total += align64(s * sizeof(float));
+  exg_splats* splats = ctx->make<exg_splats>();
+  void* block = splats ? ctx->allocate(total ? total : 64, 64) : nullptr;
+  if (!block) {
+    ctx->destroy(splats);
+    return ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, std::string(fn) + ": the host allocator returned NULL");
+  }
+  splats->ctx = ctx;
+  splats->block = block;
+  const std::vector<float>* arrays[5] = {&scene.positions, &scene.log_scales, &scene.rotations, &scene.opacity_logits, &scene.sh};
+  const float* views[5];
+  char* at = static_cast<char*>(block);
+  for (int i = 0; i < 5; ++i) {
+    if (sizes[i]) std::memcpy(at, arrays[i]->data(), sizes[i] * sizeof(float));
+    views[i] = reinterpret_cast<const float*>(at);
+    at += align64(sizes[i] * sizeof(float));
+  }
+  splats->data = exg_splats_data{n, static_cast<uint32_t>(scene.sh_degree), views[0], views[1], views[2], views[3], views[4]};
+  splats->stats.struct_size = sizeof(exg_generate_stats);
+  splats->stats.splats = n;
+  *out = splats;
+  return EXG_OK;
+}
+
+}  // namespace exg::api
+
 extern "C" {
 
 exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_generate_desc* desc, exg_splats** out) {
@@ -89,7 +127,7 @@ exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_ge
     return ctx->fail(EXG_ERROR_INVALID_ARGUMENT, EXG_MSG_INVALID_ARGUMENT,
                      "exg_generate: the conditioning was built for another bundle's grid");
   exg::GenerationConfig params;
-  const exg_result r = translate_desc(ctx, *desc, params);
+  const exg_result r = translate_desc(ctx, *desc, params, "exg_generate");
   if (r != EXG_OK) return r;
   try {
     exg::GaussianScene scene;
@@ -111,27 +149,9 @@ exg_result exg_generate(exg_context* ctx, const exg_bundle* bundle, const exg_ge
       return ctx->fail(exg::api::result_of(gs.code()), EXG_MSG_GENERATION_FAILED, "exg_generate: " + gs.message());
     }
     const size_t n = scene.size();
-    const size_t sizes[5] = {scene.positions.size(), scene.log_scales.size(), scene.rotations.size(),
-                             scene.opacity_logits.size(), scene.sh.size()};
-    size_t total = 0;
-    for (size_t s : sizes) total += align64(s * sizeof(float));
-    exg_splats* splats = ctx->make<exg_splats>();
-    void* block = splats ? ctx->allocate(total ? total : 64, 64) : nullptr;
-    if (!block) {
-      ctx->destroy(splats);
-      return ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_generate: the host allocator returned NULL");
-    }
-    splats->ctx = ctx;
-    splats->block = block;
-    const std::vector<float>* arrays[5] = {&scene.positions, &scene.log_scales, &scene.rotations, &scene.opacity_logits, &scene.sh};
-    const float* views[5];
-    char* at = static_cast<char*>(block);
-    for (int i = 0; i < 5; ++i) {
-      if (sizes[i]) std::memcpy(at, arrays[i]->data(), sizes[i] * sizeof(float));
-      views[i] = reinterpret_cast<const float*>(at);
-      at += align64(sizes[i] * sizeof(float));
-    }
-    splats->data = exg_splats_data{n, static_cast<uint32_t>(scene.sh_degree), views[0], views[1], views[2], views[3], views[4]};
+    exg_splats* splats = nullptr;
+    const exg_result made = exg::api::make_splats(ctx, scene, "exg_generate", &splats);
+    if (made != EXG_OK) return made;
     splats->stats.struct_size = sizeof(exg_generate_stats);
     splats->stats.gca_ms = st.gca_ms;
     splats->stats.patch_ms = st.patch_ms;

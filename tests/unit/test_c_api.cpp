@@ -279,3 +279,91 @@ TEST_CASE("c api: generation is bit-identical with 1, 2 and 4 threads; budgets a
   CHECK(exg_c99_generate(exg::test::tiny_trained_bundle().c_str(), 3, &from_c) == EXG_OK);
   CHECK(from_c > 0);
 }
+
+TEST_CASE("C API: tiled volumes give each tile the same splats in any order, with 1 and 2 threads, after release; bad input is refused") {
+  // A thin slab across the corner where four tiles of the tiny bundle meet (16-cell tiles).
+  std::vector<int32_t> cells;
+  for (int32_t z = 11; z < 21; ++z)
+    for (int32_t x = 11; x < 21; ++x)
+      for (int32_t y = 0; y < 2; ++y) cells.insert(cells.end(), {x, y, z});
+  exg_tiled_desc td;
+  std::memset(&td, 0, sizeof td);
+  td.struct_size = sizeof td;
+  td.shape = EXG_TILED_CELLS;
+  td.cells_xyz = cells.data();
+  td.cell_count = cells.size() / 3;
+  td.cell_size = 0.01f;
+  td.search = EXG_SEARCH_FAST;
+  td.seed = 3;
+  std::vector<uint64_t> reference;
+  for (int threads : {2, 1}) {
+    exg::ThreadPool pool(threads);
+    Host host;
+    host.pool = threads > 1 ? &pool : nullptr;
+    const exg_context_desc cd = make_desc(host);
+    exg_context* ctx = nullptr;
+    REQUIRE(exg_context_create(&cd, &ctx) == EXG_OK);
+    exg_bundle* bundle = nullptr;
+    REQUIRE(exg_bundle_load_file(ctx, exg::test::tiny_trained_bundle().c_str(), &bundle) == EXG_OK);
+    exg_tiled_volume* vol = nullptr;
+    REQUIRE(exg_tiled_volume_create(ctx, bundle, &td, &vol) == EXG_OK);
+    const int32_t* tiles = nullptr;
+    size_t count = 0;
+    uint32_t tile_cells = 0;
+    REQUIRE(exg_tiled_volume_tiles(vol, &tiles, &count, &tile_cells) == EXG_OK);
+    REQUIRE(count == 4);
+    CHECK(tile_cells == 16);
+    std::vector<uint64_t> hashes(count);
+    // 2 threads: the last tile first (its dependencies come along), then the rest; 1 thread: in order, releasing as it goes.
+    for (size_t k = 0; k < count; ++k) {
+      const size_t i = threads > 1 ? count - 1 - k : k;
+      exg_splats* s = nullptr;
+      REQUIRE(exg_tiled_volume_generate_tile(vol, tiles + 3 * i, &s) == EXG_OK);
+      exg_splats_data data;
+      REQUIRE(exg_splats_view(s, &data) == EXG_OK);
+      CHECK(data.count > 0);
+      hashes[i] = hash_splats(s);
+      exg_splats_destroy(s);
+      if (threads == 1) CHECK(exg_tiled_volume_release_tile(vol, tiles + 3 * i) == EXG_OK);
+    }
+    if (reference.empty()) reference = hashes;
+    CHECK(hashes == reference);
+    if (threads == 1) {
+      const int32_t nowhere[3] = {40, 40, 40};
+      exg_splats* s = nullptr;
+      CHECK(exg_tiled_volume_generate_tile(vol, nowhere, &s) == EXG_ERROR_INVALID_ARGUMENT);
+      CHECK(s == nullptr);
+      CHECK(exg_tiled_volume_generate_tile(vol, nullptr, &s) == EXG_ERROR_NULL_POINTER);
+      exg_tiled_desc bad = td;
+      bad.struct_size = 4;
+      exg_tiled_volume* v2 = nullptr;
+      CHECK(exg_tiled_volume_create(ctx, bundle, &bad, &v2) == EXG_ERROR_STRUCT_SIZE);
+      bad = td;
+      const uint32_t seven = 7;  // a value C may store in the enum field
+      std::memcpy(&bad.shape, &seven, sizeof seven);
+      CHECK(exg_tiled_volume_create(ctx, bundle, &bad, &v2) == EXG_ERROR_INVALID_ARGUMENT);
+      CHECK(host.messages.back().find("unknown shape") != std::string::npos);
+      bad = td;
+      bad.cell_size = 0;  // the tiny bundle records no physical scale
+      CHECK(exg_tiled_volume_create(ctx, bundle, &bad, &v2) == EXG_ERROR_INVALID_ARGUMENT);
+      CHECK(host.messages.back().find("physical scale") != std::string::npos);
+      bad = td;
+      bad.shape = EXG_TILED_BOX;
+      bad.box_min[0] = 1, bad.box_max[0] = 0;
+      CHECK(exg_tiled_volume_create(ctx, bundle, &bad, &v2) == EXG_ERROR_INVALID_ARGUMENT);
+      bad = td;
+      bad.flags = 0x80;
+      CHECK(exg_tiled_volume_create(ctx, bundle, &bad, &v2) == EXG_ERROR_INVALID_ARGUMENT);
+      CHECK(host.messages.back().find("exg_tiled_volume_create") != std::string::npos);
+      CHECK(v2 == nullptr);
+      exg_bundle* untrained = nullptr;
+      REQUIRE(exg_bundle_load_file(ctx, exg::test::untrained_bundle().c_str(), &untrained) == EXG_OK);
+      CHECK(exg_tiled_volume_create(ctx, untrained, &td, &v2) == EXG_ERROR_UNTRAINED_BUNDLE);
+      exg_bundle_destroy(untrained);
+    }
+    exg_tiled_volume_destroy(vol);
+    exg_bundle_destroy(bundle);
+    exg_context_destroy(ctx);
+    CHECK(host.live_allocations == 0);
+  }
+}

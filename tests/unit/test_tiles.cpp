@@ -73,6 +73,8 @@ TEST_CASE("tiles: box and surface-band lattices equal brute force; bad input is 
   CHECK(lattice_from_box(nan3, hi, cs, out).message().find("finite") != std::string::npos);
   CHECK(lattice_from_box(hi, lo, cs, out).message().find("upper corner") != std::string::npos);
   CHECK(lattice_from_box(lo, hi, cs, out, 10).message().find("limit") != std::string::npos);
+  const float huge_lo[3] = {-4e6f, -4e6f, -4e6f}, huge_hi[3] = {4e6f, 4e6f, 4e6f};  // 5e20 cells (fuzz finding: a count beyond uint64)
+  CHECK(lattice_from_box(huge_lo, huge_hi, 1.0f, out).message().find("over 10^18") != std::string::npos);
   const float far_hi[3] = {1e9f, 1, 1};
   CHECK(lattice_from_box(lo, far_hi, 1e-3f, out).message().find("beyond the lattice") != std::string::npos);
   CHECK(lattice_from_surface_band(pos, {0, 1, 9}, plo, phi, 0.1f, cs, out).message().find("past the last vertex") !=

@@ -61,8 +61,8 @@ Status lattice_from_box(const float lo[3], const float hi[3], float cell_size, L
   }
   const double count = (double(b[0]) - a[0] + 1) * (double(b[1]) - a[1] + 1) * (double(b[2]) - a[2] + 1);
   if (count > static_cast<double>(max_cells))
-    return bad("the box holds " + std::to_string(static_cast<uint64_t>(count)) + " cells, more than the limit of " +
-               std::to_string(max_cells));
+    return bad("the box holds " + (count < 1e18 ? std::to_string(static_cast<uint64_t>(count)) : std::string("over 10^18")) +
+               " cells, more than the limit of " + std::to_string(max_cells));
   std::vector<CellCoord> cells;
   cells.reserve(static_cast<size_t>(count));
   for (int32_t z = a[2]; z <= b[2]; ++z)
@@ -99,6 +99,9 @@ Status lattice_from_surface_band(const std::vector<float>& positions, const std:
                std::to_string(max_cells) + " cells");
   std::vector<float> top(nx * nz, -INFINITY);
   const double cs = cell_size;
+  // Column visits are bounded too: a mesh of many huge overlapping triangles must not take unbounded time.
+  const double visit_budget = 64.0 * static_cast<double>(max_cells) + 1e6;
+  double visits = 0;
   for (size_t t = 0; t + 2 < indices.size(); t += 3) {
     const float* p[3] = {&positions[3 * static_cast<size_t>(indices[t])], &positions[3 * static_cast<size_t>(indices[t + 1])],
                          &positions[3 * static_cast<size_t>(indices[t + 2])]};
@@ -108,10 +111,18 @@ Status lattice_from_surface_band(const std::vector<float>& positions, const std:
     if (std::fabs(area) < 1e-12) continue;
     const double lox = std::min({ax, bx, cx}), hix = std::max({ax, bx, cx});
     const double loz = std::min({az, bz, cz}), hiz = std::max({az, bz, cz});
-    const int64_t i0 = std::max<int64_t>(x0, static_cast<int64_t>(std::ceil(lox / cs - 0.5)));
-    const int64_t i1 = std::min<int64_t>(x1, static_cast<int64_t>(std::floor(hix / cs - 0.5)));
-    const int64_t k0 = std::max<int64_t>(z0, static_cast<int64_t>(std::ceil(loz / cs - 0.5)));
-    const int64_t k1 = std::min<int64_t>(z1, static_cast<int64_t>(std::floor(hiz / cs - 0.5)));
+    // Clamped in double before the conversion (far vertices would overflow an integer).
+    auto clamp_to = [](double v, int32_t lo_, int32_t hi_) {
+      return static_cast<int64_t>(std::min<double>(hi_ + 1.0, std::max<double>(lo_ - 1.0, v)));
+    };
+    const int64_t i0 = std::max<int64_t>(x0, clamp_to(std::ceil(lox / cs - 0.5), x0, x1));
+    const int64_t i1 = std::min<int64_t>(x1, clamp_to(std::floor(hix / cs - 0.5), x0, x1));
+    const int64_t k0 = std::max<int64_t>(z0, clamp_to(std::ceil(loz / cs - 0.5), z0, z1));
+    const int64_t k1 = std::min<int64_t>(z1, clamp_to(std::floor(hiz / cs - 0.5), z0, z1));
+    if (i1 >= i0 && k1 >= k0) visits += static_cast<double>(i1 - i0 + 1) * static_cast<double>(k1 - k0 + 1);
+    if (visits > visit_budget)
+      return bad("the mesh's triangles cover the plan rectangle more than 64 times over (limit of " +
+                 std::to_string(max_cells) + " cells)");
     for (int64_t k = k0; k <= k1; ++k)
       for (int64_t i = i0; i <= i1; ++i) {
         const double px = (static_cast<double>(i) + 0.5) * cs, pz = (static_cast<double>(k) + 0.5) * cs;

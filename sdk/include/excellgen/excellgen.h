@@ -53,7 +53,7 @@ extern "C" {
 #endif
 
 #define EXG_API_VERSION_MAJOR 0
-#define EXG_API_VERSION_MINOR 4
+#define EXG_API_VERSION_MINOR 5
 #define EXG_API_VERSION ((EXG_API_VERSION_MAJOR << 16) | EXG_API_VERSION_MINOR)
 
 typedef enum exg_result {
@@ -333,6 +333,62 @@ EXG_API exg_result exg_splats_view(const exg_splats* splats, exg_splats_data* ou
 EXG_API exg_result exg_splats_stats(const exg_splats* splats, exg_generate_stats* out);
 /* Returns the block to the host's allocator (NULL: nothing); the context must still live. */
 EXG_API void exg_splats_destroy(exg_splats* splats);
+
+/* --- exemplar-scale volumes in tiles (API 0.5) ------------------------------ */
+/* A volume whose fine voxel keeps the capture's physical size, of any extent:
+ * coarse cells on an unbounded lattice in the volume's frame (metres, y up;
+ * cell (x, y, z) spans [x, x + 1) * cell_size), generated in tiles of the
+ * bundle's coarse resolution in cells that continue each other without seams
+ * (README "Exemplar-scale volumes"). A tile's splats are the same bytes
+ * whatever order tiles are asked for, whichever were released before, and with
+ * any thread count. One tiled volume is used by one thread at a time. */
+typedef struct exg_tiled_volume exg_tiled_volume;
+
+typedef enum exg_tiled_shape {
+  EXG_TILED_CELLS = 0,        /* cells_xyz: the lattice cells themselves */
+  EXG_TILED_BOX = 1,          /* the cells whose centres lie in [box_min, box_max] */
+  EXG_TILED_SURFACE_BAND = 2  /* over a ground mesh's top surface in the plan rectangle, band_height metres deep */
+} exg_tiled_shape;
+
+typedef struct exg_tiled_desc {
+  uint32_t struct_size; /* sizeof(exg_tiled_desc) */
+  exg_tiled_shape shape;
+  const int32_t* cells_xyz; /* EXG_TILED_CELLS: 3 per cell */
+  size_t cell_count;
+  float box_min[3], box_max[3]; /* EXG_TILED_BOX, metres */
+  const float* positions;   /* EXG_TILED_SURFACE_BAND: the ground mesh, 3 floats a vertex, metres */
+  size_t vertex_count;
+  const uint32_t* indices;  /* 3 a triangle */
+  size_t index_count;
+  float plan_min[2], plan_max[2]; /* (x, z) rectangle the band covers */
+  float band_height;        /* metres above the surface */
+  float cell_size;          /* metres per coarse cell; 0: the bundle's recorded physical scale */
+  uint32_t margin;          /* cells of context around each tile; 0: a quarter of a tile */
+  uint64_t seed;            /* 0: 1 */
+  exg_search_mode search;   /* 0: exact */
+  uint32_t flags;           /* EXG_GENERATE_* bits, as exg_generate */
+} exg_tiled_desc;
+
+/* Builds the volume's lattice and tile list (no generation yet). Errors:
+ * EXG_ERROR_NULL_POINTER, EXG_ERROR_STRUCT_SIZE, EXG_ERROR_UNTRAINED_BUNDLE,
+ * EXG_ERROR_INVALID_ARGUMENT (an unknown shape or flag, a bundle without a
+ * physical scale and cell_size 0, an empty or too large volume, bad geometry),
+ * EXG_ERROR_OUT_OF_MEMORY; each logged with its reason. The bundle must outlive it. */
+EXG_API exg_result exg_tiled_volume_create(exg_context* ctx, const exg_bundle* bundle, const exg_tiled_desc* desc,
+                                           exg_tiled_volume** out);
+EXG_API void exg_tiled_volume_destroy(exg_tiled_volume* volume);
+/* The tiles that hold cells, sorted by z, then y, then x; tile (x, y, z) covers
+ * lattice cells [x T, (x + 1) T) per axis, T = *tile_cells. */
+EXG_API exg_result exg_tiled_volume_tiles(const exg_tiled_volume* volume, const int32_t** tiles_xyz, size_t* count,
+                                          uint32_t* tile_cells);
+/* Generates a tile (and the earlier tiles it continues, when not held) and
+ * returns the splats it owns, in the volume's frame; together the tiles' splats
+ * are the field, each splat in one tile. EXG_ERROR_INVALID_ARGUMENT for a tile
+ * without cells. */
+EXG_API exg_result exg_tiled_volume_generate_tile(exg_tiled_volume* volume, const int32_t tile_xyz[3], exg_splats** out);
+/* Drops a tile's result (a later request regenerates it identically); a tile
+ * not held is nothing to do. */
+EXG_API exg_result exg_tiled_volume_release_tile(exg_tiled_volume* volume, const int32_t tile_xyz[3]);
 
 #ifdef __cplusplus
 }
