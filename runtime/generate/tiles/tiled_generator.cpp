@@ -270,13 +270,16 @@ Status TiledGenerator::generate_one(const CellCoord& t, const Parallel& par) {
     // when the automaton settles its shape next to what will stay there.
     for (gca::StateCells& st : gca_frozen.steps) sort_state(st);
     trajectory_end = gca_frozen.steps[steps];
+    // (Each neighbour's own core content: the layer's corners may be owned by a third tile.)
     gca::StateCells finished;
-    for (const Placed& pl : start_band) {
-      if (!gca_frozen.region[pl.key]) continue;
-      uint32_t v[3];
-      VoxelSet::coords_of(pl.key, static_cast<uint32_t>(Wf), v);
-      finished.voxels.push_back({static_cast<int32_t>(v[0]), static_cast<int32_t>(v[1]), static_cast<int32_t>(v[2])});
-      finished.features.insert(finished.features.end(), pl.features, pl.features + 8);
+    for (const Neighbour& n : lower) {
+      const CoreVoxels& core = n.result->core;
+      for (size_t i = 0; i < core.voxels.size(); ++i) {
+        int32_t w[3];
+        if (!place(core, i, w) || !gca_frozen.region[cube.index(w[0], w[1], w[2])]) continue;
+        finished.voxels.push_back({w[0], w[1], w[2]});
+        finished.features.insert(finished.features.end(), &core.voxels.features[8 * i], &core.voxels.features[8 * i + 8]);
+      }
     }
     sort_state(finished);
     for (size_t k = (steps + 1) / 2; k <= steps; ++k) gca_frozen.steps[k] = finished;
