@@ -291,10 +291,7 @@ Status patch_consistency(const ExemplarPatches& ex, const VoxelSet& gca_output, 
   if (params.vote_envelope != nullptr) {
     if (params.vote_envelope->resolution != gen.resolution)
       return Status(StatusCode::invalid_argument, "patch consistency: the vote envelope's resolution is not the generated set's");
-    VoxelSet envelope = *params.vote_envelope;
-    envelope.features.assign(8 * envelope.size(), 0.0f);
-    if (params.frozen != nullptr) apply_frozen(*params.frozen, envelope);
-    allowed = dilate(envelope, params.geometry_limit_sq);
+    allowed = dilate(*params.vote_envelope, params.geometry_limit_sq);
   }
   std::vector<uint32_t> match;
   std::vector<float> dist;

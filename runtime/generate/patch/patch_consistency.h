@@ -66,9 +66,10 @@ struct PatchParams {
   float source_balance = 0;
   // Fixed content (tiled generation); null: none. Must outlive the call.
   const FrozenVoxels* frozen = nullptr;
-  // The voxels whose neighbourhood (geometry_limit_sq) a vote may fill; null:
-  // the input's. A tile that starts part of its window from finished content
-  // passes the GCA's output, so that part can grow no further than a first pass would.
+  // The voxels whose neighbourhood (geometry_limit_sq) a vote may fill, taken as
+  // given (frozen content is not added); null: the input's. A tile that starts
+  // part of its window from finished content passes GCA output there, so that
+  // part can grow no further than a first pass would.
   const VoxelSet* vote_envelope = nullptr;
 };
 

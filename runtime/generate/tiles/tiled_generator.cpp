@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <string>
 
 #include "core/random.h"
@@ -243,8 +244,17 @@ Status TiledGenerator::generate_one(const CellCoord& t, const Parallel& par) {
     for (int32_t v : {x, y, z}) d = std::max(d, std::max(Mf - v, v - (Mf + Tf - 1)));
     return d <= B;
   };
+  // How far a vote reaches from the voxels it may grow next to (its envelope, below).
+  const int32_t reach = static_cast<int32_t>(std::ceil(std::sqrt(c.geometry_limit_sq)));
+  auto distance_to_core = [&](int32_t x, int32_t y, int32_t z) {
+    int32_t d = 0;
+    for (int32_t v : {x, y, z}) d = std::max(d, std::max(Mf - v, v - (Mf + Tf - 1)));
+    return d;
+  };
   gca::FrozenTrajectory gca_frozen;
-  gca::StateCells trajectory_end;  // the neighbours' own GCA output in the clamped layer
+  // The neighbours' own GCA output out to `reach` beyond the clamped layer: the vote envelope there.
+  std::vector<Placed> neighbour_gca;
+  std::vector<uint8_t> envelope_region;
   if (!lower.empty()) {
     gca_frozen.region.assign(cube.size(), 0);
     gca_frozen.steps.resize(steps + 1);
@@ -254,6 +264,19 @@ Status TiledGenerator::generate_one(const CellCoord& t, const Parallel& par) {
         for (int32_t y = std::max(0, o[1]); y < std::min(Wf, o[1] + Tf); ++y)
           for (int32_t x = std::max(0, o[0]); x < std::min(Wf, o[0] + Tf); ++x)
             if (near_core(x, y, z)) gca_frozen.region[cube.index(x, y, z)] = 1;
+      if (!n.result->trajectory.empty()) {
+        if (envelope_region.empty()) envelope_region.assign(cube.size(), 0);
+        const gca::StateCells& last = n.result->trajectory.back();
+        for (int32_t z = std::max(0, o[2]); z < std::min(Wf, o[2] + Tf); ++z)
+          for (int32_t y = std::max(0, o[1]); y < std::min(Wf, o[1] + Tf); ++y)
+            for (int32_t x = std::max(0, o[0]); x < std::min(Wf, o[0] + Tf); ++x)
+              if (distance_to_core(x, y, z) <= B + reach) envelope_region[cube.index(x, y, z)] = 1;
+        for (size_t i = 0; i < last.voxels.size(); ++i) {
+          const int32_t x = last.voxels[i][0] + o[0], y = last.voxels[i][1] + o[1], z = last.voxels[i][2] + o[2];
+          if (!cube.inside(x, y, z) || !envelope_region[cube.index(x, y, z)]) continue;
+          neighbour_gca.push_back({static_cast<uint32_t>(cube.index(x, y, z)), &last.features[8 * i], 0, 0});
+        }
+      }
       for (size_t k = 0; k < n.result->trajectory.size() && k <= steps; ++k) {
         const gca::StateCells& from = n.result->trajectory[k];
         gca::StateCells& to = gca_frozen.steps[k];
@@ -269,7 +292,6 @@ Status TiledGenerator::generate_one(const CellCoord& t, const Parallel& par) {
     // trained on), their finished content in that layer for the second half,
     // when the automaton settles its shape next to what will stay there.
     for (gca::StateCells& st : gca_frozen.steps) sort_state(st);
-    trajectory_end = gca_frozen.steps[steps];
     // (Each neighbour's own core content: the layer's corners may be owned by a third tile.)
     gca::StateCells finished;
     for (const Neighbour& n : lower) {
@@ -290,7 +312,7 @@ Status TiledGenerator::generate_one(const CellCoord& t, const Parallel& par) {
   for (int32_t z = Mf; z < Mf + Tf; ++z)
     for (int32_t y = Mf; y < Mf + Tf; ++y)
       for (int32_t x = Mf; x < Mf + Tf; ++x)
-        if (std::min({x - Mf, y - Mf, z - Mf, Mf + Tf - 1 - x, Mf + Tf - 1 - y, Mf + Tf - 1 - z}) < B)
+        if (std::min({x - Mf, y - Mf, z - Mf, Mf + Tf - 1 - x, Mf + Tf - 1 - y, Mf + Tf - 1 - z}) < B + reach)
           recorder.region[cube.index(x, y, z)] = 1;
   gp.record = &recorder;
   VoxelSet gca_out;
@@ -298,16 +320,13 @@ Status TiledGenerator::generate_one(const CellCoord& t, const Parallel& par) {
 
   // Patch consistency starts from the GCA's output with the owned bands set to
   // the neighbours' content there.
-  // The vote envelope: the GCA's output, with the neighbours' own GCA output in the clamped layer.
-  VoxelSet gca_raw;  // (kept before the bands are replaced below)
+  // The vote envelope: this GCA's output, and next to the neighbours' cores their own GCA output, so a
+  // band grows no further than their first pass did (not from their finished, frozen voxels either).
+  VoxelSet gca_raw;
   {
-    std::vector<Placed> env;
+    std::vector<Placed> env = neighbour_gca;
     for (size_t i = 0; i < gca_out.size(); ++i)
-      if (gca_frozen.region.empty() || !gca_frozen.region[gca_out.keys[i]]) env.push_back({gca_out.keys[i], &gca_out.features[8 * i], 0, 0});
-    for (size_t i = 0; i < trajectory_end.voxels.size(); ++i) {
-      const auto& v = trajectory_end.voxels[i];
-      env.push_back({static_cast<uint32_t>(cube.index(v[0], v[1], v[2])), &trajectory_end.features[8 * i], 0, 0});
-    }
+      if (envelope_region.empty() || !envelope_region[gca_out.keys[i]]) env.push_back({gca_out.keys[i], &gca_out.features[8 * i], 0, 0});
     sort_placed(env);
     gca_raw = voxel_set_of(env, static_cast<uint32_t>(Wf));
   }
