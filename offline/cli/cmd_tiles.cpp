@@ -89,7 +89,10 @@ int cmd_tiles(int argc, char** argv) {
   std::vector<float> mpu;
   st = args.get_floats("metres-per-unit", 1, mpu);
   if (!st.ok()) return fail("tiles", st.message());
-  if (!mpu.empty()) metres_per_unit = mpu[0];
+  if (!mpu.empty()) {
+    if (!(mpu[0] > 0) || !std::isfinite(mpu[0])) return fail("tiles", "--metres-per-unit must be a positive number");
+    metres_per_unit = mpu[0];
+  }
   if (!(metres_per_unit > 0))
     return fail("tiles", args.positional()[0] + " does not record its physical scale: bake it with --height-m H (or "
                 "--metres-per-unit U), or give --metres-per-unit here");

@@ -315,3 +315,29 @@ TEST_CASE("tiles: the same bytes in any tile order, with 1 and 2 threads, and af
   too_wide.margin = tc.exemplar.coarse_resolution();
   CHECK(c.init(tc.exemplar, tc.cells, tc.config, too_wide).message().find("margin") != std::string::npos);
 }
+
+TEST_CASE("tiles: excellgen tiles refuses bad volumes and bundles without a physical scale by name") {
+  const std::string bundle = test::tiny_trained_bundle();
+  const std::string terrain = std::string(EXG_SHARED_DATA) + "/meshes/terrain.glb";
+  struct Case {
+    std::string args, says;
+  };
+  const Case cases[] = {
+      {bundle + " --box 0,0,0,1,1,1 --out /tmp/exg_test_tiles.ply", "physical scale"},
+      {bundle + " --metres-per-unit 0.4 --out /tmp/exg_test_tiles.ply", "one of --box or --band"},
+      {bundle + " --metres-per-unit 0.4 --box 0,0,0,1,1,1 --band " + terrain + ",0.1 --out /tmp/exg_test_tiles.ply",
+       "one of --box or --band"},
+      {bundle + " --metres-per-unit 0.4 --band " + terrain + ",abc --out /tmp/exg_test_tiles.ply", "is not a number"},
+      {bundle + " --metres-per-unit 0.4 --band " + terrain + ",0.1,1,2 --out /tmp/exg_test_tiles.ply", "--band must be"},
+      {bundle + " --metres-per-unit 0.4 --band /nonexistent.glb,0.1 --out /tmp/exg_test_tiles.ply", "nonexistent"},
+      {bundle + " --metres-per-unit 0.4 --box 1,0,0,0,1,1 --out /tmp/exg_test_tiles.ply", "upper corner"},
+      {bundle + " --metres-per-unit -1 --box 0,0,0,1,1,1 --out /tmp/exg_test_tiles.ply", "--metres-per-unit must be"},
+      {bundle + " --metres-per-unit 0.4 --box 0,0,0,1,1,1 --margin 16 --out /tmp/exg_test_tiles.ply", "margin"},
+      {bundle + " --metres-per-unit 0.4 --box 0,0,0,1,1,1 --order sideways --out /tmp/exg_test_tiles.ply", "--order"},
+  };
+  for (const Case& c : cases) {
+    const test::RunResult r = test::run_cli("tiles " + c.args);
+    CHECK_MESSAGE(r.exit_code == 1, c.args);
+    CHECK_MESSAGE(r.out.find(c.says) != std::string::npos, std::string(c.args + " -> " + r.out));
+  }
+}

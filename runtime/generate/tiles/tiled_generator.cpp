@@ -231,7 +231,6 @@ Status TiledGenerator::generate_one(const CellCoord& t, const Parallel& par) {
   }
   sort_placed(frozen_voxels);
   frozen.voxels = voxel_set_of(frozen_voxels, static_cast<uint32_t>(Wf));
-  const bool any_frozen = !frozen_voxels.empty() || !lower.empty();
 
   // The GCA grows next to the lower neighbours' own trajectories, clamped in
   // the layer of their cores within `band` of this core.
@@ -239,18 +238,14 @@ Status TiledGenerator::generate_one(const CellCoord& t, const Parallel& par) {
   c.seed = tile_seed(t);
   gca::GenerateParams gp = gca_stage(c);
   const uint32_t steps = gp.stochastic_steps + gp.mode_steps;
-  auto near_core = [&](int32_t x, int32_t y, int32_t z) {  // Chebyshev distance to this core <= band
-    int32_t d = 0;
-    for (int32_t v : {x, y, z}) d = std::max(d, std::max(Mf - v, v - (Mf + Tf - 1)));
-    return d <= B;
-  };
-  // How far a vote reaches from the voxels it may grow next to (its envelope, below).
-  const int32_t reach = static_cast<int32_t>(std::ceil(std::sqrt(c.geometry_limit_sq)));
-  auto distance_to_core = [&](int32_t x, int32_t y, int32_t z) {
+  auto distance_to_core = [&](int32_t x, int32_t y, int32_t z) {  // Chebyshev distance to this core (0 inside)
     int32_t d = 0;
     for (int32_t v : {x, y, z}) d = std::max(d, std::max(Mf - v, v - (Mf + Tf - 1)));
     return d;
   };
+  auto near_core = [&](int32_t x, int32_t y, int32_t z) { return distance_to_core(x, y, z) <= B; };
+  // How far a vote reaches from the voxels it may grow next to (its envelope, below).
+  const int32_t reach = static_cast<int32_t>(std::ceil(std::sqrt(c.geometry_limit_sq)));
   gca::FrozenTrajectory gca_frozen;
   // The neighbours' own GCA output out to `reach` beyond the clamped layer: the vote envelope there.
   std::vector<Placed> neighbour_gca;
@@ -358,7 +353,7 @@ Status TiledGenerator::generate_one(const CellCoord& t, const Parallel& par) {
     for (auto& v : st.voxels) v = {v[0] - Mf, v[1] - Mf, v[2] - Mf};
   if (gca_out.size() > 0) {
     patch::PatchParams pp = patch_stage(c, ratio_);
-    if (any_frozen) pp.frozen = &frozen;
+    if (!lower.empty()) pp.frozen = &frozen;
     // The owned bands start from finished content; a vote may grow them only as
     // far as their first generation could (from the neighbours' own GCA output),
     // else a second pass over finished content makes the bands denser.
