@@ -31,7 +31,7 @@ target_compile_definitions(exg_sample_level PUBLIC TINYGLTF_NO_STB_IMAGE TINYGLT
 target_include_directories(exg_sample_level SYSTEM PRIVATE ${TINYGLTF_INCLUDE_DIR} ${NLOHMANN_JSON_INCLUDE_DIR})
 exg_target_defaults(exg_sample_level)
 
-set(EXG_HOST_SOURCES main.cpp generation.cpp mesh_pass.cpp screenshot.cpp tinygltf_impl.cpp ${EXG_HOST_SPIRV_DIR}/host_spirv.cpp)
+set(EXG_HOST_SOURCES main.cpp generation.cpp streaming.cpp level_streams.cpp mesh_pass.cpp screenshot.cpp tinygltf_impl.cpp ${EXG_HOST_SPIRV_DIR}/host_spirv.cpp)
 if(glfw3_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/window.cpp)
   list(APPEND EXG_HOST_SOURCES window.cpp)
   set(EXG_HOST_WINDOW ON)

@@ -155,6 +155,7 @@ void Generator::generate(const level::Level& level, const GenerationOptions& opt
     exg_splats_destroy(results[i].splats);
     results[i] = VolumeResult();
     results[i].name = level.volumes[i].name;
+    if (level.volumes[i].exemplar_scale) continue;
     std::string error;
     exg_bundle* b = bundle(level.volumes[i].bundle, error);
     if (!b) {
@@ -206,6 +207,7 @@ void Generator::generate(const level::Level& level, const GenerationOptions& opt
 std::vector<float> Generator::conditioning_centres(const level::Volume& volume, float& cell_size) {
   std::vector<float> out;
   cell_size = 0;
+  if (volume.exemplar_scale) return out;  // its cells are the streamed tiles
   std::string error;
   exg_bundle* b = bundle(volume.bundle, error);
   if (!b) return out;

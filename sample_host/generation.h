@@ -48,13 +48,15 @@ class Generator {
   // Loads (and prepares) every bundle the level's volumes name, once each;
   // generate() does it too, this lets a host time the two apart.
   void load_bundles(const level::Level& level);
-  // Generates every volume; results[i] is level.volumes[i].
+  // Generates every volume; results[i] is level.volumes[i]. Exemplar-scale
+  // volumes are streamed (streaming.h), not generated here: their results stay empty.
   void generate(const level::Level& level, const GenerationOptions& options, std::vector<VolumeResult>& results);
   // Coarse cells of a volume's conditioning, in world space (centres), for display.
   std::vector<float> conditioning_centres(const level::Volume& volume, float& cell_size);
+  // A bundle by its level path, loaded once (nullptr with the reason).
+  exg_bundle* bundle(const std::string& path, std::string& error);
 
  private:
-  exg_bundle* bundle(const std::string& path, std::string& error);
   exg_context* ctx_;
   std::map<std::string, exg_bundle*> bundles_;
   std::map<std::string, std::string> bundle_errors_;

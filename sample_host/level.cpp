@@ -128,6 +128,33 @@ bool mesh_triangles(const tinygltf::Model& m, int mesh, std::vector<float>& posi
   return true;
 }
 
+// "scale": "exemplar": the node's box in world axes, and a band's ground and height.
+bool parse_exemplar_scale(const tinygltf::Value& e, const std::string& kind, Volume& v, std::string& why) {
+  if (kind != "box" && kind != "band")
+    return why = "extras.excellgen.volume must be \"box\" or \"band\" with \"scale\": \"exemplar\", not \"" + kind + "\"", false;
+  v.is_band = kind == "band";
+  for (int a = 0; a < 3; ++a) v.box_min[a] = 1e30f, v.box_max[a] = -1e30f;
+  for (int c = 0; c < 8; ++c) {
+    const float p[3] = {c & 1 ? 1.0f : -1.0f, c & 2 ? 1.0f : -1.0f, c & 4 ? 1.0f : -1.0f};
+    float w[3];
+    v.world.apply(p, w);
+    for (int a = 0; a < 3; ++a) v.box_min[a] = std::fmin(v.box_min[a], w[a]), v.box_max[a] = std::fmax(v.box_max[a], w[a]);
+  }
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(v.box_min[a]) || !std::isfinite(v.box_max[a]) || !(v.box_max[a] - v.box_min[a] > 0))
+      return why = "the node's box is degenerate or not finite (an exemplar-scale volume is the node's [-1, 1]^3 in world axes)", false;
+  if (!v.is_band) return true;
+  const tinygltf::Value& ground = e.Get("ground");
+  if (!ground.IsString() || ground.Get<std::string>().empty())
+    return why = "extras.excellgen.ground must name the mesh node a band stands on", false;
+  v.ground = ground.Get<std::string>();
+  const tinygltf::Value& height = e.Get("band_height");
+  if (!height.IsNumber() || !(height.GetNumberAsDouble() > 0 && height.GetNumberAsDouble() <= 100))
+    return why = "extras.excellgen.band_height must be a number of metres in (0, 100]", false;
+  v.band_height = static_cast<float>(height.GetNumberAsDouble());
+  return true;
+}
+
 bool parse_volume(const tinygltf::Model& m, const tinygltf::Node& node, const std::string& name, const std::string& folder,
                   const PathRoot& root, Volume& v, std::string& why) {
   const tinygltf::Value& e = node.extras.Get("excellgen");
@@ -149,11 +176,22 @@ bool parse_volume(const tinygltf::Model& m, const tinygltf::Node& node, const st
   } else if (seed.Type() != tinygltf::NULL_TYPE) {
     return why = "extras.excellgen.seed must be a number", false;
   }
+  const tinygltf::Value& scale = e.Get("scale");
+  if (scale.Type() != tinygltf::NULL_TYPE) {
+    const std::string s = scale.IsString() ? scale.Get<std::string>() : std::string("(not a string)");
+    if (s != "exemplar" && s != "node")
+      return why = "extras.excellgen.scale must be \"node\" or \"exemplar\", not \"" + s + "\"", false;
+    v.exemplar_scale = s == "exemplar";
+  }
   const tinygltf::Value& kind = e.Get("volume");
-  const std::string k = kind.IsString() ? kind.Get<std::string>() : (node.mesh >= 0 ? "mesh" : "box");
-  if (k != "mesh" && k != "box") return why = "extras.excellgen.volume must be \"mesh\" or \"box\", not \"" + k + "\"", false;
-  v.is_mesh = k == "mesh";
+  const std::string k = kind.IsString() ? kind.Get<std::string>() : (node.mesh >= 0 && !v.exemplar_scale ? "mesh" : "box");
   v.name = name;
+  if (v.exemplar_scale) {
+    if (!parse_exemplar_scale(e, k, v, why)) return false;
+  } else if (k != "mesh" && k != "box") {
+    return why = "extras.excellgen.volume must be \"mesh\" or \"box\", not \"" + k + "\"", false;
+  }
+  v.is_mesh = k == "mesh";
   if (v.is_mesh) {
     if (node.mesh < 0) return why = "volume \"mesh\" but the node has no mesh", false;
     if (!mesh_triangles(m, node.mesh, v.local_positions, v.indices, nullptr, why)) return false;
@@ -180,6 +218,31 @@ namespace {
 
 bool build_level(const tinygltf::Model& m, const std::string& folder, const PathRoot& root, const LoadLimits& limits,
                  Level& out);
+
+// A band's ground: the world triangles of the mesh node it names (any order in
+// the file); a band whose ground is missing is skipped, by name.
+void resolve_grounds(Level& out) {
+  std::vector<Volume> kept;
+  for (Volume& v : out.volumes) {
+    if (v.is_band) {
+      const MeshNode* ground = nullptr;
+      for (const MeshNode& n : out.meshes)
+        if (n.name == v.ground) ground = &n;
+      if (!ground) {
+        out.warnings.push_back("volume " + v.name + ": skipped: its ground \"" + v.ground + "\" is not a mesh node of the level");
+        continue;
+      }
+      for (size_t i = 0; i < ground->vertex_count; ++i) {
+        const float* p = out.opaque[ground->first_vertex + i].position;
+        v.ground_positions.insert(v.ground_positions.end(), p, p + 3);
+        v.ground_indices.push_back(static_cast<uint32_t>(i));
+      }
+    }
+    kept.push_back(std::move(v));
+  }
+  out.volumes = std::move(kept);
+}
+
 
 // tinygltf's file access (external buffers), held to the level root; the
 // level file itself is the one file outside that rule. No path expansion
@@ -377,9 +440,29 @@ bool build_level(const tinygltf::Model& m, const std::string& folder, const Path
     record.vertex_count = out.opaque.size() - record.first_vertex;
     if (record.vertex_count) out.meshes.push_back(std::move(record));
   }
+  resolve_grounds(out);
   return true;
 }
 
 }  // namespace
+
+float ground_height(const Volume& v, float x, float z) {
+  float best = -1e30f;
+  const std::vector<float>& p = v.ground_positions;
+  for (size_t t = 0; t + 2 < v.ground_indices.size(); t += 3) {
+    const float* a = &p[3 * v.ground_indices[t]];
+    const float* b = &p[3 * v.ground_indices[t + 1]];
+    const float* c = &p[3 * v.ground_indices[t + 2]];
+    // Barycentric coordinates of (x, z) in the triangle's plan.
+    const float det = (b[2] - c[2]) * (a[0] - c[0]) + (c[0] - b[0]) * (a[2] - c[2]);
+    if (std::fabs(det) < 1e-12f) continue;
+    const float l0 = ((b[2] - c[2]) * (x - c[0]) + (c[0] - b[0]) * (z - c[2])) / det;
+    const float l1 = ((c[2] - a[2]) * (x - c[0]) + (a[0] - c[0]) * (z - c[2])) / det;
+    const float l2 = 1 - l0 - l1;
+    if (l0 < 0 || l1 < 0 || l2 < 0) continue;
+    best = std::fmax(best, l0 * a[1] + l1 * b[1] + l2 * c[1]);
+  }
+  return best > -1e29f ? best : v.box_min[1];
+}
 
 }  // namespace level

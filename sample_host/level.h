@@ -3,6 +3,11 @@
 // "volume": "mesh" | "box"}. A volume's mesh (or the unit box [-1, 1]^3) is in
 // the node's local frame, which maps to the bundle's canonical cube; the node's
 // world transform is the placement.
+// Exemplar-scale volumes ("scale": "exemplar") keep the capture's own size
+// (the level's units are metres, as glTF's): the node's box, in world axes,
+// bounds them, and "volume" is "box" (every cell in it) or "band" (the top
+// surface of the mesh node named by "ground", "band_height" metres deep, over
+// the box's plan). They are generated in tiles (the host streams them).
 // Levels may come from untrusted sources (mods, downloaded maps): the files a
 // level names stay inside a root (level_paths.h) and its size is capped
 // (LoadLimits); what breaks a rule is refused node by node, the rest loads.
@@ -36,6 +41,15 @@ struct Volume {
   Mat4 world;              // node -> world
   std::vector<float> local_positions;  // mesh volumes: node-local vertices (3 each)
   std::vector<uint32_t> indices;
+  // "scale": "exemplar": the world box the node's [-1, 1]^3 spans (its axis-aligned
+  // bounds); a band's ground is that mesh node's world triangles.
+  bool exemplar_scale = false;
+  bool is_band = false;
+  float box_min[3] = {0, 0, 0}, box_max[3] = {0, 0, 0};
+  float band_height = 0;               // metres
+  std::string ground;                  // the ground node's name
+  std::vector<float> ground_positions;  // world space, 3 per vertex
+  std::vector<uint32_t> ground_indices;
 };
 
 // One opaque mesh node: its vertices in `opaque` and its world bounds.
@@ -68,5 +82,9 @@ bool load_level(const std::string& path, Level& out, std::string& error, const L
 // (the root, unless limits.root names one).
 bool load_level_memory(const uint8_t* bytes, size_t size, const std::string& folder, Level& out, std::string& error,
                        const LoadLimits& limits = LoadLimits());
+
+// The ground's height under (x, z): the highest triangle of a band's ground
+// there, else the volume box's floor.
+float ground_height(const Volume& volume, float x, float z);
 
 }  // namespace level

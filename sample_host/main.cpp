@@ -3,6 +3,7 @@
 // headless (--screenshot) or in a window.
 //   sample_host --level L.gltf --screenshot OUT.png [--width W --height H]
 //               [--camera yaw,pitch,distance] [--no-generate] [--threads T] [--exact]
+//               [--stream-radius M] [--stream-splats N] [--walk STEPS]
 //   sample_host --level L.gltf            (interactive window; see README for keys)
 #include <excellgen/excellgen_headless.h>
 
@@ -20,9 +21,11 @@
 
 #include "generation.h"
 #include "host_pool.h"
+#include "level_streams.h"
 #include "level.h"
 #include "mesh_pass.h"
 #include "screenshot.h"
+#include "streaming.h"
 #include "window.h"
 
 namespace {
@@ -38,13 +41,18 @@ int usage() {
                "                   [--camera yaw,pitch,distance] [--no-generate] [--threads T] [--exact]\n"
                "                   [--root DIR] [--max-volumes N] [--max-level-cells N] [--cache DIR]\n"
                "                   [--lod-pixels P] [--splat-budget N] [--frames N]\n"
+               "                   [--stream-radius M] [--stream-splats N] [--walk STEPS] [--tiles-per-step K]\n"
                "  --root DIR           files the level names must stay inside DIR (default: the level's folder)\n"
                "  --max-volumes N      volume nodes past N are refused (default 1024)\n"
                "  --max-level-cells N  coarse cells over all volumes; volumes past it are refused (default 65536)\n"
                "  --cache DIR          reuse generated volumes stored in DIR (made if missing); new ones are stored there\n"
                "  --lod-pixels P       a set draws its coarsest level whose cell spans at most P pixels (default 1; 0: full detail)\n"
                "  --splat-budget N     most splats a frame draws; the farthest volumes lose detail first (default 0: no limit)\n"
-               "  --frames N           with --screenshot: draw N frames (each re-sorted) and print the median frame time\n");
+               "  --frames N           with --screenshot: draw N frames (each re-sorted) and print the median frame time\n"
+               "  --stream-radius M    exemplar-scale volumes hold their tiles within M metres of the view's focus (default 4)\n"
+               "  --stream-splats N    and at most N splats each (default 1000000)\n"
+               "  --walk STEPS         with --screenshot: after the picture, fly across the first exemplar-scale volume in\n"
+               "                       STEPS steps, streaming up to --tiles-per-step K tiles a step (default 1); a line a step\n");
   return 2;
 }
 
@@ -63,7 +71,9 @@ int main(int argc, char** argv) {
   float camera[3] = {35, 28, 0};
   host::GenerationOptions options;
   host::Detail detail;
-  unsigned frames = 1;
+  unsigned frames = 1, walk_steps = 0, tiles_per_step = 1;
+  float walk_metres = 0;
+  host::StreamOptions stream_options;
   level::LoadLimits limits;
   options.threads = std::max(1u, std::thread::hardware_concurrency());
   for (int i = 1; i < argc; ++i) {
@@ -107,6 +117,23 @@ int main(int argc, char** argv) {
       if (a == "--frames") frames = static_cast<unsigned>(n);
       else detail.splat_budget = static_cast<uint32_t>(n);
     }
+    else if (a == "--stream-radius" || a == "--walk-metres") {
+      const char* v = value(a.c_str());
+      char* end = nullptr;
+      const float m = std::strtof(v, &end);
+      if (end == v || *end != '\0' || !(m > 0.0f) || !std::isfinite(m))
+        return std::fprintf(stderr, "sample_host: %s needs a positive number of metres, not \"%s\"\n", a.c_str(), v), 2;
+      (a == "--stream-radius" ? stream_options.radius : walk_metres) = m;
+    } else if (a == "--stream-splats" || a == "--walk" || a == "--tiles-per-step") {
+      const char* v = value(a.c_str());
+      char* end = nullptr;
+      const unsigned long long n = std::strtoull(v, &end, 10);
+      const unsigned long long top = a == "--stream-splats" ? (1ull << 40) : 100000;
+      if (end == v || *end != '\0' || v[0] == '-' || n == 0 || n > top)
+        return std::fprintf(stderr, "sample_host: %s needs a whole number in 1..%llu, not \"%s\"\n", a.c_str(), top, v), 2;
+      if (a == "--stream-splats") stream_options.splat_budget = n;
+      else (a == "--walk" ? walk_steps : tiles_per_step) = static_cast<unsigned>(n);
+    }
     else if (a == "--no-generate") generate = false;
     else if (a == "--exact") options.exact = true;
     else if (a == "--camera") {
@@ -118,6 +145,9 @@ int main(int argc, char** argv) {
   if (width < 16 || height < 16 || width > 8192 || height > 8192)
     return std::fprintf(stderr, "sample_host: --width/--height must be in 16..8192\n"), 2;
   if (options.threads == 0) options.threads = 1;
+  if (walk_steps && screenshot.empty()) return std::fprintf(stderr, "sample_host: --walk needs --screenshot (it is headless)\n"), 2;
+  stream_options.exact = options.exact;
+  stream_options.enabled = generate;
 
   exg_context_desc cd;
   std::memset(&cd, 0, sizeof cd);
@@ -166,7 +196,9 @@ int main(int argc, char** argv) {
     generator.generate(lvl, options, results);
     bundles_ms = std::chrono::duration<double, std::milli>(g0 - b0).count();
     generation_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
-    for (const host::VolumeResult& r : results) {
+    for (size_t i = 0; i < results.size(); ++i) {
+      const host::VolumeResult& r = results[i];
+      if (lvl.volumes[i].exemplar_scale) continue;  // streamed: its line comes with its tiles
       if (!r.error.empty()) std::printf("volume %s: failed: %s\n", r.name.c_str(), r.error.c_str());
       else std::printf("volume %s: splats %zu, ms %.1f, cells %u, inside %.3f\n", r.name.c_str(), r.count, r.ms,
                        r.conditioning_cells, r.inside);
@@ -183,14 +215,26 @@ int main(int argc, char** argv) {
     diag += (lvl.bounds_max[a] - lvl.bounds_min[a]) * (lvl.bounds_max[a] - lvl.bounds_min[a]);
   }
   if (!have_camera) camera[2] = 0.9f * std::sqrt(diag);
-  // Frame the volumes (what the level is about) when there are any.
-  if (!lvl.volumes.empty()) {
+  // Frame the volumes (what the level is about) when there are any; exemplar-scale
+  // ones cover large parts of the level and are streamed around this view.
+  size_t framed = 0;
+  for (const level::Volume& v : lvl.volumes) framed += !v.exemplar_scale;
+  if (framed) {
     float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
     for (const level::Volume& v : lvl.volumes)
-      for (int a = 0; a < 3; ++a) lo[a] = std::fmin(lo[a], v.world.m[4 * a + 3]), hi[a] = std::fmax(hi[a], v.world.m[4 * a + 3]);
+      if (!v.exemplar_scale)
+        for (int a = 0; a < 3; ++a) lo[a] = std::fmin(lo[a], v.world.m[4 * a + 3]), hi[a] = std::fmax(hi[a], v.world.m[4 * a + 3]);
     float spread = 0;
     for (int a = 0; a < 3; ++a) centre[a] = 0.5f * (lo[a] + hi[a]), spread = std::fmax(spread, hi[a] - lo[a]);
     if (!have_camera) camera[2] = std::fmax(1.5f * spread, 0.05f * std::sqrt(diag));
+  } else {
+    // Only exemplar-scale volumes: look at the middle of the first, on its ground.
+    for (const level::Volume& v : lvl.volumes)
+      if (v.exemplar_scale) {
+        for (int a = 0; a < 3; ++a) centre[a] = 0.5f * (v.box_min[a] + v.box_max[a]);
+        centre[1] = level::ground_height(v, centre[0], centre[2]);
+        break;
+      }
   }
   int rc = 0;
   if (!screenshot.empty()) {
@@ -220,6 +264,22 @@ int main(int argc, char** argv) {
       }
       std::printf("renderer: %zu volumes added in %.0f ms (levels of detail built)\n", results.size(),
                   std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - added_from).count());
+      // Exemplar-scale volumes: their tiles nearest the view's focus, within the stream's budget.
+      std::vector<host::LevelStream> streams;
+      double upload_ms = 0;
+      host::TileSink sink;
+      sink.show = [&](const exg_splats* s) {
+        const auto u0 = std::chrono::steady_clock::now();
+        uint32_t id = 0;
+        if (exg_renderer_add_splats(renderer, s, nullptr, &id) != EXG_OK) id = 0;
+        upload_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - u0).count();
+        return id;
+      };
+      sink.hide = [&](uint32_t id) { exg_renderer_remove_set(renderer, id); };
+      if (generate) {
+        streams = host::open_streams(ctx, generator, lvl, stream_options);
+        if (!host::fill_streams(streams, lvl, centre, sink)) rc = 1;
+      }
       const exg_view view =
           host::make_view(host::orbit_pose(centre, camera[0], camera[1], camera[2]), width, height, detail);
       Frame frame{&meshes, {}, width, height};
@@ -265,11 +325,32 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "sample_host: rendering failed: %s\n", fr != EXG_OK ? exg_result_string(fr) : error.c_str());
         rc = 1;
       }
+      if (rc == 0 && walk_steps) {
+        if (streams.empty()) {
+          std::fprintf(stderr, "sample_host: --walk: the level has no exemplar-scale volume that streams\n");
+          rc = 1;
+        } else {
+          const float walk_camera[3] = {camera[0], camera[1], have_camera ? camera[2] : 2.0f};
+          const host::RenderFrame render = [&](const host::CameraPose& pose, double& ms, uint64_t& drawn) {
+            const exg_view wv = host::make_view(pose, width, height, detail);
+            host::view_projection(wv, frame.vp);
+            exg_frame_timings ft;
+            std::memset(&ft, 0, sizeof ft);
+            const exg_result wr = exg_headless_render(headless, &wv, &hf, nullptr, &ft);
+            if (wr != EXG_OK) std::fprintf(stderr, "sample_host: --walk: rendering failed: %s\n", exg_result_string(wr));
+            ms = ft.frame_ms, drawn = ft.drawn;
+            return wr == EXG_OK;
+          };
+          if (!host::walk(streams.front(), lvl, walk_steps, walk_metres, tiles_per_step, walk_camera, render, sink, upload_ms))
+            rc = 1;
+        }
+      }
+      for (host::LevelStream& s : streams) s.stream->hide_all(sink);
       meshes.destroy();
       exg_headless_destroy(headless);
     }
   } else {
-    rc = host::run_window(ctx, lvl, generator, results, options, centre, camera, detail);
+    rc = host::run_window(ctx, lvl, generator, results, options, centre, camera, detail, stream_options);
   }
   for (host::VolumeResult& r : results) exg_splats_destroy(r.splats);
   generator_storage.reset();

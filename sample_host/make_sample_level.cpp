@@ -6,6 +6,10 @@
 //   make_sample_level --terrain terrain.glb --bundle plant.exgb --out level.gltf [--volumes N] [--bad-volumes]
 // --bad-volumes adds three broken volumes (missing bundle, degenerate mesh, a mesh
 // too large for the grid) to test that a level with them still loads.
+// ground_cover: a band over the terrain's top surface at the bundle's own scale
+// ("scale": "exemplar", --ground-cover-height M metres, default 0.1; the host
+// streams its tiles), 60% of the terrain across around the volumes;
+// --no-ground-cover leaves it out.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -170,19 +174,28 @@ int main(int argc, char** argv) {
   std::string terrain, bundle = "plant.exgb", out;
   bool bad = false;
   long volumes = 5;
+  float ground_cover = 0.1f;  // metres of the band; 0: none
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--terrain" && i + 1 < argc) terrain = argv[++i];
     else if (a == "--bundle" && i + 1 < argc) bundle = argv[++i];
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
     else if (a == "--bad-volumes") bad = true;
+    else if (a == "--no-ground-cover") ground_cover = 0;
+    else if (a == "--ground-cover-height" && i + 1 < argc) {
+      char* end = nullptr;
+      ground_cover = std::strtof(argv[++i], &end);
+      if (*end != '\0' || !(ground_cover > 0 && ground_cover <= 100))
+        return std::fprintf(stderr, "make_sample_level: --ground-cover-height needs metres in (0, 100]\n"), 2;
+    }
     else if (a == "--volumes" && i + 1 < argc) {
       char* end = nullptr;
       volumes = std::strtol(argv[++i], &end, 10);
       if (*end != '\0' || volumes < 1 || volumes > 1000)
         return std::fprintf(stderr, "make_sample_level: --volumes needs a whole number in 1..1000\n"), 2;
     } else
-      return std::fprintf(stderr, "usage: make_sample_level --terrain T.glb --bundle B.exgb --out L.gltf [--volumes N] [--bad-volumes]\n"), 2;
+      return std::fprintf(stderr, "usage: make_sample_level --terrain T.glb --bundle B.exgb --out L.gltf [--volumes N] [--bad-volumes]\n"
+                        "                         [--ground-cover-height M | --no-ground-cover]\n"), 2;
   }
   if (terrain.empty() || out.empty()) return std::fprintf(stderr, "make_sample_level: --terrain and --out are required\n"), 2;
   level::Level ground;
@@ -277,11 +290,38 @@ int main(int argc, char** argv) {
     m.nodes.push_back(n);
     scene.nodes.push_back(static_cast<int>(m.nodes.size() - 1));
   }
+  if (ground_cover > 0) {
+    // Ground cover at the bundle's own scale (it must record its physical size):
+    // a band over the terrain's top surface around the volumes, 60% of the
+    // terrain across, streamed in tiles by the host.
+    float cx = 0, cz = 0;
+    for (size_t i = 0; i < spots.size(); ++i) cx += sites[i].x / float(spots.size()), cz += sites[i].z / float(spots.size());
+    const float half = 0.3f * extent;
+    cx = std::fmin(std::fmax(cx, lo[0] + half), hi[0] - half);
+    cz = std::fmin(std::fmax(cz, lo[2] + half), hi[2] - half);
+    tinygltf::Node n;
+    n.name = "ground_cover";
+    n.translation = {cx, 0.5f * (floor.min[1] + floor.max[1]), cz};
+    n.scale = {half, 0.5f * (floor.max[1] - floor.min[1]) + 1.0f, half};
+    tinygltf::Value::Object e;
+    e["bundle"] = tinygltf::Value(bundle);
+    e["seed"] = tinygltf::Value(static_cast<int>(spots.size() + 1));
+    e["scale"] = tinygltf::Value(std::string("exemplar"));
+    e["volume"] = tinygltf::Value(std::string("band"));
+    e["ground"] = tinygltf::Value(floor.name);
+    e["band_height"] = tinygltf::Value(static_cast<double>(ground_cover));
+    tinygltf::Value::Object extras;
+    extras["excellgen"] = tinygltf::Value(e);
+    n.extras = tinygltf::Value(extras);
+    m.nodes.push_back(n);
+    scene.nodes.push_back(static_cast<int>(m.nodes.size() - 1));
+  }
   m.asset.generator = "excellgen make_sample_level (terrain: CC-BY-4.0, see README)";
   const std::string tmp = out + ".tmp";
   if (!io.WriteGltfSceneToFile(&m, tmp, false, true, true, false) || std::rename(tmp.c_str(), out.c_str()) != 0)
     return std::fprintf(stderr, "make_sample_level: cannot write %s\n", out.c_str()), 1;
-  std::printf("wrote: %s (%zu volumes over the terrain, extent %.2f; %zu props standing on it, median height %.2f)\n",
-              out.c_str(), spots.size(), extent, props.size(), tree);
+  std::printf("wrote: %s (%zu volumes over the terrain, extent %.2f; %zu props standing on it, median height %.2f%s)\n",
+              out.c_str(), spots.size(), extent, props.size(), tree,
+              ground_cover > 0 ? "; ground_cover: a band at the bundle's own scale, streamed in tiles" : "");
   return 0;
 }

@@ -3,6 +3,9 @@
 // Mouse drag orbits, wheel zooms, F toggles a fly camera (WASD + QE, drag looks),
 // R regenerates every volume with new seeds, 1..9 regenerate one volume, V shows
 // the conditioning voxels, Esc quits. The title bar shows the timings.
+// Exemplar-scale volumes stream their tiles around the view's focus: a host
+// thread generates one tile at a time while frames go on; the render thread
+// shows what it finished (at most one tile a frame) and drops what fell out.
 // EXG_HOST_FRAMES=N renders N frames and exits (smoke tests under Xvfb).
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
@@ -11,12 +14,17 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "level_streams.h"
 #include "mesh_pass.h"
 #include "screenshot.h"
 #include "window.h"
@@ -321,10 +329,78 @@ void key_callback(GLFWwindow* w, int key, int, int action, int) {
 
 void scroll_callback(GLFWwindow* w, double, double dy) { static_cast<Input*>(glfwGetWindowUserPointer(w))->wheel += static_cast<float>(dy); }
 
+// The host's streaming thread: generates the tile the render thread asks for
+// (each tiled volume is only touched here once open) and hands it back.
+class StreamWorker {
+ public:
+  explicit StreamWorker(std::vector<LevelStream>& streams) : streams_(streams), thread_([this] { run(); }) {}
+  ~StreamWorker() {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+    if (has_result_) exg_splats_destroy(result_);
+  }
+  bool idle() {
+    std::lock_guard<std::mutex> lock(m_);
+    return !has_job_ && !has_result_;
+  }
+  void post(size_t stream, const TileKey& key, std::vector<TileKey> keep) {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      stream_ = stream, key_ = key, keep_ = std::move(keep), has_job_ = true;
+    }
+    cv_.notify_all();
+  }
+  // The finished tile, if any: (stream, key, splats or nullptr with error, ms).
+  bool take(size_t& stream, TileKey& key, exg_splats*& splats, std::string& error, double& ms) {
+    std::lock_guard<std::mutex> lock(m_);
+    if (!has_result_) return false;
+    stream = stream_, key = key_, splats = result_, error = error_, ms = ms_;
+    has_result_ = false, result_ = nullptr;
+    return true;
+  }
+
+ private:
+  void run() {
+    std::unique_lock<std::mutex> lock(m_);
+    for (;;) {
+      cv_.wait(lock, [&] { return stop_ || has_job_; });
+      if (stop_) return;
+      const size_t s = stream_;
+      const TileKey key = key_;
+      const std::vector<TileKey> keep = keep_;
+      lock.unlock();
+      TileStream& t = *streams_[s].stream;
+      t.release_far(keep);
+      exg_splats* out = nullptr;
+      double ms = 0;
+      const exg_result r = t.generate(key, &out, ms);
+      const std::string error = r == EXG_OK ? "" : std::string(exg_result_string(r)) + " (" + last_sdk_message + ")";
+      lock.lock();
+      result_ = out, error_ = error, ms_ = ms, has_job_ = false, has_result_ = true;
+    }
+  }
+  std::vector<LevelStream>& streams_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  bool stop_ = false, has_job_ = false, has_result_ = false;
+  size_t stream_ = 0;
+  TileKey key_{};
+  std::vector<TileKey> keep_;
+  exg_splats* result_ = nullptr;
+  std::string error_;
+  double ms_ = 0;
+  std::thread thread_;  // last: it starts once the rest is constructed
+};
+
 }  // namespace
 
 int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, std::vector<VolumeResult>& results,
-               GenerationOptions options, const float centre[3], const float camera[3], const Detail& detail) {
+               GenerationOptions options, const float centre[3], const float camera[3], const Detail& detail,
+               const StreamOptions& streaming) {
   if (!glfwInit()) return std::fprintf(stderr, "sample_host: no display (GLFW init failed); use --screenshot OUT.png\n"), 1;
   glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
   glfwWindowHint(GLFW_RESIZABLE, GLFW_FALSE);
@@ -366,6 +442,17 @@ int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, 
     if (results[i].splats) exg_renderer_add_splats(renderer, results[i].splats, nullptr, &sets[i]);
   };
   for (size_t i = 0; rc == 0 && i < results.size(); ++i) upload(i);
+  TileSink sink;
+  sink.show = [&](const exg_splats* s) {
+    uint32_t id = 0;
+    return exg_renderer_add_splats(renderer, s, nullptr, &id) == EXG_OK ? id : 0u;
+  };
+  sink.hide = [&](uint32_t id) { exg_renderer_remove_set(renderer, id); };
+  std::vector<LevelStream> streams;
+  if (rc == 0) streams = open_streams(ctx, generator, lvl, streaming);
+  std::optional<StreamWorker> worker;
+  if (!streams.empty()) worker.emplace(streams);
+  double last_tile_ms = 0;
   const char* frames_env = std::getenv("EXG_HOST_FRAMES");
   const long max_frames = frames_env ? std::strtol(frames_env, nullptr, 10) : -1;
   double last_generation_ms = 0, frame_ms = 0;
@@ -412,6 +499,29 @@ int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, 
       }
       std::memcpy(pose.eye, in.eye, sizeof in.eye);
       for (int a = 0; a < 3; ++a) pose.target[a] = in.eye[a] + f[a];
+    }
+    // Streaming: show a finished tile, drop what fell out of the plan, ask for the next.
+    if (worker) {
+      size_t si = 0;
+      TileKey key{};
+      exg_splats* splats = nullptr;
+      std::string tile_error;
+      double ms = 0;
+      if (worker->take(si, key, splats, tile_error, ms)) {
+        if (splats) streams[si].stream->commit(key, splats, ms, streams[si].stream->plan(pose.target), sink), last_tile_ms = ms;
+        else std::fprintf(stderr, "sample_host: volume %s: tile generation failed: %s\n", lvl.volumes[streams[si].volume].name.c_str(),
+                          tile_error.c_str());
+      }
+      bool asked = !worker->idle();
+      for (size_t i = 0; i < streams.size(); ++i) {
+        const std::vector<TileKey> planned = streams[i].stream->plan(pose.target);
+        streams[i].stream->evict(planned, sink);
+        TileKey next{};
+        if (!asked && streams[i].stream->next_missing(planned, nullptr, next)) {
+          worker->post(i, next, streams[i].stream->keep(planned));
+          asked = true;
+        }
+      }
     }
     const exg_view view = make_view(pose, vk.extent.width, vk.extent.height, detail);
     float vp[16];
@@ -464,15 +574,20 @@ int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, 
     pi.pImageIndices = &image;
     vkQueuePresentKHR(vk.queue, &pi);
     frame_ms = 0.9 * frame_ms + 0.1 * std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    size_t splats = 0;
+    size_t splats = 0, tiles = 0;
     for (const VolumeResult& r : results) splats += r.count;
-    char title[256];
-    std::snprintf(title, sizeof title, "excellgen sample host | %zu volumes, %zu splats | frame %.0f ms | last generation %.0f ms | %s | R/1-9 regenerate, V voxels, F fly",
-                  results.size(), splats, frame_ms, last_generation_ms, in.fly ? "fly" : "orbit");
+    for (const LevelStream& st : streams) splats += st.stream->resident_splats(), tiles += st.stream->held().size();
+    char title[320];
+    std::snprintf(title, sizeof title, "excellgen sample host | %zu volumes, %zu splats, %zu tiles (last %.0f ms) | frame %.0f ms | last generation %.0f ms | %s | R/1-9 regenerate, V voxels, F fly",
+                  results.size(), splats, tiles, last_tile_ms, frame_ms, last_generation_ms, in.fly ? "fly" : "orbit");
     glfwSetWindowTitle(window, title);
-    if (max_frames > 0 && frame + 1 == static_cast<uint32_t>(max_frames)) std::printf("window: %u frames, frame_ms %.1f\n", frame + 1, frame_ms);
+    if (max_frames > 0 && frame + 1 == static_cast<uint32_t>(max_frames))
+      std::printf("window: %u frames, frame_ms %.1f, streamed tiles %zu\n", frame + 1, frame_ms, tiles);
   }
+  worker.reset();  // waits for the tile in flight
   if (vk.device) vkDeviceWaitIdle(vk.device);
+  for (LevelStream& st : streams) st.stream->hide_all(sink);
+  streams.clear();
   meshes.destroy();
   voxels.destroy();
   exg_renderer_destroy(renderer);

@@ -9,10 +9,12 @@
 #include "generation.h"
 #include "level.h"
 #include "screenshot.h"
+#include "streaming.h"
 
 namespace host {
 
 int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, std::vector<VolumeResult>& results,
-               GenerationOptions options, const float centre[3], const float camera[3], const Detail& detail);
+               GenerationOptions options, const float centre[3], const float camera[3], const Detail& detail,
+               const StreamOptions& streaming);
 
 }  // namespace host

@@ -102,6 +102,7 @@ exg_result exg_bundle_get_info(const exg_bundle* b, exg_bundle_info* info) {
   info->trained = b->trained ? 1u : 0u;
   info->credit = b->credit.c_str();
   info->licence = b->licence.c_str();
+  info->coarse_cell_metres = m.coarse_cell_metres();
   exg::api::narrow_into(host, result);
   return EXG_OK;
 }

@@ -22,6 +22,10 @@ template <>
 struct OldestSize<exg_generate_stats> {
   static constexpr size_t value = offsetof(exg_generate_stats, from_cache);  // API 0.2
 };
+template <>
+struct OldestSize<exg_bundle_info> {
+  static constexpr size_t value = offsetof(exg_bundle_info, coarse_cell_metres);  // API 0.1
+};
 
 template <class T>
 bool accepted_size(uint32_t size) {

@@ -31,6 +31,20 @@ inline const std::string& tiny_trained_bundle() {
   return path;
 }
 
+// The tiny bundle with a physical scale recorded (0.4 m per capture unit, as the
+// quick start bakes the plant), for exemplar-scale volumes.
+inline const std::string& tiny_scaled_bundle() {
+  static const std::string path = [] {
+    if (!prebaked("EXG_TEST_TINY_SCALED_BUNDLE").empty()) return prebaked("EXG_TEST_TINY_SCALED_BUNDLE");
+    const std::string p = "/tmp/exg_test_tiny_scaled.exgb";
+    const RunResult r = run_cli("bake " + std::string(EXG_SHARED_DATA) + "/exemplars/plant/plant.splat --out " + p +
+                                " --preset tiny --threads 2 --metres-per-unit 0.4");
+    REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+    return p;
+  }();
+  return path;
+}
+
 inline const std::string& untrained_bundle() {
   static const std::string path = [] {
     if (!prebaked("EXG_TEST_UNTRAINED_BUNDLE").empty()) return prebaked("EXG_TEST_UNTRAINED_BUNDLE");

@@ -5,6 +5,7 @@
 
 #include <excellgen/excellgen.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <cmath>
@@ -128,6 +129,24 @@ TEST_CASE("c api: bad bundles, untrained bundles and bad conditioning get their 
   REQUIRE(exg_bundle_get_info(b, &info) == EXG_OK);
   CHECK(info.trained == 0);
   CHECK(info.coarse_resolution == 16);
+  CHECK(info.coarse_cell_metres == 0.0);  // baked without a physical scale
+  {
+    // A host of API 0.5 passes the struct without coarse_cell_metres: nothing past its size is written.
+    exg_bundle_info old;
+    std::memset(&old, 0xAB, sizeof old);
+    old.struct_size = static_cast<uint32_t>(offsetof(exg_bundle_info, coarse_cell_metres));
+    REQUIRE(exg_bundle_get_info(b, &old) == EXG_OK);
+    CHECK(old.coarse_resolution == 16);
+    const unsigned char* tail = reinterpret_cast<const unsigned char*>(&old) + offsetof(exg_bundle_info, coarse_cell_metres);
+    for (size_t i = 0; i < sizeof(double); ++i) CHECK(tail[i] == 0xAB);
+    exg_bundle* scaled = nullptr;
+    REQUIRE(exg_bundle_load_file(ctx, exg::test::tiny_scaled_bundle().c_str(), &scaled) == EXG_OK);
+    REQUIRE(exg_bundle_get_info(scaled, &info) == EXG_OK);
+    // 0.4 m a capture unit: a coarse cell is 0.4 m times the canonical region in units over the resolution, a few cm.
+    CHECK(info.coarse_cell_metres > 0.005);
+    CHECK(info.coarse_cell_metres < 0.1);
+    exg_bundle_destroy(scaled);
+  }
 
   exg_conditioning* c = nullptr;
   CHECK(exg_conditioning_from_cells(ctx, b, nullptr, 0, &c) == EXG_ERROR_EMPTY_CONDITIONING);

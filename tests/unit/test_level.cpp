@@ -233,3 +233,63 @@ TEST_CASE("level: hostile sizes load what the host's limits allow and refuse the
     CHECK(warned(lvl, "nodes past 1000 not visited"));
   }
 }
+
+TEST_CASE("level: exemplar-scale volumes take the node's world box, a band's ground by name and its height; bad ones are named") {
+  // The ground: a quad rising from y 0 at z -2 to y 1 at z 2 (4 vertices, 6 uint16 indices).
+  Tree tree;
+  const std::string buffer = "data:application/octet-stream;base64,"
+                             "AAAAwAAAAAAAAADAAAAAQAAAAAAAAADAAAAAQAAAgD8AAABAAAAAwAAAgD8AAABAAAABAAIAAAACAAMA";
+  auto node = [](const std::string& name, const std::string& extras) {
+    return R"({"name": ")" + name + R"(", "translation": [0.5, 0.5, 0], "scale": [1, 1, 0.5],
+               "extras": {"excellgen": {"bundle": "ok.exgb", "scale": "exemplar", )" + extras + "}}}";
+  };
+  const std::vector<std::string> nodes = {
+      node("cover", R"("volume": "band", "ground": "floor", "band_height": 0.1, "seed": 3)"),
+      node("field", R"("volume": "box")"),
+      node("no_ground", R"("volume": "band", "band_height": 0.1)"),
+      node("missing_ground", R"("volume": "band", "ground": "nowhere", "band_height": 0.1)"),
+      node("bad_height", R"("volume": "band", "ground": "floor", "band_height": -1)"),
+      node("mesh_kind", R"("volume": "mesh")"),
+      R"({"name": "bad_scale", "extras": {"excellgen": {"bundle": "ok.exgb", "scale": "huge"}}})",
+      R"({"name": "flat", "scale": [1, 0, 1], "extras": {"excellgen": {"bundle": "ok.exgb", "scale": "exemplar"}}})",
+      R"({"name": "floor", "mesh": 0})"};
+  std::string json = level_of(nodes);
+  json.pop_back();
+  json += R"(, "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-2, 0, -2], "max": [2, 1, 2]},
+                  {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 12}],
+    "buffers": [{"byteLength": 60, "uri": ")" + buffer + R"("}]})";
+  level::Level lvl;
+  std::string error;
+  REQUIRE_MESSAGE(load_json(json, tree.levels(), lvl, error), error);
+  REQUIRE(lvl.volumes.size() == 2);
+  const level::Volume& cover = lvl.volumes[0];
+  CHECK(cover.name == "cover");
+  CHECK(cover.exemplar_scale);
+  CHECK(cover.is_band);
+  CHECK(cover.seed == 3);
+  CHECK(cover.band_height == doctest::Approx(0.1));
+  const float lo[3] = {-0.5f, -0.5f, -0.5f}, hi[3] = {1.5f, 1.5f, 0.5f};
+  for (int a = 0; a < 3; ++a) {
+    CHECK(cover.box_min[a] == doctest::Approx(lo[a]));
+    CHECK(cover.box_max[a] == doctest::Approx(hi[a]));
+  }
+  CHECK(cover.ground == "floor");
+  CHECK(cover.ground_positions.size() == 18);  // two triangles, flattened to world space
+  CHECK(cover.ground_indices.size() == 6);
+  // Heights on the quad's slope, and the box floor off it.
+  CHECK(level::ground_height(cover, 0, 0) == doctest::Approx(0.5));
+  CHECK(level::ground_height(cover, 1.9f, 2) == doctest::Approx(1.0));
+  CHECK(level::ground_height(cover, 1.0f, -1.0f) == doctest::Approx(0.25));
+  CHECK(level::ground_height(cover, 9, 9) == doctest::Approx(-0.5));
+  CHECK(lvl.volumes[1].name == "field");
+  CHECK(lvl.volumes[1].exemplar_scale);
+  CHECK(!lvl.volumes[1].is_band);
+  CHECK(warned(lvl, "volume no_ground: skipped: extras.excellgen.ground must name the mesh node a band stands on"));
+  CHECK(warned(lvl, "volume missing_ground: skipped: its ground \"nowhere\" is not a mesh node of the level"));
+  CHECK(warned(lvl, "volume bad_height: skipped: extras.excellgen.band_height must be a number of metres in (0, 100]"));
+  CHECK(warned(lvl, "volume mesh_kind: skipped: extras.excellgen.volume must be \"box\" or \"band\" with \"scale\": \"exemplar\""));
+  CHECK(warned(lvl, "volume bad_scale: skipped: extras.excellgen.scale must be \"node\" or \"exemplar\", not \"huge\""));
+  CHECK(warned(lvl, "volume flat: skipped: the node's box is degenerate"));
+}

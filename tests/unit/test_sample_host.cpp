@@ -86,6 +86,26 @@ std::string walls_level(const std::string& bundle, const std::string& buffer_nam
     "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}]})";
 }
 
+
+// A ground quad (y 0 over [-1, 1]^2 in plan) and a ground-cover band at the
+// bundle's own scale over [0, 0.5]^2 of it, 4 cm deep.
+std::string ground_cover_level(const std::string& bundle, const std::string& buffer_name, const std::string& buffer_path) {
+  const float v[4][3] = {{-1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {-1, 0, 1}};
+  const uint16_t idx[6] = {0, 2, 1, 0, 3, 2};
+  std::string bytes(reinterpret_cast<const char*>(v), sizeof v);
+  bytes.append(reinterpret_cast<const char*>(idx), sizeof idx);
+  std::ofstream(buffer_path, std::ios::binary) << bytes;
+  return R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1]}],
+    "nodes": [{"name": "ground", "mesh": 0},
+              {"name": "cover", "translation": [0.25, 0.5, 0.25], "scale": [0.25, 1, 0.25],
+               "extras": {"excellgen": {"bundle": ")" + bundle + R"(", "seed": 3, "scale": "exemplar", "volume": "band",
+                                        "ground": "ground", "band_height": 0.04}}}],
+    "buffers": [{"uri": ")" + buffer_name + R"(", "byteLength": 60}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 12}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, 0, -1], "max": [1, 0, 1]},
+                  {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}]})";
+}
 }  // namespace
 
 TEST_CASE("sample host: generated splats behind an opaque wall are hidden, in front of one they cover it") {
@@ -165,4 +185,65 @@ TEST_CASE("sample host: the sample level generates at load, composites, and surv
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("/nonexistent/level.gltf") != std::string::npos);
   for (const std::string& f : {level, shot, plain}) std::remove(f.c_str());
+}
+
+TEST_CASE("sample host: an exemplar-scale ground cover streams its tiles within the budget as the camera walks") {
+  const std::string& scaled = exg::test::tiny_scaled_bundle();
+  const std::string& unscaled = exg::test::tiny_trained_bundle();
+  REQUIRE(scaled.rfind("/tmp/", 0) == 0);
+  REQUIRE(unscaled.rfind("/tmp/", 0) == 0);
+  const std::string level = "/tmp/exg_test_cover.gltf", shot = "/tmp/exg_test_cover.png";
+  std::ofstream(level) << ground_cover_level(scaled.substr(5), "exg_test_cover.bin", "/tmp/exg_test_cover.bin");
+  const std::string common = "--level " + level + " --screenshot " + shot + " --width 160 --height 90 --threads 2 ";
+  const uint64_t budget = 700000;  // the tiny bundle's tiles here hold about 330k splats
+  exg::test::RunResult r =
+      run_program(EXG_SAMPLE_HOST_PATH, common + "--stream-splats " + std::to_string(budget) +
+                                                  " --stream-radius 0.25 --walk 3 --walk-metres 0.4");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  MESSAGE(r.out);
+  const double splats = field(r.out, "volume cover: splats", "splats"), tiles = field(r.out, "volume cover: splats", "tiles");
+  CHECK(splats > 0);
+  CHECK(splats <= double(budget));
+  CHECK(tiles >= 1);
+  CHECK(field(r.out, "stream cover:", "generated") >= tiles);
+  CHECK(r.out.find("not drawn") == std::string::npos);
+  // Every step within the budget; the walk's summary line.
+  for (size_t at = r.out.find("walk 1/3"); at != std::string::npos; at = r.out.find("\nwalk ", at + 1)) {
+    const std::string line = r.out.substr(at, r.out.find('\n', at + 1) - at);
+    const size_t held = line.find(" tiles, ");
+    if (held == std::string::npos) continue;
+    CHECK_MESSAGE(std::stod(line.substr(held + 8)) <= double(budget), line);
+  }
+  CHECK(field(r.out, "walk: 3 steps,", "most resident") <= double(budget));
+  // The walk leaves the first tiles behind (released) and streams new ones in.
+  CHECK(field(r.out, "walk: 3 steps,", "steps,") >= 1);
+  CHECK(r.out.find("evicted 0, held") != std::string::npos);
+  CHECK(r.out.find("evicted 1, held") != std::string::npos);
+  CHECK(read_png(shot).width == 160);
+  // The same tiles, one thread or two: the same picture.
+  const std::vector<uint8_t> two = read_png(shot).rgb;
+  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + level + " --screenshot " + shot + " --width 160 --height 90 --threads 1 " +
+                                            "--stream-radius 0.25 --stream-splats " + std::to_string(budget));
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  CHECK(read_png(shot).rgb == two);
+
+  // A bundle without a physical scale: the volume fails by name, the level still loads.
+  std::ofstream(level) << ground_cover_level(unscaled.substr(5), "exg_test_cover.bin", "/tmp/exg_test_cover.bin");
+  r = run_program(EXG_SAMPLE_HOST_PATH, common);
+  CHECK_MESSAGE(r.exit_code == 0, r.out);
+  CHECK_MESSAGE(r.out.find("volume cover: failed: \"scale\": \"exemplar\" needs a bundle that records its physical scale") !=
+                    std::string::npos,
+                r.out);
+  // Bad streaming options are refused by name.
+  for (const char* bad : {"--stream-splats 0", "--stream-radius -1", "--stream-radius nan", "--walk 0", "--walk-metres 0",
+                          "--tiles-per-step 100001"}) {
+    r = run_program(EXG_SAMPLE_HOST_PATH, common + bad);
+    CHECK_MESSAGE(r.exit_code == 2, bad);
+    const std::string option = std::string(bad).substr(0, std::string(bad).find(' '));
+    CHECK_MESSAGE(r.out.find("sample_host: " + option + " needs") != std::string::npos, r.out);
+  }
+  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + level + " --walk 2");
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("--walk needs --screenshot") != std::string::npos);
+  for (const std::string& f : {level, shot, std::string("/tmp/exg_test_cover.bin")}) std::remove(f.c_str());
 }

@@ -53,7 +53,7 @@ extern "C" {
 #endif
 
 #define EXG_API_VERSION_MAJOR 0
-#define EXG_API_VERSION_MINOR 5
+#define EXG_API_VERSION_MINOR 6
 #define EXG_API_VERSION ((EXG_API_VERSION_MAJOR << 16) | EXG_API_VERSION_MINOR)
 
 typedef enum exg_result {
@@ -191,6 +191,9 @@ typedef struct exg_bundle_info {
   uint32_t trained; /* 1 when the bundle holds network weights */
   const char* credit;  /* attribution to ship with the content; valid while the bundle lives */
   const char* licence;
+  /* API 0.6: the capture's physical size, metres per coarse cell of the
+   * canonical cube (bake --height-m / --metres-per-unit); 0 when not recorded. */
+  double coarse_cell_metres;
 } exg_bundle_info;
 /* Fills *info (set info->struct_size first); the strings live as long as the bundle. */
 EXG_API exg_result exg_bundle_get_info(const exg_bundle* bundle, exg_bundle_info* info);
@@ -339,7 +342,11 @@ EXG_API void exg_splats_destroy(exg_splats* splats);
  * coarse cells on an unbounded lattice in the volume's frame (metres, y up;
  * cell (x, y, z) spans [x, x + 1) * cell_size), generated in tiles of the
  * bundle's coarse resolution in cells that continue each other without seams
- * (README "Exemplar-scale volumes"). A tile's splats are the same bytes
+ * (README "Exemplar-scale volumes"). Tiles come in 8 colours, the parity of
+ * their coordinates (x & 1) + 2 (y & 1) + 4 (z & 1); a tile continues its
+ * lower-colour neighbours (the 26 around it), so generating one generates that
+ * cone below it first (at most 7 steps deep) and keeps it until released.
+ * A tile's splats are the same bytes
  * whatever order tiles are asked for, whichever were released before, and with
  * any thread count. One tiled volume is used by one thread at a time. */
 typedef struct exg_tiled_volume exg_tiled_volume;

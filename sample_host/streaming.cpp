@@ -1,0 +1,223 @@
+#include "streaming.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <set>
+
+#include "generation.h"
+
+namespace host {
+
+TileStream::~TileStream() { exg_tiled_volume_destroy(volume_); }
+
+bool TileStream::open(exg_bundle* bundle, const level::Volume& v, const StreamOptions& options, std::string& error) {
+  options_ = options;
+  exg_bundle_info info;
+  std::memset(&info, 0, sizeof info);
+  info.struct_size = sizeof info;
+  if (exg_bundle_get_info(bundle, &info) != EXG_OK) return error = "cannot read the bundle's info", false;
+  if (!(info.coarse_cell_metres > 0))
+    return error = "\"scale\": \"exemplar\" needs a bundle that records its physical scale (bake it with --height-m or "
+                   "--metres-per-unit)",
+           false;
+  exg_tiled_desc d;
+  std::memset(&d, 0, sizeof d);
+  d.struct_size = sizeof d;
+  if (v.is_band) {
+    d.shape = EXG_TILED_SURFACE_BAND;
+    d.positions = v.ground_positions.data();
+    d.vertex_count = v.ground_positions.size() / 3;
+    d.indices = v.ground_indices.data();
+    d.index_count = v.ground_indices.size();
+    d.plan_min[0] = v.box_min[0], d.plan_min[1] = v.box_min[2];
+    d.plan_max[0] = v.box_max[0], d.plan_max[1] = v.box_max[2];
+    d.band_height = v.band_height;
+  } else {
+    d.shape = EXG_TILED_BOX;
+    std::memcpy(d.box_min, v.box_min, sizeof d.box_min);
+    std::memcpy(d.box_max, v.box_max, sizeof d.box_max);
+  }
+  d.seed = v.seed;
+  d.search = options.exact ? EXG_SEARCH_EXACT : EXG_SEARCH_FAST;
+  const exg_result r = exg_tiled_volume_create(ctx_, bundle, &d, &volume_);
+  if (r != EXG_OK) {
+    error = std::string("tiles: ") + exg_result_string(r) + (last_sdk_message.empty() ? "" : " (" + last_sdk_message + ")");
+    return false;
+  }
+  const int32_t* tiles = nullptr;
+  size_t count = 0;
+  uint32_t cells = 0;
+  exg_tiled_volume_tiles(volume_, &tiles, &count, &cells);
+  tile_metres_ = static_cast<float>(info.coarse_cell_metres) * static_cast<float>(cells);
+  for (size_t i = 0; i < count; ++i) {
+    const TileKey k{tiles[3 * i], tiles[3 * i + 1], tiles[3 * i + 2]};
+    centres_[k] = {(static_cast<float>(k[0]) + 0.5f) * tile_metres_, (static_cast<float>(k[1]) + 0.5f) * tile_metres_,
+                   (static_cast<float>(k[2]) + 0.5f) * tile_metres_};
+  }
+  return true;
+}
+
+double TileStream::estimate() const {
+  return generated_ ? static_cast<double>(generated_splats_) / static_cast<double>(generated_) : 0.0;
+}
+
+std::vector<TileKey> TileStream::plan(const float focus[3]) const {
+  struct Ranked {
+    float d2;
+    TileKey key;
+  };
+  std::vector<Ranked> near;
+  const float r2 = options_.radius * options_.radius;
+  for (const auto& [key, c] : centres_) {
+    const float dx = c[0] - focus[0], dz = c[2] - focus[2];
+    const float d2 = dx * dx + dz * dz;
+    if (d2 <= r2) near.push_back({d2, key});
+  }
+  // Nearest first; equal distances in coordinate order, so the plan is the same on every run.
+  std::sort(near.begin(), near.end(), [](const Ranked& a, const Ranked& b) { return a.d2 < b.d2 || (a.d2 == b.d2 && a.key < b.key); });
+  std::vector<TileKey> out;
+  const double guess = estimate();
+  double total = 0;
+  for (const Ranked& r : near) {
+    const auto h = held_.find(r.key);
+    const double n = h != held_.end() ? static_cast<double>(h->second.count) : guess;
+    if (total + n > static_cast<double>(options_.splat_budget) && !out.empty()) break;
+    total += n;
+    out.push_back(r.key);
+  }
+  return out;
+}
+
+bool TileStream::next_missing(const std::vector<TileKey>& planned, const TileKey* busy, TileKey& out) const {
+  for (const TileKey& k : planned)
+    if (!held_.count(k) && !(busy && *busy == k)) return out = k, true;
+  return false;
+}
+
+exg_result TileStream::generate(const TileKey& key, exg_splats** out, double& ms) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const exg_result r = exg_tiled_volume_generate_tile(volume_, key.data(), out);
+  ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+bool TileStream::commit(const TileKey& key, exg_splats* splats, double ms, const std::vector<TileKey>& planned, TileSink& sink) {
+  exg_splats_data d;
+  std::memset(&d, 0, sizeof d);
+  exg_splats_view(splats, &d);
+  ++generated_;
+  generated_splats_ += d.count;
+  generation_ms_ += ms;
+  tile_ms_.push_back(ms);
+  const auto at = std::find(planned.begin(), planned.end(), key);
+  bool fits = resident_splats() + d.count <= options_.splat_budget;
+  // Held tiles planned after this one (farther) make room for it, farthest first.
+  for (auto k = planned.end(); !fits && at != planned.end() && k != at + 1;) {
+    const auto h = held_.find(*--k);
+    if (h == held_.end()) continue;
+    if (h->second.set) sink.hide(h->second.set);
+    held_.erase(h);
+    fits = resident_splats() + d.count <= options_.splat_budget;
+  }
+  bool shown = false;
+  if (at != planned.end() && !held_.count(key)) {
+    StreamedTile t;
+    t.key = key;
+    t.count = d.count;
+    t.ms = ms;
+    t.set = d.count && fits ? sink.show(splats) : 0;
+    // Over the budget alone, or the renderer could not take it (its capacity):
+    // held as empty, so it is not asked for again until it drops out of the plan.
+    if (!t.set && d.count) t.count = 0, t.refused = true, ++refused_;
+    held_[key] = t;
+    shown = !t.refused;
+  }
+  exg_splats_destroy(splats);
+  return shown;
+}
+
+size_t TileStream::evict(const std::vector<TileKey>& planned, TileSink& sink) {
+  const std::set<TileKey> keep(planned.begin(), planned.end());
+  size_t n = 0;
+  for (auto it = held_.begin(); it != held_.end();) {
+    if (keep.count(it->first)) {
+      ++it;
+      continue;
+    }
+    if (it->second.set) sink.hide(it->second.set);
+    it = held_.erase(it);
+    ++n;
+  }
+  return n;
+}
+
+std::vector<TileKey> TileStream::keep(const std::vector<TileKey>& planned) const {
+  std::vector<TileKey> out = planned;
+  for (const auto& [k, t] : held_) out.push_back(k);
+  return out;
+}
+
+void TileStream::release_far(const std::vector<TileKey>& keep) {
+  // What generating `keep` needs: each tile continues its lower-colour
+  // neighbours (colour: the parity of its coordinates, x + 2y + 4z), so the
+  // cone below a tile is at most 7 steps deep; everything else is released.
+  auto colour = [](const TileKey& k) { return (k[0] & 1) + 2 * (k[1] & 1) + 4 * (k[2] & 1); };
+  std::set<TileKey> cone;
+  std::vector<TileKey> todo;
+  for (const TileKey& k : keep)
+    if (centres_.count(k) && cone.insert(k).second) todo.push_back(k);
+  while (!todo.empty()) {
+    const TileKey k = todo.back();
+    todo.pop_back();
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const TileKey n{k[0] + dx, k[1] + dy, k[2] + dz};
+          if (colour(n) < colour(k) && centres_.count(n) && cone.insert(n).second) todo.push_back(n);
+        }
+  }
+  for (const auto& [k, c] : centres_)
+    if (!cone.count(k)) exg_tiled_volume_release_tile(volume_, k.data());
+}
+
+uint64_t TileStream::resident_splats() const {
+  uint64_t n = 0;
+  for (const auto& [k, t] : held_) n += t.count;
+  return n;
+}
+
+void TileStream::hide_all(TileSink& sink) {
+  for (auto& [k, t] : held_)
+    if (t.set) sink.hide(t.set);
+  held_.clear();
+}
+
+StepReport step(TileStream& stream, const float focus[3], unsigned max_new, TileSink& sink) {
+  StepReport r;
+  std::vector<TileKey> planned = stream.plan(focus);
+  r.evicted = stream.evict(planned, sink);
+  for (unsigned k = 0; k < max_new; ++k) {
+    TileKey key;
+    if (!stream.next_missing(planned, nullptr, key)) break;
+    stream.release_far(stream.keep(planned));
+    exg_splats* splats = nullptr;
+    double ms = 0;
+    const exg_result g = stream.generate(key, &splats, ms);
+    if (g != EXG_OK) {
+      r.error = std::string(exg_result_string(g)) + (last_sdk_message.empty() ? "" : " (" + last_sdk_message + ")");
+      break;
+    }
+    ++r.generated;
+    r.ms.push_back(ms);
+    stream.commit(key, splats, ms, planned, sink);
+    planned = stream.plan(focus);  // the estimate of a tile's splats has changed
+    r.evicted += stream.evict(planned, sink);
+  }
+  TileKey key;
+  r.complete = !stream.next_missing(planned, nullptr, key);
+  return r;
+}
+
+}  // namespace host

@@ -1,0 +1,116 @@
+// Streaming an exemplar-scale volume ("scale": "exemplar") around the camera:
+// its tiles (exg_tiled_volume) are held nearest the point the camera looks at
+// first, within a radius and a splat budget; tiles that drop out are released
+// (the SDK regenerates them identically when they come back). The phases are
+// split so a host can generate on a worker thread and show on its render
+// thread: plan (cheap), next_missing, generate (the slow part, one tiled volume
+// on one thread at a time), commit, and evict.
+#pragma once
+
+#include <excellgen/excellgen.h>
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "level.h"
+
+namespace host {
+
+struct StreamOptions {
+  float radius = 4.0f;               // metres in plan around the focus; farther tiles are not held
+  uint64_t splat_budget = 1000000;   // most splats the held tiles of one volume hold together
+  bool exact = false;                // the search; the sample host streams with the fast one
+  bool enabled = true;               // false: exemplar-scale volumes are not streamed (--no-generate)
+};
+
+using TileKey = std::array<int32_t, 3>;
+
+struct StreamedTile {
+  TileKey key{};
+  size_t count = 0;    // splats
+  double ms = 0;       // its generation (with the dependencies it needed)
+  uint32_t set = 0;    // the host's renderer set (0: none)
+  bool refused = false;  // the host's renderer did not take it
+};
+
+// What a host does with a tile's splats: show() returns its renderer set id
+// (the splats may be destroyed after it returns), hide() removes it.
+struct TileSink {
+  std::function<uint32_t(const exg_splats*)> show;
+  std::function<void(uint32_t set)> hide;
+};
+
+class TileStream {
+ public:
+  explicit TileStream(exg_context* ctx) : ctx_(ctx) {}
+  ~TileStream();
+  TileStream(const TileStream&) = delete;
+  TileStream& operator=(const TileStream&) = delete;
+
+  // The volume's lattice and tile list; false with the reason (a bundle without
+  // a physical scale, an empty band...).
+  bool open(exg_bundle* bundle, const level::Volume& volume, const StreamOptions& options, std::string& error);
+  size_t tile_count() const { return centres_.size(); }
+  float tile_metres() const { return tile_metres_; }
+  const StreamOptions& options() const { return options_; }
+
+  // The tiles to hold for a focus, nearest first: within the radius (plan
+  // distance of the tile's centre), cut where the held counts (and, for tiles
+  // not generated yet, the mean of those generated so far) pass the budget.
+  std::vector<TileKey> plan(const float focus[3]) const;
+  // The first planned tile neither held nor in `busy`; false when all are held.
+  bool next_missing(const std::vector<TileKey>& planned, const TileKey* busy, TileKey& out) const;
+  // Generates one tile (thread: the one using this stream's tiled volume).
+  // The SDK keeps what the tile's higher neighbours continue; release_far()
+  // drops that again.
+  exg_result generate(const TileKey& key, exg_splats** out, double& ms);
+  // Takes a generated tile: shown when it is still planned and fits, else dropped.
+  // Destroys the splats either way.
+  bool commit(const TileKey& key, exg_splats* splats, double ms, const std::vector<TileKey>& planned, TileSink& sink);
+  // Hides and forgets held tiles that are not planned; returns how many.
+  size_t evict(const std::vector<TileKey>& planned, TileSink& sink);
+  // The planned tiles and the held ones: what release_far() keeps.
+  std::vector<TileKey> keep(const std::vector<TileKey>& planned) const;
+  // Releases the SDK's results of tiles outside the cone `keep` needs (the
+  // lower-colour neighbours it continues, recursively), so memory stays
+  // bounded as the camera moves. Same thread as generate().
+  void release_far(const std::vector<TileKey>& keep);
+
+  const std::map<TileKey, StreamedTile>& held() const { return held_; }
+  uint64_t resident_splats() const;
+  uint64_t generated() const { return generated_; }  // tiles committed or dropped so far
+  double generation_ms() const { return generation_ms_; }
+  const std::vector<double>& tile_ms() const { return tile_ms_; }
+  uint64_t refused() const { return refused_; }  // tiles the renderer did not take
+  void hide_all(TileSink& sink);
+
+ private:
+  double estimate() const;  // splats a tile not generated yet is expected to hold
+
+  exg_context* ctx_;
+  exg_tiled_volume* volume_ = nullptr;
+  StreamOptions options_;
+  float tile_metres_ = 0;
+  std::map<TileKey, std::array<float, 3>> centres_;  // world centre of each tile with cells
+  std::map<TileKey, StreamedTile> held_;
+  uint64_t generated_ = 0, generated_splats_ = 0, refused_ = 0;
+  double generation_ms_ = 0;
+  std::vector<double> tile_ms_;
+};
+
+// One synchronous streaming step (headless hosts): plan for the focus, evict,
+// then generate up to max_new missing tiles nearest first.
+struct StepReport {
+  unsigned generated = 0;
+  size_t evicted = 0;
+  std::vector<double> ms;  // per generated tile
+  bool complete = false;   // every planned tile is held
+  std::string error;
+};
+StepReport step(TileStream& stream, const float focus[3], unsigned max_new, TileSink& sink);
+
+}  // namespace host
