@@ -24,14 +24,14 @@ add_custom_command(OUTPUT ${EXG_HOST_SPIRV_DIR}/host_spirv.cpp
           -P ${PROJECT_SOURCE_DIR}/shaders/embed_spirv.cmake
   DEPENDS ${EXG_HOST_SPIRV} ${PROJECT_SOURCE_DIR}/shaders/embed_spirv.cmake VERBATIM)
 
-add_library(exg_sample_level STATIC level.cpp level_paths.cpp)
-target_include_directories(exg_sample_level PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+add_library(exg_sample_level STATIC level.cpp level_paths.cpp level_save.cpp edit.cpp)
+target_include_directories(exg_sample_level PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/sdk/include)
 # Levels carry no images the host needs: tinygltf without its stb image code.
 target_compile_definitions(exg_sample_level PUBLIC TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)
 target_include_directories(exg_sample_level SYSTEM PRIVATE ${TINYGLTF_INCLUDE_DIR} ${NLOHMANN_JSON_INCLUDE_DIR})
 exg_target_defaults(exg_sample_level)
 
-set(EXG_HOST_SOURCES main.cpp generation.cpp streaming.cpp level_streams.cpp mesh_pass.cpp screenshot.cpp tinygltf_impl.cpp ${EXG_HOST_SPIRV_DIR}/host_spirv.cpp)
+set(EXG_HOST_SOURCES main.cpp generation.cpp edit_session.cpp streaming.cpp level_streams.cpp mesh_pass.cpp screenshot.cpp tinygltf_impl.cpp ${EXG_HOST_SPIRV_DIR}/host_spirv.cpp)
 if(glfw3_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/window.cpp)
   list(APPEND EXG_HOST_SOURCES window.cpp)
   set(EXG_HOST_WINDOW ON)

@@ -76,7 +76,9 @@ exg_conditioning* make_conditioning(exg_context* ctx, const exg_bundle* bundle, 
     return error = "the node's transform is degenerate (zero scale)", nullptr;
   exg_conditioning* cond = nullptr;
   exg_result r;
-  if (volume.is_mesh) {
+  if (volume.has_cells) {
+    r = exg_conditioning_from_cells(ctx, bundle, volume.cells.data(), volume.cells.size() / 3, &cond);
+  } else if (volume.is_mesh) {
     std::vector<float> p = volume.local_positions;
     float reach = 0;
     for (size_t i = 0; i < p.size(); ++i) {
@@ -204,36 +206,46 @@ void Generator::generate(const level::Level& level, const GenerationOptions& opt
                &shared);
 }
 
+bool Generator::conditioning_cells(const level::Volume& volume, std::vector<uint32_t>& cells, uint32_t& resolution,
+                                   std::string& error) {
+  exg_bundle* b = bundle(volume.bundle, error);
+  if (!b) return false;
+  exg_bundle_info info;
+  std::memset(&info, 0, sizeof info);
+  info.struct_size = sizeof info;
+  exg_bundle_get_info(b, &info);
+  resolution = info.coarse_resolution;
+  exg_conditioning* c = make_conditioning(ctx_, b, volume, error);
+  if (!c) return false;
+  const uint32_t* xyz = nullptr;
+  size_t n = 0;
+  exg_conditioning_cells(c, &xyz, &n);
+  cells.assign(xyz, xyz + 3 * n);
+  exg_conditioning_destroy(c);
+  return true;
+}
+
 std::vector<float> Generator::conditioning_centres(const level::Volume& volume, float& cell_size) {
   std::vector<float> out;
   cell_size = 0;
   if (volume.exemplar_scale) return out;  // its cells are the streamed tiles
   std::string error;
-  exg_bundle* b = bundle(volume.bundle, error);
-  if (!b) return out;
-  exg_bundle_info info;
-  std::memset(&info, 0, sizeof info);
-  info.struct_size = sizeof info;
-  exg_bundle_get_info(b, &info);
+  std::vector<uint32_t> cells;
+  uint32_t resolution = 0;
+  if (!conditioning_cells(volume, cells, resolution, error)) return out;
   exg_placement p;
   float axis[3];
   bool mirrored;
   placement_of(volume.world, p, axis, mirrored);
-  exg_conditioning* c = make_conditioning(ctx_, b, volume, error);
-  if (!c) return out;
-  const uint32_t* cells = nullptr;
-  size_t n = 0;
-  exg_conditioning_cells(c, &cells, &n);
-  const float R = static_cast<float>(info.coarse_resolution);
+  const float R = static_cast<float>(resolution);
   cell_size = 2.0f / R * p.scale;
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t i = 0; i + 2 < cells.size(); i += 3) {
     float local[3], w[3];
-    for (int a = 0; a < 3; ++a) local[a] = (-1.0f + (static_cast<float>(cells[3 * i + a]) + 0.5f) * 2.0f / R) * p.scale;
+    for (int a = 0; a < 3; ++a) local[a] = (-1.0f + (static_cast<float>(cells[i + a]) + 0.5f) * 2.0f / R) * p.scale;
     for (int r = 0; r < 3; ++r)
       w[r] = p.rotation[3 * r] * local[0] + p.rotation[3 * r + 1] * local[1] + p.rotation[3 * r + 2] * local[2] + p.translation[r];
     out.insert(out.end(), w, w + 3);
   }
-  exg_conditioning_destroy(c);
   return out;
 }
 

@@ -53,6 +53,10 @@ class Generator {
   void generate(const level::Level& level, const GenerationOptions& options, std::vector<VolumeResult>& results);
   // Coarse cells of a volume's conditioning, in world space (centres), for display.
   std::vector<float> conditioning_centres(const level::Volume& volume, float& cell_size);
+  // A volume's conditioning as coarse cells of its bundle's grid (3 per cell)
+  // and that grid's resolution; false with the reason.
+  bool conditioning_cells(const level::Volume& volume, std::vector<uint32_t>& cells, uint32_t& resolution,
+                          std::string& error);
   // A bundle by its level path, loaded once (nullptr with the reason).
   exg_bundle* bundle(const std::string& path, std::string& error);
 

@@ -128,6 +128,24 @@ bool mesh_triangles(const tinygltf::Model& m, int mesh, std::vector<float>& posi
   return true;
 }
 
+// "cells": a flat array of whole numbers, 3 per cell, each in 0..65535 (the SDK
+// checks them against the bundle's grid), at most 2^21 cells.
+bool parse_cells(const tinygltf::Value& c, std::vector<uint32_t>& out, std::string& why) {
+  if (!c.IsArray()) return why = "extras.excellgen.cells must be an array of cell coordinates (x, y, z, ...)", false;
+  const size_t n = c.ArrayLen();
+  if (n == 0 || n % 3 != 0 || n > 3 * (size_t(1) << 21))
+    return why = "extras.excellgen.cells must hold 1..2097152 cells of 3 coordinates each, not " + std::to_string(n) + " numbers", false;
+  out.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const tinygltf::Value& x = c.Get(static_cast<int>(i));
+    const double d = x.IsNumber() ? x.GetNumberAsDouble() : -1;
+    if (!(d >= 0 && d <= 65535) || d != std::floor(d))
+      return why = "extras.excellgen.cells[" + std::to_string(i) + "] must be a whole number in 0..65535", false;
+    out[i] = static_cast<uint32_t>(d);
+  }
+  return true;
+}
+
 // "scale": "exemplar": the node's box in world axes, and a band's ground and height.
 bool parse_exemplar_scale(const tinygltf::Value& e, const std::string& kind, Volume& v, std::string& why) {
   if (kind != "box" && kind != "band")
@@ -192,6 +210,11 @@ bool parse_volume(const tinygltf::Model& m, const tinygltf::Node& node, const st
     return why = "extras.excellgen.volume must be \"mesh\" or \"box\", not \"" + k + "\"", false;
   }
   v.is_mesh = k == "mesh";
+  if (e.Has("cells")) {
+    if (v.exemplar_scale) return why = "extras.excellgen.cells is for volumes at the node's scale (not \"scale\": \"exemplar\")", false;
+    if (!parse_cells(e.Get("cells"), v.cells, why)) return false;
+    v.has_cells = true;
+  }
   if (v.is_mesh) {
     if (node.mesh < 0) return why = "volume \"mesh\" but the node has no mesh", false;
     if (!mesh_triangles(m, node.mesh, v.local_positions, v.indices, nullptr, why)) return false;
@@ -376,6 +399,7 @@ bool build_level(const tinygltf::Model& m, const std::string& folder, const Path
       Volume v;
       std::string why;
       v.world = world;
+      v.node = index;
       if (out.volumes.size() >= limits.max_volumes) {
         out.warnings.push_back("volume " + name + ": refused: the level has more than " +
                                std::to_string(limits.max_volumes) + " volumes (the host's limit)");

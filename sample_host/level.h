@@ -3,6 +3,8 @@
 // "volume": "mesh" | "box"}. A volume's mesh (or the unit box [-1, 1]^3) is in
 // the node's local frame, which maps to the bundle's canonical cube; the node's
 // world transform is the placement.
+// An edited volume carries its coarse cells ("cells", written by the host's
+// brush; edit.h), which replace its mesh or box.
 // Exemplar-scale volumes ("scale": "exemplar") keep the capture's own size
 // (the level's units are metres, as glTF's): the node's box, in world axes,
 // bounds them, and "volume" is "box" (every cell in it) or "band" (the top
@@ -41,6 +43,11 @@ struct Volume {
   Mat4 world;              // node -> world
   std::vector<float> local_positions;  // mesh volumes: node-local vertices (3 each)
   std::vector<uint32_t> indices;
+  int node = -1;           // its index in the file's nodes (saving edits writes back to it)
+  // "cells": [x, y, z, ...]: coarse cells of the bundle's grid, the conditioning
+  // as edited by hand (they replace the mesh or box; the node still places them).
+  bool has_cells = false;
+  std::vector<uint32_t> cells;
   // "scale": "exemplar": the world box the node's [-1, 1]^3 spans (its axis-aligned
   // bounds); a band's ground is that mesh node's world triangles.
   bool exemplar_scale = false;

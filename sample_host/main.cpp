@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <optional>
 #include <string>
 #include <thread>
@@ -20,6 +21,7 @@
 #include <sys/stat.h>
 
 #include "generation.h"
+#include "edit_session.h"
 #include "host_pool.h"
 #include "level_streams.h"
 #include "level.h"
@@ -42,6 +44,7 @@ int usage() {
                "                   [--root DIR] [--max-volumes N] [--max-level-cells N] [--cache DIR]\n"
                "                   [--lod-pixels P] [--splat-budget N] [--frames N]\n"
                "                   [--stream-radius M] [--stream-splats N] [--walk STEPS] [--tiles-per-step K]\n"
+               "                   [--edit NAME:add|remove:x,y,z[:r]]... [--save-level OUT.gltf]\n"
                "  --root DIR           files the level names must stay inside DIR (default: the level's folder)\n"
                "  --max-volumes N      volume nodes past N are refused (default 1024)\n"
                "  --max-level-cells N  coarse cells over all volumes; volumes past it are refused (default 65536)\n"
@@ -49,6 +52,8 @@ int usage() {
                "  --lod-pixels P       a set draws its coarsest level whose cell spans at most P pixels (default 1; 0: full detail)\n"
                "  --splat-budget N     most splats a frame draws; the farthest volumes lose detail first (default 0: no limit)\n"
                "  --frames N           with --screenshot: draw N frames (each re-sorted) and print the median frame time\n"
+               "  --edit NAME:add|remove:x,y,z[:r]  a brush stroke on a volume's coarse cells (repeatable), then it regenerates\n"
+               "  --save-level OUT     writes the level with the edited volumes' cells (extras.excellgen.cells)\n"
                "  --stream-radius M    exemplar-scale volumes hold their tiles within M metres of the view's focus (default 4)\n"
                "  --stream-splats N    and at most N splats each (default 1000000)\n"
                "  --walk STEPS         with --screenshot: after the picture, fly across the first exemplar-scale volume in\n"
@@ -65,7 +70,8 @@ struct Frame {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string level_path, screenshot, cache_dir;
+  std::string level_path, screenshot, cache_dir, save_level;
+  std::vector<std::string> edits;
   uint32_t width = 1280, height = 720;
   bool generate = true, have_camera = false;
   float camera[3] = {35, 28, 0};
@@ -134,6 +140,8 @@ int main(int argc, char** argv) {
       if (a == "--stream-splats") stream_options.splat_budget = n;
       else (a == "--walk" ? walk_steps : tiles_per_step) = static_cast<unsigned>(n);
     }
+    else if (a == "--edit") edits.push_back(value("--edit"));
+    else if (a == "--save-level") save_level = value("--save-level");
     else if (a == "--no-generate") generate = false;
     else if (a == "--exact") options.exact = true;
     else if (a == "--camera") {
@@ -175,6 +183,7 @@ int main(int argc, char** argv) {
   }
 
   const auto t0 = std::chrono::steady_clock::now();
+  int rc_save = 0;
   level::Level lvl;
   std::string error;
   if (!level::load_level(level_path, lvl, error, limits)) {
@@ -208,6 +217,25 @@ int main(int argc, char** argv) {
   std::printf("load_ms: %.1f (%s search, %u threads%s; bundles %.1f ms, generation %.1f ms)\n", load_ms,
               options.exact ? "exact" : "fast", options.threads, generate ? "" : ", --no-generate", bundles_ms,
               generation_ms);
+  // Hand edits (--edit), each volume regenerated after its strokes, then saved (--save-level).
+  if (!edits.empty() || !save_level.empty()) {
+    std::map<int, std::vector<uint32_t>> edited;
+    if (!host::run_edits(generator, lvl, edits, options, results, generate, edited, error)) {
+      std::fprintf(stderr, "sample_host: %s\n", error.c_str());
+      for (host::VolumeResult& r : results) exg_splats_destroy(r.splats);
+      generator_storage.reset();
+      exg_context_destroy(ctx);
+      return 2;
+    }
+    if (!save_level.empty()) {
+      if (!host::save_level_cells(level_path, save_level, edited, error)) {
+        std::fprintf(stderr, "sample_host: --save-level: %s\n", error.c_str());
+        rc_save = 1;
+      } else {
+        std::printf("saved: %s (%zu volumes with edited cells)\n", save_level.c_str(), edited.size());
+      }
+    }
+  }
 
   float centre[3], diag = 0;
   for (int a = 0; a < 3; ++a) {
@@ -236,7 +264,7 @@ int main(int argc, char** argv) {
         break;
       }
   }
-  int rc = 0;
+  int rc = rc_save;
   if (!screenshot.empty()) {
     exg_headless_desc hd;
     std::memset(&hd, 0, sizeof hd);
@@ -350,7 +378,9 @@ int main(int argc, char** argv) {
       exg_headless_destroy(headless);
     }
   } else {
-    rc = host::run_window(ctx, lvl, generator, results, options, centre, camera, detail, stream_options);
+    const std::string save_path = !save_level.empty() ? save_level
+                                 : level_path.substr(0, level_path.find_last_of('.')) + ".edited.gltf";
+    rc = host::run_window(ctx, lvl, level_path, save_path, generator, results, options, centre, camera, detail, stream_options);
   }
   for (host::VolumeResult& r : results) exg_splats_destroy(r.splats);
   generator_storage.reset();

@@ -3,6 +3,10 @@
 // Mouse drag orbits, wheel zooms, F toggles a fly camera (WASD + QE, drag looks),
 // R regenerates every volume with new seeds, 1..9 regenerate one volume, V shows
 // the conditioning voxels, Esc quits. The title bar shows the timings.
+// B toggles the brush: a click adds (left) or removes (right) the coarse cells
+// within the radius ([ and ]) of the cell under the cursor in the selected
+// volume (Tab), which regenerates; Ctrl+S saves the edited cells into a copy
+// of the level (--save-level, default NAME.edited.gltf beside it).
 // Exemplar-scale volumes stream their tiles around the view's focus: a host
 // thread generates one tile at a time while frames go on; the render thread
 // shows what it finished (at most one tile a frame) and drops what fell out.
@@ -20,10 +24,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "edit_session.h"
 #include "level_streams.h"
 #include "mesh_pass.h"
 #include "screenshot.h"
@@ -315,9 +321,15 @@ struct Input {
   float eye[3] = {0, 0, 0}, look_yaw = 0, look_pitch = 0;
   int regenerate = -2;  // -2 none, -1 all, >= 0 one volume
   float wheel = 0;
+  // The brush (B): strokes on the selected volume's coarse cells.
+  bool brush = false, save = false, next_volume = false;
+  float brush_radius = 1;
+  double press_x = 0, press_y = 0;
+  int stroke = -1;  // -1 none, else the mouse button that clicked (left adds, right removes)
+  double stroke_x = 0, stroke_y = 0;
 };
 
-void key_callback(GLFWwindow* w, int key, int, int action, int) {
+void key_callback(GLFWwindow* w, int key, int, int action, int mods) {
   if (action != GLFW_PRESS) return;
   Input& in = *static_cast<Input*>(glfwGetWindowUserPointer(w));
   if (key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(w, 1);
@@ -325,6 +337,22 @@ void key_callback(GLFWwindow* w, int key, int, int action, int) {
   else if (key >= GLFW_KEY_1 && key <= GLFW_KEY_9) in.regenerate = key - GLFW_KEY_1;
   else if (key == GLFW_KEY_V) in.show_voxels = !in.show_voxels;
   else if (key == GLFW_KEY_F) in.fly = !in.fly;
+  else if (key == GLFW_KEY_B) in.brush = !in.brush;
+  else if (key == GLFW_KEY_TAB) in.next_volume = true;
+  else if (key == GLFW_KEY_LEFT_BRACKET) in.brush_radius = std::fmax(0.0f, in.brush_radius - 0.5f);
+  else if (key == GLFW_KEY_RIGHT_BRACKET) in.brush_radius = std::fmin(8.0f, in.brush_radius + 0.5f);
+  else if (key == GLFW_KEY_S && (mods & GLFW_MOD_CONTROL)) in.save = true;
+}
+
+// A click (press and release within a few pixels) in brush mode is a stroke.
+void button_callback(GLFWwindow* w, int button, int action, int) {
+  Input& in = *static_cast<Input*>(glfwGetWindowUserPointer(w));
+  double x, y;
+  glfwGetCursorPos(w, &x, &y);
+  if (action == GLFW_PRESS) in.press_x = x, in.press_y = y;
+  else if (action == GLFW_RELEASE && in.brush && std::fabs(x - in.press_x) + std::fabs(y - in.press_y) < 4 &&
+           (button == GLFW_MOUSE_BUTTON_LEFT || button == GLFW_MOUSE_BUTTON_RIGHT))
+    in.stroke = button, in.stroke_x = x, in.stroke_y = y;
 }
 
 void scroll_callback(GLFWwindow* w, double, double dy) { static_cast<Input*>(glfwGetWindowUserPointer(w))->wheel += static_cast<float>(dy); }
@@ -398,7 +426,8 @@ class StreamWorker {
 
 }  // namespace
 
-int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, std::vector<VolumeResult>& results,
+int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_path, const std::string& save_path,
+               Generator& generator, std::vector<VolumeResult>& results,
                GenerationOptions options, const float centre[3], const float camera[3], const Detail& detail,
                const StreamOptions& streaming) {
   if (!glfwInit()) return std::fprintf(stderr, "sample_host: no display (GLFW init failed); use --screenshot OUT.png\n"), 1;
@@ -414,6 +443,10 @@ int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, 
   glfwSetWindowUserPointer(window, &in);
   glfwSetKeyCallback(window, key_callback);
   glfwSetScrollCallback(window, scroll_callback);
+  glfwSetMouseButtonCallback(window, button_callback);
+  size_t selected = 0;  // the brush's volume: the first at the node's scale
+  while (selected < lvl.volumes.size() && lvl.volumes[selected].exemplar_scale) ++selected;
+  std::string edit_message;
   Vk vk;
   int rc = 0;
   exg_renderer* renderer = nullptr;
@@ -485,6 +518,25 @@ int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, 
       }
       in.regenerate = -2;
     }
+    if (in.next_volume) {
+      in.next_volume = false;
+      for (size_t k = 1; k <= lvl.volumes.size(); ++k) {
+        const size_t i = (selected + k) % lvl.volumes.size();
+        if (!lvl.volumes[i].exemplar_scale) {
+          selected = i;
+          break;
+        }
+      }
+    }
+    if (in.save) {
+      in.save = false;
+      std::map<int, std::vector<uint32_t>> edited;
+      for (const level::Volume& v : lvl.volumes)
+        if (v.has_cells) edited[v.node] = v.cells;
+      edit_message = save_level_cells(level_path, save_path, edited, error) ? "saved " + save_path : "save failed: " + error;
+      std::printf("%s\n", edit_message.c_str());
+    }
+    if (in.brush) in.show_voxels = true;
     CameraPose pose = orbit_pose(centre, in.yaw, in.pitch, in.distance);
     if (in.fly) {
       const float step = 0.01f * in.distance;
@@ -524,6 +576,38 @@ int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, 
       }
     }
     const exg_view view = make_view(pose, vk.extent.width, vk.extent.height, detail);
+    if (in.stroke >= 0 && selected < lvl.volumes.size()) {
+      // The ray under the cursor: camera rows right, down, forward.
+      const float px = (static_cast<float>(in.stroke_x) - view.cx) / view.fx, py = (static_cast<float>(in.stroke_y) - view.cy) / view.fy;
+      float dir[3];
+      for (int a = 0; a < 3; ++a) dir[a] = view.rotation[a] * px + view.rotation[3 + a] * py + view.rotation[6 + a];
+      BrushStroke stroke;
+      stroke.mode = in.stroke == GLFW_MOUSE_BUTTON_LEFT ? BrushMode::add : BrushMode::remove;
+      stroke.radius = in.brush_radius;
+      std::vector<uint32_t> cells;
+      uint32_t resolution = 0;
+      exg_placement placement;
+      float axis[3];
+      bool mirrored = false;
+      placement_of(lvl.volumes[selected].world, placement, axis, mirrored);
+      if (generator.conditioning_cells(lvl.volumes[selected], cells, resolution, error) &&
+          pick_cell(placement, resolution, cells, pose.eye, dir, stroke.mode, stroke.centre)) {
+        const long n = stroke_volume(generator, lvl, selected, stroke, error);
+        if (n > 0) {
+          vkDeviceWaitIdle(vk.device);
+          regenerate_volume(generator, lvl, selected, options, results, stroke.mode == BrushMode::add ? n : 0,
+                            stroke.mode == BrushMode::remove ? n : 0);
+          upload(selected);
+          last_generation_ms = results[selected].ms;
+          voxels.destroy();
+          if (!voxels.create(vk.physical, vk.device, vk.pass, voxel_cubes(generator, lvl), error)) rc = 1;
+        }
+        edit_message = n < 0 ? error : std::to_string(n) + " cells " + (stroke.mode == BrushMode::add ? "added" : "removed");
+      } else {
+        edit_message = "the brush missed " + lvl.volumes[selected].name;
+      }
+    }
+    in.stroke = -1;
     float vp[16];
     view_projection(view, vp);
 
@@ -580,6 +664,9 @@ int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, 
     char title[320];
     std::snprintf(title, sizeof title, "excellgen sample host | %zu volumes, %zu splats, %zu tiles (last %.0f ms) | frame %.0f ms | last generation %.0f ms | %s | R/1-9 regenerate, V voxels, F fly",
                   results.size(), splats, tiles, last_tile_ms, frame_ms, last_generation_ms, in.fly ? "fly" : "orbit");
+    if (in.brush && selected < lvl.volumes.size())
+      std::snprintf(title, sizeof title, "excellgen | brush on %s, radius %.1f cells | %s | left adds, right removes, Tab next volume, [ ] radius, Ctrl+S saves, B ends | frame %.0f ms, last generation %.0f ms",
+                    lvl.volumes[selected].name.c_str(), double(in.brush_radius), edit_message.c_str(), frame_ms, last_generation_ms);
     glfwSetWindowTitle(window, title);
     if (max_frames > 0 && frame + 1 == static_cast<uint32_t>(max_frames))
       std::printf("window: %u frames, frame_ms %.1f, streamed tiles %zu\n", frame + 1, frame_ms, tiles);

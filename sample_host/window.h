@@ -4,6 +4,7 @@
 
 #include <excellgen/excellgen.h>
 
+#include <string>
 #include <vector>
 
 #include "generation.h"
@@ -13,7 +14,8 @@
 
 namespace host {
 
-int run_window(exg_context* ctx, const level::Level& lvl, Generator& generator, std::vector<VolumeResult>& results,
+int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_path, const std::string& save_path,
+               Generator& generator, std::vector<VolumeResult>& results,
                GenerationOptions options, const float centre[3], const float camera[3], const Detail& detail,
                const StreamOptions& streaming);
 

@@ -5,7 +5,7 @@
 
 namespace host {
 
-int run_window(exg_context*, const level::Level&, Generator&, std::vector<VolumeResult>&, GenerationOptions, const float*,
+int run_window(exg_context*, level::Level&, const std::string&, const std::string&, Generator&, std::vector<VolumeResult>&, GenerationOptions, const float*,
                const float*, const Detail&,
                const StreamOptions&) {
   std::fprintf(stderr, "sample_host: this build has no window support (GLFW not found); use --screenshot OUT.png\n");

@@ -19,7 +19,7 @@ if(NOT EXG_WITH_VULKAN)
   list(FILTER EXG_UNIT_TESTS EXCLUDE REGEX "test_vulkan_(renderer|api|c_api|cli|depth_sort)\\.cpp$")
 endif()
 if(NOT TARGET sample_host)
-  list(FILTER EXG_UNIT_TESTS EXCLUDE REGEX "test_(sample_host|level)\\.cpp$")
+  list(FILTER EXG_UNIT_TESTS EXCLUDE REGEX "test_(sample_host|level|edit)\\.cpp$")
 endif()
 # The public header must compile as C99: a C translation unit uses the API.
 add_library(exg_c99_api_user OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/unit/c99_api_user.c)

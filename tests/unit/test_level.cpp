@@ -293,3 +293,26 @@ TEST_CASE("level: exemplar-scale volumes take the node's world box, a band's gro
   CHECK(warned(lvl, "volume bad_scale: skipped: extras.excellgen.scale must be \"node\" or \"exemplar\", not \"huge\""));
   CHECK(warned(lvl, "volume flat: skipped: the node's box is degenerate"));
 }
+
+TEST_CASE("level: hand-edited cells replace a volume's box or mesh; bad cell lists are refused by name") {
+  Tree tree;
+  const std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1, 2, 3, 4, 5]}],
+    "nodes": [{"name": "edited", "extras": {"excellgen": {"bundle": "ok.exgb", "volume": "box", "cells": [1, 2, 3, 4, 5, 6]}}},
+              {"name": "not_array", "extras": {"excellgen": {"bundle": "ok.exgb", "cells": 5}}},
+              {"name": "ragged", "extras": {"excellgen": {"bundle": "ok.exgb", "cells": [1, 2]}}},
+              {"name": "negative", "extras": {"excellgen": {"bundle": "ok.exgb", "cells": [1, -2, 3]}}},
+              {"name": "fraction", "extras": {"excellgen": {"bundle": "ok.exgb", "cells": [1, 2.5, 3]}}},
+              {"name": "tiled", "extras": {"excellgen": {"bundle": "ok.exgb", "scale": "exemplar", "cells": [1, 2, 3]}}}]})";
+  level::Level lvl;
+  std::string error;
+  REQUIRE(load_json(json, tree.levels(), lvl, error));
+  REQUIRE(lvl.volumes.size() == 1);
+  CHECK(lvl.volumes[0].has_cells);
+  CHECK(lvl.volumes[0].cells == std::vector<uint32_t>{1, 2, 3, 4, 5, 6});
+  CHECK(lvl.volumes[0].node == 0);
+  CHECK(warned(lvl, "volume not_array: skipped: extras.excellgen.cells must be an array"));
+  CHECK(warned(lvl, "volume ragged: skipped: extras.excellgen.cells must hold 1..2097152 cells of 3 coordinates each, not 2"));
+  CHECK(warned(lvl, "volume negative: skipped: extras.excellgen.cells[1] must be a whole number in 0..65535"));
+  CHECK(warned(lvl, "volume fraction: skipped: extras.excellgen.cells[1] must be a whole number"));
+  CHECK(warned(lvl, "volume tiled: skipped: extras.excellgen.cells is for volumes at the node's scale"));
+}

@@ -18,6 +18,7 @@
 #include <stb/stb_image.h>
 
 #include "support/run_cli.h"
+#include "level.h"
 #include "support/trained_bundle.h"
 
 namespace {
@@ -67,7 +68,8 @@ size_t differing(const Picture& a, const Picture& b, int x0, int x1) {
 // One box volume at the origin (half size 0.4) between two opaque walls seen
 // from +z: a wall in front of it over x < 0 (z = 0.8) and one behind it over
 // x > 0 (z = -0.8), both wider and taller than the view.
-std::string walls_level(const std::string& bundle, const std::string& buffer_name, const std::string& buffer_path) {
+std::string walls_level(const std::string& bundle, const std::string& buffer_name, const std::string& buffer_path,
+                        const std::string& scale = "0.4, 0.4, 0.4") {
   const float v[8][3] = {{-3, -3, 0.8f}, {0, -3, 0.8f}, {0, 3, 0.8f}, {-3, 3, 0.8f},
                          {0, -3, -0.8f}, {3, -3, -0.8f}, {3, 3, -0.8f}, {0, 3, -0.8f}};
   const uint16_t idx[12] = {0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7};
@@ -76,7 +78,7 @@ std::string walls_level(const std::string& bundle, const std::string& buffer_nam
   std::ofstream(buffer_path, std::ios::binary) << bytes;
   return R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1]}],
     "nodes": [{"name": "walls", "mesh": 0},
-              {"name": "boxed", "scale": [0.4, 0.4, 0.4],
+              {"name": "boxed", "scale": [)" + scale + R"(],
                "extras": {"excellgen": {"bundle": ")" + bundle + R"(", "seed": 2, "volume": "box"}}}],
     "buffers": [{"uri": ")" + buffer_name + R"(", "byteLength": 120}],
     "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 96}, {"buffer": 0, "byteOffset": 96, "byteLength": 24}],
@@ -246,4 +248,63 @@ TEST_CASE("sample host: an exemplar-scale ground cover streams its tiles within 
   CHECK(r.exit_code == 2);
   CHECK(r.out.find("--walk needs --screenshot") != std::string::npos);
   for (const std::string& f : {level, shot, std::string("/tmp/exg_test_cover.bin")}) std::remove(f.c_str());
+}
+
+TEST_CASE("sample host: a brush edit removes exactly its cells, regenerates the volume, and the saved level loads back to the same picture") {
+  const std::string& bundle = exg::test::tiny_trained_bundle();
+  REQUIRE(bundle.rfind("/tmp/", 0) == 0);
+  const std::string path = "/tmp/exg_test_edit.gltf", edited = "/tmp/exg_test_edit_saved.gltf";
+  const std::string shot = "/tmp/exg_test_edit.png", reloaded = "/tmp/exg_test_edit_reloaded.png", plain = "/tmp/exg_test_edit_plain.png";
+  // A bar along x through the grid's middle: its cells have centres in [-1, 1] x [-0.25, 0.25]^2 of the
+  // canonical cube, i.e. x 0..15, y and z 6..9 (256 cells).
+  std::ofstream(path) << walls_level(bundle.substr(5), "exg_test_edit.bin", "/tmp/exg_test_edit.bin", "0.4, 0.1, 0.1");
+  auto in_bar = [](int x, int y, int z) { return x >= 0 && x < 16 && y >= 6 && y <= 9 && z >= 6 && z <= 9; };
+  auto in_sphere = [](int x, int y, int z) { return (x - 8) * (x - 8) + (y - 8) * (y - 8) + (z - 8) * (z - 8) <= 4; };
+  size_t removed = 0;
+  for (int z = 0; z < 16; ++z)
+    for (int y = 0; y < 16; ++y)
+      for (int x = 0; x < 16; ++x) removed += in_bar(x, y, z) && in_sphere(x, y, z);
+  const size_t kept = 256 - removed + 1;  // the second stroke adds the centre back
+  const std::string common = " --width 160 --height 120 --camera 0,0,3 --threads 2 --screenshot ";
+  exg::test::RunResult r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + path + common + shot +
+                                                                 " --edit boxed:remove:8,8,8:2 --edit boxed:add:8,8,8:0 --save-level " + edited);
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  MESSAGE(r.out);
+  CHECK(r.out.find("volume boxed: splats") != std::string::npos);
+  CHECK(r.out.find("cells 256,") != std::string::npos);
+  CHECK(r.out.find("edit boxed: +1 -" + std::to_string(removed) + " cells (" + std::to_string(kept) + " now), regenerated in ") !=
+        std::string::npos);
+  CHECK(r.out.find("saved: " + edited) != std::string::npos);
+  // The saved level holds the edited cells: the bar less the sphere, with the sphere's centre.
+  level::Level saved;
+  std::string error;
+  REQUIRE_MESSAGE(level::load_level(edited, saved, error), error);
+  REQUIRE(saved.volumes.size() == 1);
+  const level::Volume& v = saved.volumes[0];
+  REQUIRE(v.has_cells);
+  REQUIRE(v.cells.size() == 3 * kept);
+  size_t wrong = 0;
+  for (size_t i = 0; i < v.cells.size(); i += 3) {
+    const int x = int(v.cells[i]), y = int(v.cells[i + 1]), z = int(v.cells[i + 2]);
+    wrong += !in_bar(x, y, z) || (in_sphere(x, y, z) && !(x == 8 && y == 8 && z == 8));
+  }
+  CHECK(wrong == 0);
+  // Loaded back, it generates the same splats: the same picture; without the edit it differs.
+  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + edited + common + reloaded);
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  CHECK(read_png(reloaded).rgb == read_png(shot).rgb);
+  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + path + common + plain);
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  CHECK(read_png(plain).rgb != read_png(shot).rgb);
+  // Bad strokes are refused by name.
+  const std::pair<const char*, const char*> bad[] = {
+      {"nobody:add:1,1,1", "no volume named \"nobody\""}, {"boxed:paint:1,1,1", "\"add\" or \"remove\""},
+      {"boxed:add:1,1", "x,y,z"}, {"boxed:add:1,1,1:99", "radius"}, {"boxed", "NAME:add|remove"},
+      {"boxed:remove:8,8,8:40", "last cell"}};
+  for (const auto& [edit, says] : bad) {
+    r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + path + " --no-generate --edit " + edit);
+    CHECK_MESSAGE(r.exit_code == 2, edit);
+    CHECK_MESSAGE(r.out.find(says) != std::string::npos, r.out);
+  }
+  for (const std::string& f : {path, edited, shot, reloaded, plain, std::string("/tmp/exg_test_edit.bin")}) std::remove(f.c_str());
 }

@@ -1,0 +1,31 @@
+// The host's side of hand edits: strokes applied to a level's volumes (their
+// cells taken from the current conditioning the first time), and the edited
+// volumes regenerated alone, timed.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "edit.h"
+#include "generation.h"
+#include "level.h"
+
+namespace host {
+
+// One stroke on volume `index`: its cells become lvl.volumes[index].cells.
+// Returns the cells changed (-1 with `error` when its conditioning cannot be built).
+long stroke_volume(Generator& generator, level::Level& lvl, size_t index, const BrushStroke& stroke, std::string& error);
+
+// Regenerates volume `index` alone; prints "edit NAME: ... regenerated in T ms".
+void regenerate_volume(Generator& generator, const level::Level& lvl, size_t index, const GenerationOptions& options,
+                       std::vector<VolumeResult>& results, long added, long removed);
+
+// The --edit strokes ("NAME:add|remove:x,y,z[:r]"), then each edited volume
+// regenerated (when `generate`); `edited` maps node index -> cells for saving.
+// false with `error` for a bad stroke or an unknown or exemplar-scale volume.
+bool run_edits(Generator& generator, level::Level& lvl, const std::vector<std::string>& edits,
+               const GenerationOptions& options, std::vector<VolumeResult>& results, bool generate,
+               std::map<int, std::vector<uint32_t>>& edited, std::string& error);
+
+}  // namespace host
