@@ -161,9 +161,12 @@ std::vector<TileKey> TileStream::keep(const std::vector<TileKey>& planned) const
 
 void TileStream::release_far(const std::vector<TileKey>& keep) {
   // What generating `keep` needs: each tile continues its lower-colour
-  // neighbours (colour: the parity of its coordinates, x + 2y + 4z), so the
-  // cone below a tile is at most 7 steps deep; everything else is released.
-  auto colour = [](const TileKey& k) { return (k[0] & 1) + 2 * (k[1] & 1) + 4 * (k[2] & 1); };
+  // neighbours (the SDK's colour rule, excellgen.h), so the cone below a tile
+  // is at most 7 steps deep; everything else is released.
+  auto colour = [](const TileKey& k) {
+    static constexpr int kRank[8] = {0, 1, 3, 2, 5, 6, 4, 7};
+    return kRank[(k[0] & 1) + 2 * (k[1] & 1) + 4 * (k[2] & 1)];
+  };
   std::set<TileKey> cone;
   std::vector<TileKey> todo;
   for (const TileKey& k : keep)

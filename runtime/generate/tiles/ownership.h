@@ -19,8 +19,15 @@ namespace exg::tiles {
 
 inline int32_t floor_div(int32_t a, int32_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
+// The order of a tile's parity class (x & 1, y & 1, z & 1): a Gray code, so
+// along any chain of lower-colour neighbours z parity changes once and x and y
+// parity three times. A tile's dependency cone (what generating it needs
+// first) then reaches 1 tile in z and 3 in x and y; with the plain x + 2y + 4z
+// order x changed 7 times, and the cone of a 3 x 3 patch of a 2-layer band was
+// 62 tiles, 30 with this one.
 inline uint32_t tile_colour(const CellCoord& t) {
-  return static_cast<uint32_t>(t.x & 1) + 2u * static_cast<uint32_t>(t.y & 1) + 4u * static_cast<uint32_t>(t.z & 1);
+  static constexpr uint32_t kGrayRank[8] = {0, 1, 3, 2, 5, 6, 4, 7};  // by class x + 2y + 4z
+  return kGrayRank[static_cast<uint32_t>(t.x & 1) + 2u * static_cast<uint32_t>(t.y & 1) + 4u * static_cast<uint32_t>(t.z & 1)];
 }
 
 // Owners around one centre tile: which tiles of the 5^3 block around it hold

@@ -342,10 +342,11 @@ EXG_API void exg_splats_destroy(exg_splats* splats);
  * coarse cells on an unbounded lattice in the volume's frame (metres, y up;
  * cell (x, y, z) spans [x, x + 1) * cell_size), generated in tiles of the
  * bundle's coarse resolution in cells that continue each other without seams
- * (README "Exemplar-scale volumes"). Tiles come in 8 colours, the parity of
- * their coordinates (x & 1) + 2 (y & 1) + 4 (z & 1); a tile continues its
- * lower-colour neighbours (the 26 around it), so generating one generates that
- * cone below it first (at most 7 steps deep) and keeps it until released.
+ * (README "Exemplar-scale volumes"). Tiles come in 8 colours by the parity of
+ * their coordinates: colour = {0, 1, 3, 2, 5, 6, 4, 7}[(x & 1) + 2 (y & 1) + 4 (z & 1)]
+ * (a Gray code); a tile continues its lower-colour neighbours (the 26 around
+ * it), so generating one generates that cone below it first (at most 7 steps
+ * deep, reaching 1 tile in z and 3 in x and y) and keeps it until released.
  * A tile's splats are the same bytes
  * whatever order tiles are asked for, whichever were released before, and with
  * any thread count. One tiled volume is used by one thread at a time. */
