@@ -39,8 +39,11 @@ $exg tiles out/plant.exgb --band "$data/meshes/terrain.glb,0.1,-1,3,0,4" --seed 
 $exg render out/ground_cover.ply --view 0 --width 1280 --height 720 --out out/ground_cover.png
 ./build/bin/make_sample_level --terrain "$data/meshes/terrain.glb" --bundle plant.exgb \
   --out out/sample_level.gltf
-VK_DRIVER_FILES="${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json}" \
-  ./build/bin/sample_host --level out/sample_level.gltf --screenshot out/sample_level.png
+export VK_DRIVER_FILES="${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json}"
+./build/bin/sample_host --level out/sample_level.gltf --screenshot out/sample_level.png
+# Close to the level's ground cover (streamed tiles at the plant's own scale, README "Sample host").
+./build/bin/sample_host --level out/sample_level.gltf --screenshot out/sample_level_ground_cover.png \
+  --camera 20,32,1.3 --stream-splats 1300000 --width 960 --height 540
 echo "capture render:   $root/out/plant_front.png"
 echo "cluster preview:  $root/out/plant_clusters.png, every cluster: $root/out/plant_cluster_sheet.png"
 echo "foliage selected: $root/out/plant_foliage_selection.png ($root/out/plant_foliage_selection.ply, from $selection)"
@@ -50,3 +53,4 @@ echo "generated plant:  $root/out/plant_generated.png ($root/out/plant_generated
 echo "capture vs two seeds: $root/out/plant_vs_generated.png"
 echo "ground cover:     $root/out/ground_cover.png (out/ground_cover.ply, tiles at the plant's scale)"
 echo "sample level:     $root/out/sample_level.png (load timings above: volume lines and load_ms)"
+echo "its ground cover: $root/out/sample_level_ground_cover.png (tiles streamed around the view)"
