@@ -12,6 +12,8 @@ struct exg_tiled_volume {
   float cell_size = 0;
   exg::tiles::TiledGenerator generator;
   std::vector<int32_t> tiles_xyz;
+  bool has_lattice_key = false;  // the lattice's digest, hashed on the first cached request
+  exg::CacheKey lattice_key;
 };
 
 namespace {
@@ -47,6 +49,19 @@ exg_result lattice_of(const exg_context* ctx, const exg_tiled_desc& d, float cel
     return invalid(ctx, std::string(fn) + "unknown shape " + std::to_string(shape));
   }
   if (!st.ok()) return invalid(ctx, std::string(fn) + st.message());
+  return EXG_OK;
+}
+
+// A tile read from the generation cache, as a result block.
+exg_result cached_tile(exg_tiled_volume* v, const exg::GaussianScene& scene, exg_splats** out) {
+  exg_splats* splats = nullptr;
+  const exg_result made = exg::api::make_splats(v->ctx, scene, "exg_tiled_volume_generate_tile", &splats);
+  if (made != EXG_OK) return made;
+  splats->stats.from_cache = 1;
+  splats->voxel_size = v->cell_size / static_cast<float>(v->generator.fine_per_cell());
+  v->ctx->log(EXG_LOG_INFO, EXG_MSG_GENERATED,
+              "exg_tiled_volume_generate_tile: " + std::to_string(scene.size()) + " splats from the generation cache");
+  *out = splats;
   return EXG_OK;
 }
 
@@ -136,11 +151,36 @@ exg_result exg_tiled_volume_generate_tile(exg_tiled_volume* v, const int32_t til
     return invalid(v->ctx, "exg_tiled_volume_generate_tile: tile (" + std::to_string(t.x) + ", " + std::to_string(t.y) + ", " +
                                std::to_string(t.z) + ") holds no cell of the volume");
   try {
+    // Through the context's generation cache when it has one: a hit skips the
+    // tile and the cone below it (they are generated if a later tile needs them).
+    exg::CacheKey key;
+    std::string problem;
+    if (v->ctx->cache) {
+      if (!v->has_lattice_key) {
+        const std::vector<exg::tiles::CellCoord>& c = v->generator.cells().cells();
+        v->lattice_key = exg::digest_bytes(c.data(), c.size() * sizeof(exg::tiles::CellCoord));
+        v->has_lattice_key = true;
+      }
+      key = exg::tile_cache_key(v->bundle->bundle, v->lattice_key, tile_xyz, v->generator.margin(), v->cell_size,
+                                v->generator.config());
+      exg::CacheBlob bytes;
+      if (v->ctx->cache->read(key.name(), bytes)) {
+        exg::GaussianScene scene;
+        const exg::Status st = exg::decode_cache_entry(key, bytes.data(), bytes.size(), scene);
+        if (st.ok()) return cached_tile(v, scene, out);
+        problem = st.message() + "; regenerated";
+      }
+    }
     const uint64_t before = v->generator.generated_count();
     exg::Status st = v->generator.generate_tile(t, v->ctx->parallel);
     exg::GaussianScene scene;
     if (st.ok()) st = v->generator.assemble_tile(t, v->cell_size, scene);
     if (!st.ok()) return v->ctx->fail(exg::api::result_of(st.code()), EXG_MSG_GENERATION_FAILED, "exg_tiled_volume_generate_tile: " + st.message());
+    if (v->ctx->cache) {
+      const exg::Status stored = v->ctx->cache->write(key.name(), exg::encode_cache_entry(key, scene));
+      if (!stored.ok()) problem += (problem.empty() ? "" : "; ") + stored.message();
+    }
+    if (!problem.empty()) v->ctx->log(EXG_LOG_WARNING, EXG_MSG_CACHE_PROBLEM, "exg_tiled_volume_generate_tile: " + problem);
     exg_splats* splats = nullptr;
     const exg_result made = exg::api::make_splats(v->ctx, scene, "exg_tiled_volume_generate_tile", &splats);
     if (made != EXG_OK) return made;

@@ -68,6 +68,10 @@ std::string CacheKey::name() const {
   return s;
 }
 
+namespace {
+void hash_params(KeyHasher& h, const GenerationConfig& p);
+}  // namespace
+
 CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& cond, const GenerationConfig& p) {
   KeyHasher h;
   h.value(kGeneratorVersion);
@@ -77,6 +81,34 @@ CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& cond, const 
   h.bytes(cond.keys.data(), cond.keys.size() * sizeof(uint32_t));
   h.value(cond.features.size());
   h.bytes(cond.features.data(), cond.features.size() * sizeof(float));
+  hash_params(h, p);
+  return CacheKey{h.a, h.b};
+}
+
+CacheKey digest_bytes(const void* bytes, size_t size) {
+  KeyHasher h;
+  h.value(size);
+  h.bytes(bytes, size);
+  return CacheKey{h.a, h.b};
+}
+
+CacheKey tile_cache_key(const Bundle& bundle, const CacheKey& lattice, const int32_t tile_xyz[3], uint32_t margin,
+                        float cell_size, const GenerationConfig& p) {
+  KeyHasher h;
+  h.value(kGeneratorVersion);
+  h.value(kTiledGeneratorVersion);
+  h.value(bundle.content_id());
+  h.value(lattice.a);
+  h.value(lattice.b);
+  for (int k = 0; k < 3; ++k) h.value(tile_xyz[k]);
+  h.value(margin);
+  h.value(cell_size);
+  hash_params(h, p);
+  return CacheKey{h.a, h.b};
+}
+
+namespace {
+void hash_params(KeyHasher& h, const GenerationConfig& p) {
   // Every parameter that can change the canonical scene's bytes (the
   // placement is applied after the cache, the budget only refuses). A field
   // added to the configuration must be added here: the size check says so.
@@ -97,8 +129,8 @@ CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& cond, const 
   h.value(p.coarse_context);
   h.value(p.source_balance);
   h.value(p.max_scale_voxels);
-  return CacheKey{h.a, h.b};
 }
+}  // namespace
 
 CacheBlob::~CacheBlob() {
   if (map_) munmap(map_, map_size_);

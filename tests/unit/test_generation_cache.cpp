@@ -350,3 +350,98 @@ TEST_CASE("generation cache: excellgen generate --cache stores, then hits with t
   CHECK(r.out.find("--cache /dev/null: not a folder") != std::string::npos);
   std::system(("rm -rf '" + folder + "'").c_str());
 }
+
+TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh generation's bytes; other seeds and lattices miss; damaged entries regenerate") {
+  // Four tiles of the tiny bundle (16-cell tiles) around a corner; 1 cm cells.
+  auto slab = [](int32_t extra) {
+    std::vector<int32_t> cells;
+    for (int32_t z = 11; z < 21; ++z)
+      for (int32_t x = 11; x < 21; ++x)
+        for (int32_t y = 0; y < 2; ++y) cells.insert(cells.end(), {x, y, z});
+    if (extra) cells.insert(cells.end(), {extra, 0, extra});  // one more cell, far from the rest
+    return cells;
+  };
+  const std::vector<int32_t> cells = slab(0), grown = slab(60);
+  auto desc = [](const std::vector<int32_t>& c, uint64_t seed) {
+    exg_tiled_desc td;
+    std::memset(&td, 0, sizeof td);
+    td.struct_size = sizeof td;
+    td.shape = EXG_TILED_CELLS;
+    td.cells_xyz = c.data();
+    td.cell_count = c.size() / 3;
+    td.cell_size = 0.01f;
+    td.search = EXG_SEARCH_FAST;
+    td.seed = seed;
+    return td;
+  };
+  Log log;
+  exg::ThreadPool pool(2);
+  exg_context* ctx = make_context(log, &pool);
+  const std::string folder = temp_folder();
+  REQUIRE(set_folder(ctx, folder) == EXG_OK);
+  exg_bundle* b = nullptr;
+  REQUIRE(exg_bundle_load_file(ctx, exg::test::tiny_trained_bundle().c_str(), &b) == EXG_OK);
+  // (hash, from_cache) of a tile of a fresh volume.
+  auto tile = [&](const exg_tiled_desc& td, size_t index) {
+    exg_tiled_volume* v = nullptr;
+    REQUIRE(exg_tiled_volume_create(ctx, b, &td, &v) == EXG_OK);
+    const int32_t* tiles = nullptr;
+    size_t count = 0;
+    REQUIRE(exg_tiled_volume_tiles(v, &tiles, &count, nullptr) == EXG_OK);
+    REQUIRE(index < count);
+    exg_splats* s = nullptr;
+    REQUIRE(exg_tiled_volume_generate_tile(v, tiles + 3 * index, &s) == EXG_OK);
+    exg_generate_stats st;
+    std::memset(&st, 0, sizeof st);
+    st.struct_size = sizeof st;
+    REQUIRE(exg_splats_stats(s, &st) == EXG_OK);
+    const std::pair<uint64_t, uint32_t> out{exg::test::hash_splats(s), st.from_cache};
+    exg_splats_destroy(s);
+    exg_tiled_volume_destroy(v);
+    return out;
+  };
+  // Without a cache: the reference bytes of the last tile (its cone generated first).
+  exg_context* plain = make_context(log, &pool);
+  exg_bundle* pb = nullptr;
+  REQUIRE(exg_bundle_load_file(plain, exg::test::tiny_trained_bundle().c_str(), &pb) == EXG_OK);
+  exg_tiled_volume* pv = nullptr;
+  const exg_tiled_desc td = desc(cells, 3);
+  REQUIRE(exg_tiled_volume_create(plain, pb, &td, &pv) == EXG_OK);
+  const int32_t* ptiles = nullptr;
+  size_t pcount = 0;
+  REQUIRE(exg_tiled_volume_tiles(pv, &ptiles, &pcount, nullptr) == EXG_OK);
+  REQUIRE(pcount == 4);
+  exg_splats* ps = nullptr;
+  REQUIRE(exg_tiled_volume_generate_tile(pv, ptiles + 9, &ps) == EXG_OK);
+  const uint64_t reference = exg::test::hash_splats(ps);
+  exg_splats_destroy(ps);
+  exg_tiled_volume_destroy(pv);
+  exg_bundle_destroy(pb);
+  exg_context_destroy(plain);
+
+  const auto miss = tile(td, 3);
+  CHECK(miss.first == reference);
+  CHECK(miss.second == 0);
+  CHECK(entries_in(folder).size() == 1);  // the tile itself; its cone is not what was asked for
+  const auto hit = tile(td, 3);
+  CHECK(hit.first == reference);
+  CHECK(hit.second == 1);
+  CHECK(tile(desc(cells, 4), 3).second == 0);   // another seed
+  CHECK(tile(desc(grown, 3), 3).second == 0);   // another lattice (one cell more, far away)
+  CHECK(entries_in(folder).size() == 3);
+  // Every entry damaged: reported, regenerated to the same bytes, stored again.
+  for (const std::string& e : entries_in(folder)) {
+    std::vector<char> bytes = bytes_of(e);
+    bytes[bytes.size() / 2] ^= 0x40;
+    put(e, bytes);
+  }
+  log.clear();
+  const auto again = tile(td, 3);
+  CHECK(again.first == reference);
+  CHECK(again.second == 0);
+  CHECK(log.count(EXG_MSG_CACHE_PROBLEM) == 1);
+  CHECK(tile(td, 3).second == 1);
+  exg_bundle_destroy(b);
+  exg_context_destroy(ctx);
+  std::system(("rm -rf '" + folder + "'").c_str());
+}

@@ -73,6 +73,8 @@ class TiledGenerator {
               const TileParams& params = TileParams());
 
   uint32_t tile_cells() const { return tile_; }
+  const LatticeCells& cells() const { return cells_; }
+  const GenerationConfig& config() const { return config_; }
   uint32_t band() const { return band_; }  // fine voxels: the GCA layer and the owned band (one conditioning cell)
   uint32_t margin() const { return margin_; }
   uint32_t fine_per_cell() const { return ratio_; }
