@@ -40,10 +40,11 @@ $exg render out/ground_cover.ply --view 0 --width 1280 --height 720 --out out/gr
 ./build/bin/make_sample_level --terrain "$data/meshes/terrain.glb" --bundle plant.exgb \
   --out out/sample_level.gltf
 export VK_DRIVER_FILES="${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json}"
-./build/bin/sample_host --level out/sample_level.gltf --screenshot out/sample_level.png
-# Close to the level's ground cover (streamed tiles at the plant's own scale, README "Sample host").
+./build/bin/sample_host --level out/sample_level.gltf --screenshot out/sample_level.png --cache out/level_cache
+# Close to the level's ground cover (streamed tiles at the plant's own scale, README "Sample host"),
+# its volumes and most tiles from the first run's generation cache.
 ./build/bin/sample_host --level out/sample_level.gltf --screenshot out/sample_level_ground_cover.png \
-  --camera 20,32,1.3 --stream-splats 1300000 --width 960 --height 540
+  --camera 20,32,1.3 --stream-splats 1300000 --width 960 --height 540 --cache out/level_cache
 echo "capture render:   $root/out/plant_front.png"
 echo "cluster preview:  $root/out/plant_clusters.png, every cluster: $root/out/plant_cluster_sheet.png"
 echo "foliage selected: $root/out/plant_foliage_selection.png ($root/out/plant_foliage_selection.ply, from $selection)"
