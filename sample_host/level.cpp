@@ -148,8 +148,8 @@ bool parse_cells(const tinygltf::Value& c, std::vector<uint32_t>& out, std::stri
 
 // "scale": "exemplar": the node's box in world axes, and a band's ground and height.
 bool parse_exemplar_scale(const tinygltf::Value& e, const std::string& kind, Volume& v, std::string& why) {
-  if (kind != "box" && kind != "band")
-    return why = "extras.excellgen.volume must be \"box\" or \"band\" with \"scale\": \"exemplar\", not \"" + kind + "\"", false;
+  if (kind != "box" && kind != "band" && kind != "mesh")
+    return why = "extras.excellgen.volume must be \"box\", \"band\" or \"mesh\" with \"scale\": \"exemplar\", not \"" + kind + "\"", false;
   v.is_band = kind == "band";
   for (int a = 0; a < 3; ++a) v.box_min[a] = 1e30f, v.box_max[a] = -1e30f;
   for (int c = 0; c < 8; ++c) {

@@ -7,9 +7,10 @@
 // brush; edit.h), which replace its mesh or box.
 // Exemplar-scale volumes ("scale": "exemplar") keep the capture's own size
 // (the level's units are metres, as glTF's): the node's box, in world axes,
-// bounds them, and "volume" is "box" (every cell in it) or "band" (the top
+// bounds them, and "volume" is "box" (every cell in it), "band" (the top
 // surface of the mesh node named by "ground", "band_height" metres deep, over
-// the box's plan). They are generated in tiles (the host streams them).
+// the box's plan) or "mesh" (the cells the node's mesh, in world space,
+// overlaps or encloses). They are generated in tiles (the host streams them).
 // Levels may come from untrusted sources (mods, downloaded maps): the files a
 // level names stay inside a root (level_paths.h) and its size is capped
 // (LoadLimits); what breaks a rule is refused node by node, the rest loads.

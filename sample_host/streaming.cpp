@@ -25,7 +25,20 @@ bool TileStream::open(exg_bundle* bundle, const level::Volume& v, const StreamOp
   exg_tiled_desc d;
   std::memset(&d, 0, sizeof d);
   d.struct_size = sizeof d;
-  if (v.is_band) {
+  std::vector<float> world;  // a mesh volume's vertices in world space
+  if (v.is_mesh) {
+    for (size_t i = 0; i + 2 < v.local_positions.size(); i += 3) {
+      float w[3];
+      v.world.apply(&v.local_positions[i], w);
+      world.insert(world.end(), w, w + 3);
+    }
+    d.shape = EXG_TILED_MESH;
+    d.positions = world.data();
+    d.vertex_count = world.size() / 3;
+    d.indices = v.indices.data();
+    d.index_count = v.indices.size();
+    d.mesh_fill = EXG_MESH_SOLID;
+  } else if (v.is_band) {
     d.shape = EXG_TILED_SURFACE_BAND;
     d.positions = v.ground_positions.data();
     d.vertex_count = v.ground_positions.size() / 3;

@@ -23,6 +23,10 @@ struct OldestSize<exg_generate_stats> {
   static constexpr size_t value = offsetof(exg_generate_stats, from_cache);  // API 0.2
 };
 template <>
+struct OldestSize<exg_tiled_desc> {
+  static constexpr size_t value = offsetof(exg_tiled_desc, mesh_fill);  // API 0.5
+};
+template <>
 struct OldestSize<exg_bundle_info> {
   static constexpr size_t value = offsetof(exg_bundle_info, coarse_cell_metres);  // API 0.1
 };

@@ -45,6 +45,17 @@ exg_result lattice_of(const exg_context* ctx, const exg_tiled_desc& d, float cel
     const std::vector<float> positions(d.positions, d.positions + 3 * d.vertex_count);
     const std::vector<uint32_t> indices(d.indices, d.indices + d.index_count);
     st = exg::tiles::lattice_from_surface_band(positions, indices, d.plan_min, d.plan_max, d.band_height, cell, out);
+  } else if (shape == static_cast<uint32_t>(EXG_TILED_MESH)) {
+    if (!d.positions || !d.indices)
+      return ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, std::string(fn) + "positions and indices must not be NULL");
+    if (d.vertex_count > (size_t{1} << 28) || d.index_count > (size_t{1} << 30))
+      return invalid(ctx, std::string(fn) + "the mesh is larger than the limit (2^28 vertices, 2^30 indices)");
+    const uint32_t fill = exg::api::enum_bits(d.mesh_fill);
+    if (fill != static_cast<uint32_t>(EXG_MESH_SURFACE) && fill != static_cast<uint32_t>(EXG_MESH_SOLID))
+      return invalid(ctx, std::string(fn) + "unknown mesh_fill " + std::to_string(fill));
+    const std::vector<float> positions(d.positions, d.positions + 3 * d.vertex_count);
+    const std::vector<uint32_t> indices(d.indices, d.indices + d.index_count);
+    st = exg::tiles::lattice_from_mesh(positions, indices, fill == static_cast<uint32_t>(EXG_MESH_SOLID), cell, out);
   } else {
     return invalid(ctx, std::string(fn) + "unknown shape " + std::to_string(shape));
   }

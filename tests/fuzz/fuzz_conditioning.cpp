@@ -1,6 +1,6 @@
 // libFuzzer target: the conditioning builders (box, oriented box, mesh surface
 // and solid, height field, cell list) and the exemplar-scale lattice builders
-// (box, surface band) on floats and indices taken from the input.
+// (box, surface band, mesh) on floats and indices taken from the input.
 #include <vector>
 
 #include "fuzz_support.h"
@@ -10,7 +10,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   exg::fuzz::Input in{data, size};
   const uint32_t resolution = 1 + in.take<uint8_t>() % 64;
-  const uint8_t which = in.take<uint8_t>() % 7;
+  const uint8_t which = in.take<uint8_t>() % 8;
   exg::VoxelSet out;
   if (which >= 5) {
     // Lattices (metres): a small cell limit keeps every input cheap; the output must be sorted and unique.
@@ -21,6 +21,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       for (float& v : lo) v = in.take<float>();
       for (float& v : hi) v = in.take<float>();
       (void)exg::tiles::lattice_from_box(lo, hi, cell, lattice, 1u << 16);
+    } else if (which == 7) {
+      const uint32_t verts = in.take<uint8_t>() % 32, tris = in.take<uint8_t>() % 32;
+      std::vector<float> pos(3 * verts);
+      for (float& v : pos) v = in.take<float>();
+      std::vector<uint32_t> idx(3 * tris);
+      for (uint32_t& v : idx) v = in.take<uint8_t>();
+      (void)exg::tiles::lattice_from_mesh(pos, idx, in.take<uint8_t>() & 1, cell, lattice, 1u << 16);
     } else {
       const uint32_t verts = in.take<uint8_t>() % 32, tris = in.take<uint8_t>() % 32;
       std::vector<float> pos(3 * verts);

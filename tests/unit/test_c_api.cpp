@@ -375,6 +375,32 @@ TEST_CASE("C API: tiled volumes give each tile the same splats in any order, wit
       CHECK(exg_tiled_volume_create(ctx, bundle, &bad, &v2) == EXG_ERROR_INVALID_ARGUMENT);
       CHECK(host.messages.back().find("exg_tiled_volume_create") != std::string::npos);
       CHECK(v2 == nullptr);
+      // A mesh volume (API 0.6): a 20 x 5 x 20 cm box mesh, solid; bad fills are refused; an API 0.5 desc still works.
+      const float lo[3] = {0.005f, 0.002f, 0.005f}, hi[3] = {0.205f, 0.052f, 0.205f};
+      std::vector<float> box;
+      for (int k = 0; k < 8; ++k) box.insert(box.end(), {k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]});
+      const std::vector<uint32_t> faces = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4,
+                                           2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+      exg_tiled_desc mesh = td;
+      mesh.shape = EXG_TILED_MESH;
+      mesh.positions = box.data(), mesh.vertex_count = 8, mesh.indices = faces.data(), mesh.index_count = faces.size();
+      mesh.mesh_fill = EXG_MESH_SOLID;
+      REQUIRE(exg_tiled_volume_create(ctx, bundle, &mesh, &v2) == EXG_OK);
+      const int32_t* mt = nullptr;
+      size_t mn = 0;
+      REQUIRE(exg_tiled_volume_tiles(v2, &mt, &mn, nullptr) == EXG_OK);
+      CHECK(mn == 4);  // 21 x 6 x 21 cells of 1 cm across two 16-cell tiles in x and in z
+      exg_tiled_volume_destroy(v2);
+      v2 = nullptr;
+      const uint32_t five = 5;
+      std::memcpy(&mesh.mesh_fill, &five, sizeof five);
+      CHECK(exg_tiled_volume_create(ctx, bundle, &mesh, &v2) == EXG_ERROR_INVALID_ARGUMENT);
+      CHECK(host.messages.back().find("mesh_fill") != std::string::npos);
+      exg_tiled_desc older = td;
+      older.struct_size = static_cast<uint32_t>(offsetof(exg_tiled_desc, mesh_fill));
+      REQUIRE(exg_tiled_volume_create(ctx, bundle, &older, &v2) == EXG_OK);
+      exg_tiled_volume_destroy(v2);
+      v2 = nullptr;
       exg_bundle* untrained = nullptr;
       REQUIRE(exg_bundle_load_file(ctx, exg::test::untrained_bundle().c_str(), &untrained) == EXG_OK);
       CHECK(exg_tiled_volume_create(ctx, untrained, &td, &v2) == EXG_ERROR_UNTRAINED_BUNDLE);

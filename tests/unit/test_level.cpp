@@ -250,6 +250,7 @@ TEST_CASE("level: exemplar-scale volumes take the node's world box, a band's gro
       node("missing_ground", R"("volume": "band", "ground": "nowhere", "band_height": 0.1)"),
       node("bad_height", R"("volume": "band", "ground": "floor", "band_height": -1)"),
       node("mesh_kind", R"("volume": "mesh")"),
+      node("sphere_kind", R"("volume": "sphere")"),
       R"({"name": "bad_scale", "extras": {"excellgen": {"bundle": "ok.exgb", "scale": "huge"}}})",
       R"({"name": "flat", "scale": [1, 0, 1], "extras": {"excellgen": {"bundle": "ok.exgb", "scale": "exemplar"}}})",
       R"({"name": "floor", "mesh": 0})"};
@@ -289,7 +290,8 @@ TEST_CASE("level: exemplar-scale volumes take the node's world box, a band's gro
   CHECK(warned(lvl, "volume no_ground: skipped: extras.excellgen.ground must name the mesh node a band stands on"));
   CHECK(warned(lvl, "volume missing_ground: skipped: its ground \"nowhere\" is not a mesh node of the level"));
   CHECK(warned(lvl, "volume bad_height: skipped: extras.excellgen.band_height must be a number of metres in (0, 100]"));
-  CHECK(warned(lvl, "volume mesh_kind: skipped: extras.excellgen.volume must be \"box\" or \"band\" with \"scale\": \"exemplar\""));
+  CHECK(warned(lvl, "volume mesh_kind: skipped: volume \"mesh\" but the node has no mesh"));
+  CHECK(warned(lvl, "volume sphere_kind: skipped: extras.excellgen.volume must be \"box\", \"band\" or \"mesh\" with \"scale\": \"exemplar\""));
   CHECK(warned(lvl, "volume bad_scale: skipped: extras.excellgen.scale must be \"node\" or \"exemplar\", not \"huge\""));
   CHECK(warned(lvl, "volume flat: skipped: the node's box is degenerate"));
 }

@@ -84,6 +84,44 @@ TEST_CASE("tiles: box and surface-band lattices equal brute force; bad input is 
         std::string::npos);
 }
 
+TEST_CASE("tiles: a mesh's lattice (surface and solid) equals brute force for a box mesh; bad meshes are refused by name") {
+  // An axis-aligned box mesh (12 triangles) off the cell boundaries, 1 cm cells, partly at negative coordinates.
+  const float lo[3] = {-0.013f, 0.021f, 0.0315f}, hi[3] = {0.0972f, 0.0544f, 0.0838f}, cs = 0.01f;
+  std::vector<float> pos;
+  for (int c = 0; c < 8; ++c) pos.insert(pos.end(), {c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]});
+  const std::vector<uint32_t> idx = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4,
+                                     2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+  // Brute force: the cells whose closed boxes overlap the closed box hold its surface or lie inside it.
+  int32_t a[3], b[3];
+  for (int k = 0; k < 3; ++k) a[k] = int32_t(std::floor(lo[k] / cs)), b[k] = int32_t(std::floor(hi[k] / cs));
+  std::vector<CellCoord> solid_brute, surface_brute;
+  for (int32_t z = a[2]; z <= b[2]; ++z)
+    for (int32_t y = a[1]; y <= b[1]; ++y)
+      for (int32_t x = a[0]; x <= b[0]; ++x) {
+        solid_brute.push_back({x, y, z});
+        if (x == a[0] || x == b[0] || y == a[1] || y == b[1] || z == a[2] || z == b[2]) surface_brute.push_back({x, y, z});
+      }
+  std::sort(solid_brute.begin(), solid_brute.end());
+  std::sort(surface_brute.begin(), surface_brute.end());
+  LatticeCells solid, surface;
+  REQUIRE(lattice_from_mesh(pos, idx, true, cs, solid).ok());
+  REQUIRE(lattice_from_mesh(pos, idx, false, cs, surface).ok());
+  CHECK(solid.cells() == solid_brute);
+  CHECK(surface.cells() == surface_brute);
+  CHECK(surface.size() < solid.size());
+
+  LatticeCells out;
+  CHECK(lattice_from_mesh(pos, idx, true, 0, out).message().find("cell size") != std::string::npos);
+  CHECK(lattice_from_mesh({}, idx, true, cs, out).message().find("positions") != std::string::npos);
+  std::vector<float> bad = pos;
+  bad[4] = NAN;
+  CHECK(lattice_from_mesh(bad, idx, true, cs, out).message().find("finite") != std::string::npos);
+  CHECK(lattice_from_mesh(pos, {0, 1, 99}, true, cs, out).message().find("past the last vertex") != std::string::npos);
+  CHECK(lattice_from_mesh(pos, idx, true, 1e-5f, out).message().find("more than 1023") != std::string::npos);
+  CHECK(lattice_from_mesh(pos, idx, true, cs, out, 10).message().find("bounds hold") != std::string::npos);
+  CHECK(lattice_from_mesh(pos, idx, false, cs, out, 10).message().find("limit") != std::string::npos);
+}
+
 TEST_CASE("tiles: the owner lookup equals its definition (highest colour among the tile and the neighbours within the band)") {
   const int32_t tf = 12, band = 3;
   for (uint64_t seed = 1; seed <= 4; ++seed) {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include "grid/conditioning.h"
+
 namespace exg::tiles {
 namespace {
 
@@ -151,6 +153,73 @@ Status lattice_from_surface_band(const std::vector<float>& positions, const std:
         cells.push_back({x0 + static_cast<int32_t>(i), y, z0 + static_cast<int32_t>(k)});
     }
   if (cells.empty()) return bad("the mesh covers no column of the plan rectangle from above");
+  return out.assign(std::move(cells));
+}
+
+Status lattice_from_mesh(const std::vector<float>& positions, const std::vector<uint32_t>& indices, bool solid,
+                         float cell_size, LatticeCells& out, size_t max_cells) {
+  EXG_RETURN_IF_ERROR(check_cell_size(cell_size));
+  if (positions.empty() || positions.size() % 3 != 0) return bad("the mesh needs positions, 3 floats a vertex");
+  for (float p : positions)
+    if (!std::isfinite(p)) return bad("mesh positions must be finite");
+  // A cubic grid of n cells a side whose first cell is lattice cell `origin`.
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (size_t i = 0; i < positions.size(); ++i) {
+    const double c = static_cast<double>(positions[i]) / cell_size;
+    lo[i % 3] = std::min(lo[i % 3], c), hi[i % 3] = std::max(hi[i % 3], c);
+  }
+  int32_t origin[3];
+  int64_t span = 1;
+  for (int a = 0; a < 3; ++a) {
+    int32_t top = 0;
+    EXG_RETURN_IF_ERROR(lattice_index(lo[a], origin[a]));
+    EXG_RETURN_IF_ERROR(lattice_index(hi[a], top));
+    span = std::max<int64_t>(span, int64_t(top) - origin[a] + 1);
+  }
+  // One cell of room past the far faces, so faces on a cell boundary stay inside the grid.
+  const int64_t n = span + 1;
+  if (n > 1024) return bad("the mesh spans " + std::to_string(span) + " cells, more than 1023 along an axis (split it)");
+  // Bounded work before voxelising: a solid fills at most its bounds; a
+  // triangle is tested against the cells of its own bounds.
+  double bounds = 1, tested = 0;
+  for (int a = 0; a < 3; ++a) bounds *= std::floor(hi[a]) - std::floor(lo[a]) + 1;
+  if (solid && bounds > static_cast<double>(max_cells))
+    return bad("the mesh's bounds hold " + std::to_string(static_cast<uint64_t>(bounds)) + " cells, more than the limit of " +
+               std::to_string(max_cells));
+  for (size_t t = 0; t + 2 < indices.size(); t += 3) {
+    double box = 1;
+    for (int a = 0; a < 3; ++a) {
+      double l = 1e300, h = -1e300;
+      for (int c = 0; c < 3; ++c) {
+        const uint32_t v = indices[t + static_cast<size_t>(c)];
+        if (v >= positions.size() / 3) return bad("a triangle index is past the last vertex");
+        const double x = static_cast<double>(positions[3 * v + static_cast<size_t>(a)]) / cell_size;
+        l = std::min(l, x), h = std::max(h, x);
+      }
+      box *= std::floor(h) - std::floor(l) + 1;
+    }
+    tested += box;
+  }
+  if (tested > 64.0 * static_cast<double>(max_cells))
+    return bad("the mesh's triangles cover " + std::to_string(static_cast<uint64_t>(tested)) + " cells of bounds, more than " +
+               std::to_string(64 * max_cells) + " (64 times the cell limit)");
+  std::vector<float> canonical(positions.size());
+  for (size_t i = 0; i < positions.size(); ++i) {
+    const double cells = static_cast<double>(positions[i]) / cell_size - origin[i % 3];
+    canonical[i] = static_cast<float>(cells / static_cast<double>(n) * 2.0 - 1.0);
+  }
+  VoxelSet grid;
+  const Status st = conditioning_from_mesh(canonical, indices, solid ? MeshFill::solid : MeshFill::surface,
+                                           static_cast<uint32_t>(n), grid);
+  if (!st.ok()) return bad(st.message());
+  if (grid.keys.size() > max_cells)
+    return bad("the mesh holds " + std::to_string(grid.keys.size()) + " cells, more than the limit of " + std::to_string(max_cells));
+  std::vector<CellCoord> cells;
+  cells.reserve(grid.keys.size());
+  const uint32_t r = static_cast<uint32_t>(n);
+  for (uint32_t k : grid.keys)
+    cells.push_back({origin[0] + static_cast<int32_t>(k % r), origin[1] + static_cast<int32_t>((k / r) % r),
+                     origin[2] + static_cast<int32_t>(k / (r * r))});
   return out.assign(std::move(cells));
 }
 

@@ -63,4 +63,11 @@ Status lattice_from_surface_band(const std::vector<float>& positions, const std:
                                  const float plan_lo[2], const float plan_hi[2], float band_height, float cell_size,
                                  LatticeCells& out, size_t max_cells = kDefaultMaxLatticeCells);
 
+// A closed mesh's cells, in the volume's frame: the cells its triangles overlap
+// and, with `solid`, those whose centres it encloses (the canonical grid's mesh
+// voxeliser, grid/conditioning.h, on a grid laid over the lattice). The mesh
+// may span at most 1024 cells along each axis.
+Status lattice_from_mesh(const std::vector<float>& positions, const std::vector<uint32_t>& indices, bool solid,
+                         float cell_size, LatticeCells& out, size_t max_cells = kDefaultMaxLatticeCells);
+
 }  // namespace exg::tiles

@@ -355,7 +355,9 @@ typedef struct exg_tiled_volume exg_tiled_volume;
 typedef enum exg_tiled_shape {
   EXG_TILED_CELLS = 0,        /* cells_xyz: the lattice cells themselves */
   EXG_TILED_BOX = 1,          /* the cells whose centres lie in [box_min, box_max] */
-  EXG_TILED_SURFACE_BAND = 2  /* over a ground mesh's top surface in the plan rectangle, band_height metres deep */
+  EXG_TILED_SURFACE_BAND = 2, /* over a ground mesh's top surface in the plan rectangle, band_height metres deep */
+  EXG_TILED_MESH = 3          /* API 0.6: the cells a mesh (positions, indices) overlaps, and with mesh_fill
+                                 EXG_MESH_SOLID those it encloses; at most 1023 cells along an axis */
 } exg_tiled_shape;
 
 typedef struct exg_tiled_desc {
@@ -364,7 +366,7 @@ typedef struct exg_tiled_desc {
   const int32_t* cells_xyz; /* EXG_TILED_CELLS: 3 per cell */
   size_t cell_count;
   float box_min[3], box_max[3]; /* EXG_TILED_BOX, metres */
-  const float* positions;   /* EXG_TILED_SURFACE_BAND: the ground mesh, 3 floats a vertex, metres */
+  const float* positions;   /* EXG_TILED_SURFACE_BAND: the ground mesh; EXG_TILED_MESH: the volume; 3 floats a vertex, metres */
   size_t vertex_count;
   const uint32_t* indices;  /* 3 a triangle */
   size_t index_count;
@@ -375,6 +377,7 @@ typedef struct exg_tiled_desc {
   uint64_t seed;            /* 0: 1 */
   exg_search_mode search;   /* 0: exact */
   uint32_t flags;           /* EXG_GENERATE_* bits, as exg_generate */
+  exg_mesh_fill mesh_fill;  /* API 0.6, EXG_TILED_MESH: EXG_MESH_SURFACE (0) or EXG_MESH_SOLID */
 } exg_tiled_desc;
 
 /* Builds the volume's lattice and tile list (no generation yet). Errors:
