@@ -34,6 +34,32 @@ void regenerate_volume(Generator& generator, const level::Level& lvl, size_t ind
                 r.name.c_str(), added, removed, lvl.volumes[index].cells.size() / 3, ms, r.ms, r.count);
 }
 
+std::string brush_click(Generator& generator, level::Level& lvl, size_t index, const float eye[3], const float direction[3],
+                        BrushMode mode, float radius, const GenerationOptions& options, std::vector<VolumeResult>& results,
+                        bool& changed) {
+  changed = false;
+  BrushStroke stroke;
+  stroke.mode = mode;
+  stroke.radius = radius;
+  std::vector<uint32_t> cells;
+  uint32_t resolution = 0;
+  std::string error;
+  exg_placement placement;
+  float axis[3];
+  bool mirrored = false;
+  const level::Volume& v = lvl.volumes[index];
+  placement_of(v.world, placement, axis, mirrored);
+  if (!generator.conditioning_cells(v, cells, resolution, error)) return v.name + ": " + error;
+  if (!pick_cell(placement, resolution, cells, eye, direction, mode, stroke.centre)) return "the brush missed " + v.name;
+  const long n = stroke_volume(generator, lvl, index, stroke, error);
+  if (n < 0) return error;
+  if (n > 0) {
+    regenerate_volume(generator, lvl, index, options, results, mode == BrushMode::add ? n : 0, mode == BrushMode::remove ? n : 0);
+    changed = true;
+  }
+  return std::to_string(n) + " cells " + (mode == BrushMode::add ? "added" : "removed") + " in " + v.name;
+}
+
 bool run_edits(Generator& generator, level::Level& lvl, const std::vector<std::string>& edits,
                const GenerationOptions& options, std::vector<VolumeResult>& results, bool generate,
                std::map<int, std::vector<uint32_t>>& edited, std::string& error) {

@@ -21,6 +21,13 @@ long stroke_volume(Generator& generator, level::Level& lvl, size_t index, const 
 void regenerate_volume(Generator& generator, const level::Level& lvl, size_t index, const GenerationOptions& options,
                        std::vector<VolumeResult>& results, long added, long removed);
 
+// A click of the brush along the ray (eye, direction) under the cursor: the
+// cell it meets in volume `index`, the stroke there, and the volume regenerated
+// when cells changed (`changed`). Returns what happened, for the title bar.
+std::string brush_click(Generator& generator, level::Level& lvl, size_t index, const float eye[3], const float direction[3],
+                        BrushMode mode, float radius, const GenerationOptions& options, std::vector<VolumeResult>& results,
+                        bool& changed);
+
 // The --edit strokes ("NAME:add|remove:x,y,z[:r]"), then each edited volume
 // regenerated (when `generate`); `edited` maps node index -> cells for saving.
 // false with `error` for a bad stroke or an unknown or exemplar-scale volume.

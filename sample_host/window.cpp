@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "edit_session.h"
+#include "stream_worker.h"
 #include "level_streams.h"
 #include "mesh_pass.h"
 #include "screenshot.h"
@@ -357,73 +358,6 @@ void button_callback(GLFWwindow* w, int button, int action, int) {
 
 void scroll_callback(GLFWwindow* w, double, double dy) { static_cast<Input*>(glfwGetWindowUserPointer(w))->wheel += static_cast<float>(dy); }
 
-// The host's streaming thread: generates the tile the render thread asks for
-// (each tiled volume is only touched here once open) and hands it back.
-class StreamWorker {
- public:
-  explicit StreamWorker(std::vector<LevelStream>& streams) : streams_(streams), thread_([this] { run(); }) {}
-  ~StreamWorker() {
-    {
-      std::lock_guard<std::mutex> lock(m_);
-      stop_ = true;
-    }
-    cv_.notify_all();
-    thread_.join();
-    if (has_result_) exg_splats_destroy(result_);
-  }
-  bool idle() {
-    std::lock_guard<std::mutex> lock(m_);
-    return !has_job_ && !has_result_;
-  }
-  void post(size_t stream, const TileKey& key, std::vector<TileKey> keep) {
-    {
-      std::lock_guard<std::mutex> lock(m_);
-      stream_ = stream, key_ = key, keep_ = std::move(keep), has_job_ = true;
-    }
-    cv_.notify_all();
-  }
-  // The finished tile, if any: (stream, key, splats or nullptr with error, ms).
-  bool take(size_t& stream, TileKey& key, exg_splats*& splats, std::string& error, double& ms) {
-    std::lock_guard<std::mutex> lock(m_);
-    if (!has_result_) return false;
-    stream = stream_, key = key_, splats = result_, error = error_, ms = ms_;
-    has_result_ = false, result_ = nullptr;
-    return true;
-  }
-
- private:
-  void run() {
-    std::unique_lock<std::mutex> lock(m_);
-    for (;;) {
-      cv_.wait(lock, [&] { return stop_ || has_job_; });
-      if (stop_) return;
-      const size_t s = stream_;
-      const TileKey key = key_;
-      const std::vector<TileKey> keep = keep_;
-      lock.unlock();
-      TileStream& t = *streams_[s].stream;
-      t.release_far(keep);
-      exg_splats* out = nullptr;
-      double ms = 0;
-      const exg_result r = t.generate(key, &out, ms);
-      const std::string error = r == EXG_OK ? "" : std::string(exg_result_string(r)) + " (" + last_sdk_message + ")";
-      lock.lock();
-      result_ = out, error_ = error, ms_ = ms, has_job_ = false, has_result_ = true;
-    }
-  }
-  std::vector<LevelStream>& streams_;
-  std::mutex m_;
-  std::condition_variable cv_;
-  bool stop_ = false, has_job_ = false, has_result_ = false;
-  size_t stream_ = 0;
-  TileKey key_{};
-  std::vector<TileKey> keep_;
-  exg_splats* result_ = nullptr;
-  std::string error_;
-  double ms_ = 0;
-  std::thread thread_;  // last: it starts once the rest is constructed
-};
-
 }  // namespace
 
 int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_path, const std::string& save_path,
@@ -577,34 +511,19 @@ int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_pat
     }
     const exg_view view = make_view(pose, vk.extent.width, vk.extent.height, detail);
     if (in.stroke >= 0 && selected < lvl.volumes.size()) {
-      // The ray under the cursor: camera rows right, down, forward.
+      const BrushMode mode = in.stroke == GLFW_MOUSE_BUTTON_LEFT ? BrushMode::add : BrushMode::remove;
+      // The ray under the cursor: the view's rows are right, down, forward.
       const float px = (static_cast<float>(in.stroke_x) - view.cx) / view.fx, py = (static_cast<float>(in.stroke_y) - view.cy) / view.fy;
       float dir[3];
       for (int a = 0; a < 3; ++a) dir[a] = view.rotation[a] * px + view.rotation[3 + a] * py + view.rotation[6 + a];
-      BrushStroke stroke;
-      stroke.mode = in.stroke == GLFW_MOUSE_BUTTON_LEFT ? BrushMode::add : BrushMode::remove;
-      stroke.radius = in.brush_radius;
-      std::vector<uint32_t> cells;
-      uint32_t resolution = 0;
-      exg_placement placement;
-      float axis[3];
-      bool mirrored = false;
-      placement_of(lvl.volumes[selected].world, placement, axis, mirrored);
-      if (generator.conditioning_cells(lvl.volumes[selected], cells, resolution, error) &&
-          pick_cell(placement, resolution, cells, pose.eye, dir, stroke.mode, stroke.centre)) {
-        const long n = stroke_volume(generator, lvl, selected, stroke, error);
-        if (n > 0) {
-          vkDeviceWaitIdle(vk.device);
-          regenerate_volume(generator, lvl, selected, options, results, stroke.mode == BrushMode::add ? n : 0,
-                            stroke.mode == BrushMode::remove ? n : 0);
-          upload(selected);
-          last_generation_ms = results[selected].ms;
-          voxels.destroy();
-          if (!voxels.create(vk.physical, vk.device, vk.pass, voxel_cubes(generator, lvl), error)) rc = 1;
-        }
-        edit_message = n < 0 ? error : std::to_string(n) + " cells " + (stroke.mode == BrushMode::add ? "added" : "removed");
-      } else {
-        edit_message = "the brush missed " + lvl.volumes[selected].name;
+      bool changed = false;
+      edit_message = brush_click(generator, lvl, selected, pose.eye, dir, mode, in.brush_radius, options, results, changed);
+      if (changed) {
+        upload(selected);
+        last_generation_ms = results[selected].ms;
+        vkDeviceWaitIdle(vk.device);  // the voxel mesh may be in flight
+        voxels.destroy();
+        if (!voxels.create(vk.physical, vk.device, vk.pass, voxel_cubes(generator, lvl), error)) rc = 1;
       }
     }
     in.stroke = -1;
