@@ -22,9 +22,17 @@
 namespace exg::cli {
 namespace {
 
-// --box x0,y0,z0,x1,y1,z1 (metres) or --band MESH.glb,HEIGHT_M[,x0,z0,x1,z1] (metres; default: the mesh's plan).
+// --box x0,y0,z0,x1,y1,z1 (metres), --band MESH.glb,HEIGHT_M[,x0,z0,x1,z1] (metres; default: the mesh's plan)
+// or --mesh MESH.glb (the cells it overlaps or encloses, metres).
 Status volume_cells(const Args& args, float cell, tiles::LatticeCells& out) {
-  if (args.has("box") == args.has("band")) return Status(StatusCode::invalid_argument, "give one of --box or --band");
+  if (int(args.has("box")) + int(args.has("band")) + int(args.has("mesh")) != 1)
+    return Status(StatusCode::invalid_argument, "give one of --box, --band or --mesh");
+  if (args.has("mesh")) {
+    std::vector<float> positions;
+    std::vector<uint32_t> indices;
+    EXG_RETURN_IF_ERROR(load_gltf_triangles(args.get("mesh"), positions, indices));
+    return tiles::lattice_from_mesh(positions, indices, true, cell, out);
+  }
   if (args.has("box")) {
     std::vector<float> v;
     EXG_RETURN_IF_ERROR(args.get_floats("box", 6, v));
@@ -64,7 +72,7 @@ Status volume_cells(const Args& args, float cell, tiles::LatticeCells& out) {
 
 int cmd_tiles(int argc, char** argv) {
   Args args;
-  std::set<std::string> valued = {"box", "band", "out", "threads", "metres-per-unit", "order", "margin", "limit-tiles"};
+  std::set<std::string> valued = {"box", "band", "mesh", "out", "threads", "metres-per-unit", "order", "margin", "limit-tiles"};
   std::set<std::string> flags = {"stats", "seams"};
   add_generation_options(valued, flags, true);
   Status st = args.parse(argc, argv, valued, flags);

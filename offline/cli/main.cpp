@@ -40,7 +40,7 @@ static void usage(FILE* to) {
                "       [--render G.png] [--threads T] [--translate x,y,z --yaw DEG --scale S] [GENERATION OPTIONS]\n"
                "       [--cache DIR]    (reuse or store the result in the generation cache DIR)\n"
                "                                 generate splats for a volume (GCA, patch consistency, assembly)\n"
-               "  tiles BUNDLE --box x0,y0,z0,x1,y1,z1 | --band MESH.glb,HEIGHT_M[,x0,z0,x1,z1] --seed N --out field.ply\n"
+               "  tiles BUNDLE --box x0,y0,z0,x1,y1,z1 | --band MESH.glb,HEIGHT_M[,x0,z0,x1,z1] | --mesh MESH.glb --seed N --out field.ply\n"
                "       [--metres-per-unit U] [--margin CELLS] [--order forward|reverse|interleaved] [--limit-tiles K]\n"
                "       [--threads T] [--stats] [--seams] [GENERATION OPTIONS]\n"
                "                                 an exemplar-scale volume (metres, any extent) generated in seamless tiles\n"

@@ -32,7 +32,14 @@ build/bin/excellgen bake "$(bash sdk/scripts/find_shared_data.sh)/exemplars/plan
 bash tests/consumer/run.sh build build/consumer/tiny.exgb
 stage "installed package"
 echo "== tests (ASan + UBSan) =="
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+# The tiny bundle with a physical scale, baked by the Release tool (the ASan
+# suite bakes the plain tiny bundle itself; this one is the same bake plus one
+# metadata field, which test_bake covers under ASan).
+plant="$(bash sdk/scripts/find_shared_data.sh)/exemplars/plant/plant.splat"
+mkdir -p build-asan/test_bundles
+build/bin/excellgen bake "$plant" --out build-asan/test_bundles/tiny_scaled.exgb --preset tiny --threads 2 --metres-per-unit 0.4 >/dev/null
+EXG_TEST_TINY_SCALED_BUNDLE="$root/build-asan/test_bundles/tiny_scaled.exgb" \
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure
 stage "ASan tests"
 echo "== tests (ThreadSanitizer) =="
@@ -40,7 +47,6 @@ echo "== tests (ThreadSanitizer) =="
 # bit-identical across builds; a TSan bake would take minutes).
 tsan_bundles=build-tsan/test_bundles
 mkdir -p "$tsan_bundles"
-plant="$(bash sdk/scripts/find_shared_data.sh)/exemplars/plant/plant.splat"
 build/bin/excellgen bake "$plant" --out "$tsan_bundles/tiny.exgb" --preset tiny --threads 2 >/dev/null
 build/bin/excellgen bake "$plant" --out "$tsan_bundles/untrained.exgb" --iterations 0 >/dev/null
 build/bin/excellgen bake "$plant" --out "$tsan_bundles/tiny_scaled.exgb" --preset tiny --threads 2 --metres-per-unit 0.4 >/dev/null

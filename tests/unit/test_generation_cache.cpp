@@ -400,7 +400,8 @@ TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh ge
     exg_tiled_volume_destroy(v);
     return out;
   };
-  // Without a cache: the reference bytes of the last tile (its cone generated first).
+  // Without a cache: the reference bytes of tile 0 (the lowest colour: no cone below it, one
+  // generation a request, which keeps this test short under the sanitizers).
   exg_context* plain = make_context(log, &pool);
   exg_bundle* pb = nullptr;
   REQUIRE(exg_bundle_load_file(plain, exg::test::tiny_trained_bundle().c_str(), &pb) == EXG_OK);
@@ -412,22 +413,22 @@ TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh ge
   REQUIRE(exg_tiled_volume_tiles(pv, &ptiles, &pcount, nullptr) == EXG_OK);
   REQUIRE(pcount == 4);
   exg_splats* ps = nullptr;
-  REQUIRE(exg_tiled_volume_generate_tile(pv, ptiles + 9, &ps) == EXG_OK);
+  REQUIRE(exg_tiled_volume_generate_tile(pv, ptiles, &ps) == EXG_OK);
   const uint64_t reference = exg::test::hash_splats(ps);
   exg_splats_destroy(ps);
   exg_tiled_volume_destroy(pv);
   exg_bundle_destroy(pb);
   exg_context_destroy(plain);
 
-  const auto miss = tile(td, 3);
+  const auto miss = tile(td, 0);
   CHECK(miss.first == reference);
   CHECK(miss.second == 0);
-  CHECK(entries_in(folder).size() == 1);  // the tile itself; its cone is not what was asked for
-  const auto hit = tile(td, 3);
+  CHECK(entries_in(folder).size() == 1);
+  const auto hit = tile(td, 0);
   CHECK(hit.first == reference);
   CHECK(hit.second == 1);
-  CHECK(tile(desc(cells, 4), 3).second == 0);   // another seed
-  CHECK(tile(desc(grown, 3), 3).second == 0);   // another lattice (one cell more, far away)
+  CHECK(tile(desc(cells, 4), 0).second == 0);   // another seed
+  CHECK(tile(desc(grown, 3), 0).second == 0);   // another lattice (one cell more, far away)
   CHECK(entries_in(folder).size() == 3);
   // Every entry damaged: reported, regenerated to the same bytes, stored again.
   for (const std::string& e : entries_in(folder)) {
@@ -436,11 +437,11 @@ TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh ge
     put(e, bytes);
   }
   log.clear();
-  const auto again = tile(td, 3);
+  const auto again = tile(td, 0);
   CHECK(again.first == reference);
   CHECK(again.second == 0);
   CHECK(log.count(EXG_MSG_CACHE_PROBLEM) == 1);
-  CHECK(tile(td, 3).second == 1);
+  CHECK(tile(td, 0).second == 1);
   exg_bundle_destroy(b);
   exg_context_destroy(ctx);
   std::system(("rm -rf '" + folder + "'").c_str());

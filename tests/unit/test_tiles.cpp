@@ -362,9 +362,11 @@ TEST_CASE("tiles: excellgen tiles refuses bad volumes and bundles without a phys
   };
   const Case cases[] = {
       {bundle + " --box 0,0,0,1,1,1 --out /tmp/exg_test_tiles.ply", "physical scale"},
-      {bundle + " --metres-per-unit 0.4 --out /tmp/exg_test_tiles.ply", "one of --box or --band"},
+      {bundle + " --metres-per-unit 0.4 --out /tmp/exg_test_tiles.ply", "one of --box, --band or --mesh"},
       {bundle + " --metres-per-unit 0.4 --box 0,0,0,1,1,1 --band " + terrain + ",0.1 --out /tmp/exg_test_tiles.ply",
-       "one of --box or --band"},
+       "one of --box, --band or --mesh"},
+      {bundle + " --metres-per-unit 0.4 --mesh /nonexistent.glb --out /tmp/exg_test_tiles.ply", "nonexistent"},
+      {bundle + " --metres-per-unit 0.001 --mesh " + terrain + " --out /tmp/exg_test_tiles.ply", "more than 1023"},
       {bundle + " --metres-per-unit 0.4 --band " + terrain + ",abc --out /tmp/exg_test_tiles.ply", "is not a number"},
       {bundle + " --metres-per-unit 0.4 --band " + terrain + ",0.1,1,2 --out /tmp/exg_test_tiles.ply", "--band must be"},
       {bundle + " --metres-per-unit 0.4 --band /nonexistent.glb,0.1 --out /tmp/exg_test_tiles.ply", "nonexistent"},
