@@ -49,9 +49,7 @@ tsan_bundles=build-tsan/test_bundles
 mkdir -p "$tsan_bundles"
 build/bin/excellgen bake "$plant" --out "$tsan_bundles/tiny.exgb" --preset tiny --threads 2 >/dev/null
 build/bin/excellgen bake "$plant" --out "$tsan_bundles/untrained.exgb" --iterations 0 >/dev/null
-build/bin/excellgen bake "$plant" --out "$tsan_bundles/tiny_scaled.exgb" --preset tiny --threads 2 --metres-per-unit 0.4 >/dev/null
 EXG_TEST_TINY_BUNDLE="$root/$tsan_bundles/tiny.exgb" EXG_TEST_UNTRAINED_BUNDLE="$root/$tsan_bundles/untrained.exgb" \
-  EXG_TEST_TINY_SCALED_BUNDLE="$root/$tsan_bundles/tiny_scaled.exgb" \
   ctest --test-dir build-tsan --output-on-failure
 stage "ThreadSanitizer tests"
 bash tests/determinism/check.sh

@@ -139,13 +139,6 @@ TEST_CASE("c api: bad bundles, untrained bundles and bad conditioning get their 
     CHECK(old.coarse_resolution == 16);
     const unsigned char* tail = reinterpret_cast<const unsigned char*>(&old) + offsetof(exg_bundle_info, coarse_cell_metres);
     for (size_t i = 0; i < sizeof(double); ++i) CHECK(tail[i] == 0xAB);
-    exg_bundle* scaled = nullptr;
-    REQUIRE(exg_bundle_load_file(ctx, exg::test::tiny_scaled_bundle().c_str(), &scaled) == EXG_OK);
-    REQUIRE(exg_bundle_get_info(scaled, &info) == EXG_OK);
-    // 0.4 m a capture unit: a coarse cell is 0.4 m times the canonical region in units over the resolution, a few cm.
-    CHECK(info.coarse_cell_metres > 0.005);
-    CHECK(info.coarse_cell_metres < 0.1);
-    exg_bundle_destroy(scaled);
   }
 
   exg_conditioning* c = nullptr;
@@ -411,4 +404,23 @@ TEST_CASE("C API: tiled volumes give each tile the same splats in any order, wit
     exg_context_destroy(ctx);
     CHECK(host.live_allocations == 0);
   }
+}
+
+TEST_CASE("C API: bundle info gives the physical scale a bundle records") {
+  Host host;
+  const exg_context_desc cd = make_desc(host);
+  exg_context* ctx = nullptr;
+  REQUIRE(exg_context_create(&cd, &ctx) == EXG_OK);
+  exg_bundle* scaled = nullptr;
+  REQUIRE(exg_bundle_load_file(ctx, exg::test::tiny_scaled_bundle().c_str(), &scaled) == EXG_OK);
+  exg_bundle_info info;
+  std::memset(&info, 0, sizeof info);
+  info.struct_size = sizeof info;
+  REQUIRE(exg_bundle_get_info(scaled, &info) == EXG_OK);
+  // 0.4 m a capture unit: a coarse cell is 0.4 m times the canonical region in units over the resolution, a few cm.
+  CHECK(info.coarse_cell_metres > 0.005);
+  CHECK(info.coarse_cell_metres < 0.1);
+  exg_bundle_destroy(scaled);
+  exg_context_destroy(ctx);
+  CHECK(host.live_allocations == 0);
 }
