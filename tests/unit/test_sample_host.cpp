@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -30,6 +31,33 @@ exg::test::RunResult run_program(const std::string& program, const std::string& 
   return exg::test::run_command("VK_DRIVER_FILES=${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json} "
                                  "ASAN_OPTIONS=${ASAN_OPTIONS:-}:detect_leaks=0 " + program + " " + args);
 }
+
+// A fresh folder for one test's level, its buffers and pictures, removed at the
+// end (kept with EXG_KEEP_TEST_FILES). Levels name their files relative to their
+// own folder and refuse paths outside it, so the bundles a level uses are copied
+// in: the suite's bundles may live anywhere (CI hands some in by absolute path).
+struct LevelFolder {
+  std::string dir;
+  explicit LevelFolder(const std::string& tag) {
+    const char* tmp = std::getenv("TMPDIR");
+    std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/exg_" + tag + "_XXXXXX";
+    REQUIRE_MESSAGE(::mkdtemp(pattern.data()) != nullptr, pattern);
+    dir = pattern;
+  }
+  ~LevelFolder() {
+    std::error_code ignored;
+    if (!std::getenv("EXG_KEEP_TEST_FILES")) std::filesystem::remove_all(dir, ignored);
+  }
+  std::string path(const std::string& name) const { return dir + "/" + name; }
+  // Copies `bundle` into the folder; returns the name a level gives it.
+  std::string add_bundle(const std::string& bundle) const {
+    const std::string name = std::filesystem::path(bundle).filename().string();
+    std::error_code error;
+    std::filesystem::copy_file(bundle, path(name), std::filesystem::copy_options::overwrite_existing, error);
+    REQUIRE_MESSAGE(!error, bundle << ": " << error.message());
+    return name;
+  }
+};
 
 // The value after "key " in the line that starts with `prefix`, or -1.
 double field(const std::string& out, const std::string& prefix, const std::string& key) {
@@ -111,11 +139,11 @@ std::string ground_cover_level(const std::string& bundle, const std::string& buf
 }  // namespace
 
 TEST_CASE("sample host: generated splats behind an opaque wall are hidden, in front of one they cover it") {
-  const std::string& bundle = exg::test::tiny_trained_bundle();
-  REQUIRE(bundle.rfind("/tmp/", 0) == 0);
-  const std::string level = "/tmp/exg_test_walls.gltf", buffer = "/tmp/exg_test_walls.bin";
-  const std::string shot = "/tmp/exg_test_walls.png", plain = "/tmp/exg_test_walls_plain.png";
-  std::ofstream(level) << walls_level(bundle.substr(5), "exg_test_walls.bin", buffer);
+  const LevelFolder folder("walls");
+  const std::string bundle = folder.add_bundle(exg::test::tiny_trained_bundle());
+  const std::string level = folder.path("walls.gltf"), buffer = folder.path("walls.bin");
+  const std::string shot = folder.path("walls.png"), plain = folder.path("walls_plain.png");
+  std::ofstream(level) << walls_level(bundle, "walls.bin", buffer);
   const std::string common = "--level " + level + " --width 160 --height 120 --camera 0,0,3 --threads 2 --screenshot ";
   exg::test::RunResult r = run_program(EXG_SAMPLE_HOST_PATH, common + shot);
   REQUIRE_MESSAGE(r.exit_code == 0, r.out);
@@ -135,16 +163,13 @@ TEST_CASE("sample host: generated splats behind an opaque wall are hidden, in fr
   MESSAGE("pixels changed by the splats: " << hidden << " behind the front wall, " << shown << " in front of the back wall");
   CHECK(hidden == 0);
   CHECK(shown > static_cast<size_t>(a.height * (a.width / 2 - margin)) / 50);  // 2% of the half
-  if (!std::getenv("EXG_KEEP_TEST_FILES"))
-    for (const std::string& f : {level, buffer, shot, plain}) std::remove(f.c_str());
 }
 
 TEST_CASE("sample host: the sample level generates at load, composites, and survives broken volumes") {
-  // The level names its bundle relative to its own folder (/tmp), as level paths must.
-  const std::string& bundle = exg::test::tiny_trained_bundle();
-  REQUIRE(bundle.rfind("/tmp/", 0) == 0);
-  const std::string bundle_name = bundle.substr(5);
-  const std::string level = "/tmp/exg_test_level.gltf", shot = "/tmp/exg_test_level.png", plain = "/tmp/exg_test_level_plain.png";
+  // The level names its bundle relative to its own folder, as level paths must.
+  const LevelFolder folder("level");
+  const std::string bundle_name = folder.add_bundle(exg::test::tiny_trained_bundle());
+  const std::string level = folder.path("level.gltf"), shot = folder.path("level.png"), plain = folder.path("level_plain.png");
   exg::test::RunResult r = run_program(EXG_MAKE_LEVEL_PATH, "--terrain " + std::string(EXG_SHARED_DATA) +
                                                                 "/meshes/terrain.glb --bundle " +
                                                                 bundle_name + " --out " + level + " --bad-volumes");
@@ -186,16 +211,15 @@ TEST_CASE("sample host: the sample level generates at load, composites, and surv
   r = run_program(EXG_SAMPLE_HOST_PATH, "--level /nonexistent/level.gltf --screenshot " + plain);
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("/nonexistent/level.gltf") != std::string::npos);
-  for (const std::string& f : {level, shot, plain}) std::remove(f.c_str());
 }
 
 TEST_CASE("sample host: an exemplar-scale ground cover streams its tiles within the budget as the camera walks") {
-  const std::string& scaled = exg::test::tiny_scaled_bundle();
-  const std::string& unscaled = exg::test::tiny_trained_bundle();
-  REQUIRE(scaled.rfind("/tmp/", 0) == 0);
-  REQUIRE(unscaled.rfind("/tmp/", 0) == 0);
-  const std::string level = "/tmp/exg_test_cover.gltf", shot = "/tmp/exg_test_cover.png";
-  std::ofstream(level) << ground_cover_level(scaled.substr(5), "exg_test_cover.bin", "/tmp/exg_test_cover.bin");
+  const LevelFolder folder("cover");
+  const std::string scaled = folder.add_bundle(exg::test::tiny_scaled_bundle());
+  const std::string unscaled = folder.add_bundle(exg::test::tiny_trained_bundle());
+  REQUIRE(scaled != unscaled);
+  const std::string level = folder.path("cover.gltf"), shot = folder.path("cover.png");
+  std::ofstream(level) << ground_cover_level(scaled, "cover.bin", folder.path("cover.bin"));
   const std::string common = "--level " + level + " --screenshot " + shot + " --width 160 --height 90 --threads 2 ";
   const uint64_t budget = 700000;  // the tiny bundle's tiles here hold about 330k splats
   exg::test::RunResult r =
@@ -230,7 +254,7 @@ TEST_CASE("sample host: an exemplar-scale ground cover streams its tiles within 
   CHECK(read_png(shot).rgb == two);
 
   // A bundle without a physical scale: the volume fails by name, the level still loads.
-  std::ofstream(level) << ground_cover_level(unscaled.substr(5), "exg_test_cover.bin", "/tmp/exg_test_cover.bin");
+  std::ofstream(level) << ground_cover_level(unscaled, "cover.bin", folder.path("cover.bin"));
   r = run_program(EXG_SAMPLE_HOST_PATH, common);
   CHECK_MESSAGE(r.exit_code == 0, r.out);
   CHECK_MESSAGE(r.out.find("volume cover: failed: \"scale\": \"exemplar\" needs a bundle that records its physical scale") !=
@@ -247,17 +271,16 @@ TEST_CASE("sample host: an exemplar-scale ground cover streams its tiles within 
   r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + level + " --walk 2");
   CHECK(r.exit_code == 2);
   CHECK(r.out.find("--walk needs --screenshot") != std::string::npos);
-  for (const std::string& f : {level, shot, std::string("/tmp/exg_test_cover.bin")}) std::remove(f.c_str());
 }
 
 TEST_CASE("sample host: a brush edit removes exactly its cells, regenerates the volume, and the saved level loads back to the same picture") {
-  const std::string& bundle = exg::test::tiny_trained_bundle();
-  REQUIRE(bundle.rfind("/tmp/", 0) == 0);
-  const std::string path = "/tmp/exg_test_edit.gltf", edited = "/tmp/exg_test_edit_saved.gltf";
-  const std::string shot = "/tmp/exg_test_edit.png", reloaded = "/tmp/exg_test_edit_reloaded.png", plain = "/tmp/exg_test_edit_plain.png";
+  const LevelFolder folder("edit");
+  const std::string bundle = folder.add_bundle(exg::test::tiny_trained_bundle());
+  const std::string path = folder.path("edit.gltf"), edited = folder.path("edit_saved.gltf");
+  const std::string shot = folder.path("edit.png"), reloaded = folder.path("edit_reloaded.png"), plain = folder.path("edit_plain.png");
   // A bar along x through the grid's middle: its cells have centres in [-1, 1] x [-0.25, 0.25]^2 of the
   // canonical cube, i.e. x 0..15, y and z 6..9 (256 cells).
-  std::ofstream(path) << walls_level(bundle.substr(5), "exg_test_edit.bin", "/tmp/exg_test_edit.bin", "0.4, 0.1, 0.1");
+  std::ofstream(path) << walls_level(bundle, "edit.bin", folder.path("edit.bin"), "0.4, 0.1, 0.1");
   auto in_bar = [](int x, int y, int z) { return x >= 0 && x < 16 && y >= 6 && y <= 9 && z >= 6 && z <= 9; };
   auto in_sphere = [](int x, int y, int z) { return (x - 8) * (x - 8) + (y - 8) * (y - 8) + (z - 8) * (z - 8) <= 4; };
   size_t removed = 0;
@@ -306,5 +329,4 @@ TEST_CASE("sample host: a brush edit removes exactly its cells, regenerates the 
     CHECK_MESSAGE(r.exit_code == 2, edit);
     CHECK_MESSAGE(r.out.find(says) != std::string::npos, r.out);
   }
-  for (const std::string& f : {path, edited, shot, reloaded, plain, std::string("/tmp/exg_test_edit.bin")}) std::remove(f.c_str());
 }
