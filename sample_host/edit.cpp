@@ -8,34 +8,28 @@
 
 namespace host {
 
-namespace {
-using Cell = std::array<uint32_t, 3>;
-// z, then y, then x: the order the SDK lists conditioning cells in.
-bool zyx_less(const Cell& a, const Cell& b) {
-  if (a[2] != b[2]) return a[2] < b[2];
-  if (a[1] != b[1]) return a[1] < b[1];
-  return a[0] < b[0];
-}
-}  // namespace
-
 size_t apply_stroke(std::vector<uint32_t>& cells, const BrushStroke& s, uint32_t resolution) {
-  std::set<Cell, bool (*)(const Cell&, const Cell&)> set(zyx_less);
-  for (size_t i = 0; i + 2 < cells.size(); i += 3) set.insert({cells[i], cells[i + 1], cells[i + 2]});
+  // Cells as their linear index in the grid: the set keeps them unique and in
+  // z, y, x order, so a saved level lists them as the SDK does.
+  const uint64_t R = resolution;
+  auto key = [R](uint64_t x, uint64_t y, uint64_t z) { return (z * R + y) * R + x; };
+  std::set<uint64_t> set;
+  for (size_t i = 0; i + 2 < cells.size(); i += 3) set.insert(key(cells[i], cells[i + 1], cells[i + 2]));
   const int32_t reach = static_cast<int32_t>(std::floor(std::fmax(0.0f, s.radius)));
   const float r2 = s.radius * s.radius;
-  const int32_t R = static_cast<int32_t>(resolution);
+  const int32_t n = static_cast<int32_t>(resolution);
   size_t changed = 0;
   for (int32_t dz = -reach; dz <= reach; ++dz)
     for (int32_t dy = -reach; dy <= reach; ++dy)
       for (int32_t dx = -reach; dx <= reach; ++dx) {
         if (static_cast<float>(dx * dx + dy * dy + dz * dz) > r2) continue;
         const int32_t x = s.centre[0] + dx, y = s.centre[1] + dy, z = s.centre[2] + dz;
-        if (x < 0 || y < 0 || z < 0 || x >= R || y >= R || z >= R) continue;
-        const Cell c{static_cast<uint32_t>(x), static_cast<uint32_t>(y), static_cast<uint32_t>(z)};
+        if (x < 0 || y < 0 || z < 0 || x >= n || y >= n || z >= n) continue;
+        const uint64_t c = key(uint64_t(x), uint64_t(y), uint64_t(z));
         changed += s.mode == BrushMode::add ? set.insert(c).second : set.erase(c);
       }
   cells.clear();
-  for (const Cell& c : set) cells.insert(cells.end(), c.begin(), c.end());
+  for (const uint64_t c : set) cells.insert(cells.end(), {uint32_t(c % R), uint32_t(c / R % R), uint32_t(c / (R * R))});
   return changed;
 }
 
@@ -67,7 +61,7 @@ bool pick_cell(const exg_placement& p, uint32_t resolution, const std::vector<ui
     t0 = std::fmax(t0, ta), t1 = std::fmin(t1, tb);
   }
   if (t0 > t1) return false;
-  std::set<Cell> occupied;
+  std::set<std::array<uint32_t, 3>> occupied;
   for (size_t i = 0; i + 2 < cells.size(); i += 3) occupied.insert({cells[i], cells[i + 1], cells[i + 2]});
   // Cell by cell along the ray (Amanatides and Woo's traversal).
   int32_t c[3], step[3];

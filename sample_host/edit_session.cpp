@@ -5,17 +5,22 @@
 
 namespace host {
 
+long stroke_cells(level::Volume& v, std::vector<uint32_t> cells, uint32_t resolution, const BrushStroke& stroke,
+                  std::string& error) {
+  const size_t changed = apply_stroke(cells, stroke, resolution);
+  if (cells.empty()) return error = "volume " + v.name + ": the stroke would remove its last cell", -1;
+  v.cells = std::move(cells);
+  v.has_cells = true;
+  return static_cast<long>(changed);
+}
+
 long stroke_volume(Generator& generator, level::Level& lvl, size_t index, const BrushStroke& stroke, std::string& error) {
   level::Volume& v = lvl.volumes[index];
   std::vector<uint32_t> cells;
   uint32_t resolution = 0;
   // The current conditioning (box, mesh or earlier edits), in the bundle's grid.
   if (!generator.conditioning_cells(v, cells, resolution, error)) return error = "volume " + v.name + ": " + error, -1;
-  const size_t changed = apply_stroke(cells, stroke, resolution);
-  if (cells.empty()) return error = "volume " + v.name + ": the stroke would remove its last cell", -1;
-  v.cells = std::move(cells);
-  v.has_cells = true;
-  return static_cast<long>(changed);
+  return stroke_cells(v, std::move(cells), resolution, stroke, error);
 }
 
 void regenerate_volume(Generator& generator, const level::Level& lvl, size_t index, const GenerationOptions& options,
@@ -47,11 +52,11 @@ std::string brush_click(Generator& generator, level::Level& lvl, size_t index, c
   exg_placement placement;
   float axis[3];
   bool mirrored = false;
-  const level::Volume& v = lvl.volumes[index];
+  level::Volume& v = lvl.volumes[index];
   placement_of(v.world, placement, axis, mirrored);
   if (!generator.conditioning_cells(v, cells, resolution, error)) return v.name + ": " + error;
   if (!pick_cell(placement, resolution, cells, eye, direction, mode, stroke.centre)) return "the brush missed " + v.name;
-  const long n = stroke_volume(generator, lvl, index, stroke, error);
+  const long n = stroke_cells(v, std::move(cells), resolution, stroke, error);
   if (n < 0) return error;
   if (n > 0) {
     regenerate_volume(generator, lvl, index, options, results, mode == BrushMode::add ? n : 0, mode == BrushMode::remove ? n : 0);

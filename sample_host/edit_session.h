@@ -13,6 +13,12 @@
 
 namespace host {
 
+// One stroke on volume `v` whose current cells are `cells` (at `resolution`):
+// they become v.cells. Returns the cells changed (-1 with `error` when it would
+// leave the volume empty).
+long stroke_cells(level::Volume& v, std::vector<uint32_t> cells, uint32_t resolution, const BrushStroke& stroke,
+                  std::string& error);
+
 // One stroke on volume `index`: its cells become lvl.volumes[index].cells.
 // Returns the cells changed (-1 with `error` when its conditioning cannot be built).
 long stroke_volume(Generator& generator, level::Level& lvl, size_t index, const BrushStroke& stroke, std::string& error);

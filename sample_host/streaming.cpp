@@ -173,29 +173,11 @@ std::vector<TileKey> TileStream::keep(const std::vector<TileKey>& planned) const
 }
 
 void TileStream::release_far(const std::vector<TileKey>& keep) {
-  // What generating `keep` needs: each tile continues its lower-colour
-  // neighbours (the SDK's colour rule, excellgen.h), so the cone below a tile
-  // is at most 7 steps deep; everything else is released.
-  auto colour = [](const TileKey& k) {
-    static constexpr int kRank[8] = {0, 1, 3, 2, 5, 6, 4, 7};
-    return kRank[(k[0] & 1) + 2 * (k[1] & 1) + 4 * (k[2] & 1)];
-  };
-  std::set<TileKey> cone;
-  std::vector<TileKey> todo;
-  for (const TileKey& k : keep)
-    if (centres_.count(k) && cone.insert(k).second) todo.push_back(k);
-  while (!todo.empty()) {
-    const TileKey k = todo.back();
-    todo.pop_back();
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const TileKey n{k[0] + dx, k[1] + dy, k[2] + dz};
-          if (colour(n) < colour(k) && centres_.count(n) && cone.insert(n).second) todo.push_back(n);
-        }
-  }
-  for (const auto& [k, c] : centres_)
-    if (!cone.count(k)) exg_tiled_volume_release_tile(volume_, k.data());
+  // The SDK keeps what generating `keep` needs (each tile's cone) and drops the rest.
+  std::vector<int32_t> xyz;
+  xyz.reserve(3 * keep.size());
+  for (const TileKey& k : keep) xyz.insert(xyz.end(), k.begin(), k.end());
+  exg_tiled_volume_release_except(volume_, xyz.data(), keep.size(), nullptr);
 }
 
 uint64_t TileStream::resident_splats() const {

@@ -493,14 +493,20 @@ int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_pat
       exg_splats* splats = nullptr;
       std::string tile_error;
       double ms = 0;
+      std::vector<std::vector<TileKey>> plans(streams.size());
+      for (size_t i = 0; i < streams.size(); ++i) plans[i] = streams[i].stream->plan(pose.target);
       if (worker->take(si, key, splats, tile_error, ms)) {
-        if (splats) streams[si].stream->commit(key, splats, ms, streams[si].stream->plan(pose.target), sink), last_tile_ms = ms;
-        else std::fprintf(stderr, "sample_host: volume %s: tile generation failed: %s\n", lvl.volumes[streams[si].volume].name.c_str(),
-                          tile_error.c_str());
+        if (splats) {
+          streams[si].stream->commit(key, splats, ms, plans[si], sink), last_tile_ms = ms;
+          plans[si] = streams[si].stream->plan(pose.target);  // the held counts changed: so may the budget's cut
+        } else {
+          std::fprintf(stderr, "sample_host: volume %s: tile generation failed: %s\n", lvl.volumes[streams[si].volume].name.c_str(),
+                       tile_error.c_str());
+        }
       }
       bool asked = !worker->idle();
       for (size_t i = 0; i < streams.size(); ++i) {
-        const std::vector<TileKey> planned = streams[i].stream->plan(pose.target);
+        const std::vector<TileKey>& planned = plans[i];
         streams[i].stream->evict(planned, sink);
         TileKey next{};
         if (!asked && streams[i].stream->next_missing(planned, nullptr, next)) {

@@ -221,4 +221,19 @@ exg_result exg_tiled_volume_release_tile(exg_tiled_volume* v, const int32_t tile
   return EXG_OK;
 }
 
+exg_result exg_tiled_volume_release_except(exg_tiled_volume* v, const int32_t* tiles_xyz, size_t count, size_t* released) {
+  if (!v) return EXG_ERROR_NULL_POINTER;
+  if (!tiles_xyz && count > 0)
+    return v->ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_tiled_volume_release_except: tiles_xyz is NULL");
+  try {
+    std::vector<exg::tiles::CellCoord> keep(count);
+    for (size_t i = 0; i < count; ++i) tile_of(tiles_xyz + 3 * i, keep[i]);
+    const size_t n = v->generator.release_except(keep);
+    if (released) *released = n;
+    return EXG_OK;
+  } catch (const std::bad_alloc&) {
+    return v->ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_tiled_volume_release_except: out of memory");
+  }
+}
+
 }  // extern "C"

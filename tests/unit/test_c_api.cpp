@@ -340,6 +340,23 @@ TEST_CASE("C API: tiled volumes give each tile the same splats in any order, wit
     }
     if (reference.empty()) reference = hashes;
     CHECK(hashes == reference);
+    if (threads > 1) {
+      // All four held. Tiles (0,0,0) (1,0,0) (0,0,1) (1,0,1) have colours 0, 1, 5, 6 by the header's rule:
+      // the last one's cone is the other three, the first one's is nothing.
+      size_t released = 99;
+      CHECK(exg_tiled_volume_release_except(vol, tiles + 3 * (count - 1), 1, &released) == EXG_OK);
+      CHECK(released == 0);
+      CHECK(exg_tiled_volume_release_except(vol, tiles, 1, &released) == EXG_OK);
+      CHECK(released == 3);
+      CHECK(exg_tiled_volume_release_except(vol, nullptr, 0, &released) == EXG_OK);
+      CHECK(released == 1);
+      CHECK(exg_tiled_volume_release_except(vol, nullptr, 1, &released) == EXG_ERROR_NULL_POINTER);
+      CHECK(exg_tiled_volume_release_except(nullptr, tiles, 1, nullptr) == EXG_ERROR_NULL_POINTER);
+      exg_splats* s = nullptr;  // released tiles come back identically
+      REQUIRE(exg_tiled_volume_generate_tile(vol, tiles + 3 * (count - 1), &s) == EXG_OK);
+      CHECK(hash_splats(s) == reference[count - 1]);
+      exg_splats_destroy(s);
+    }
     if (threads == 1) {
       const int32_t nowhere[3] = {40, 40, 40};
       exg_splats* s = nullptr;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <set>
 #include <string>
 
 #include "core/random.h"
@@ -122,6 +123,34 @@ const TileResult* TiledGenerator::find(const CellCoord& t) const {
 }
 
 void TiledGenerator::release(const CellCoord& t) { results_.erase(t); }
+
+size_t TiledGenerator::release_except(const std::vector<CellCoord>& keep) {
+  // The cone below each kept tile, by the same rule generate_tile follows.
+  std::set<CellCoord> needed;
+  std::vector<CellCoord> todo;
+  for (const CellCoord& t : keep)
+    if (has_tile(t) && needed.insert(t).second) todo.push_back(t);
+  while (!todo.empty()) {
+    const CellCoord t = todo.back();
+    todo.pop_back();
+    const uint32_t c = colour(t);
+    for (int32_t dz = -1; dz <= 1; ++dz)
+      for (int32_t dy = -1; dy <= 1; ++dy)
+        for (int32_t dx = -1; dx <= 1; ++dx) {
+          const CellCoord n{t.x + dx, t.y + dy, t.z + dz};
+          if (colour(n) < c && has_tile(n) && needed.insert(n).second) todo.push_back(n);
+        }
+  }
+  size_t released = 0;
+  for (auto it = results_.begin(); it != results_.end();)
+    if (needed.count(it->first)) {
+      ++it;
+    } else {
+      it = results_.erase(it);
+      ++released;
+    }
+  return released;
+}
 
 Status TiledGenerator::generate_tile(const CellCoord& t, const Parallel& par) {
   if (exemplar_ == nullptr) return bad("not initialised");

@@ -94,6 +94,9 @@ class TiledGenerator {
   Status generate_all(const Parallel& par);
   const TileResult* find(const CellCoord& t) const;
   void release(const CellCoord& t);
+  // Releases every held tile that generating `keep` does not need (the tiles
+  // themselves and the cones below them); returns how many were released.
+  size_t release_except(const std::vector<CellCoord>& keep);
   size_t held() const { return results_.size(); }
   // Tiles generated so far (dependencies included), for reports.
   uint64_t generated_count() const { return generated_; }

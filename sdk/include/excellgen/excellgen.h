@@ -53,7 +53,7 @@ extern "C" {
 #endif
 
 #define EXG_API_VERSION_MAJOR 0
-#define EXG_API_VERSION_MINOR 6
+#define EXG_API_VERSION_MINOR 7
 #define EXG_API_VERSION ((EXG_API_VERSION_MAJOR << 16) | EXG_API_VERSION_MINOR)
 
 typedef enum exg_result {
@@ -400,6 +400,12 @@ EXG_API exg_result exg_tiled_volume_generate_tile(exg_tiled_volume* volume, cons
 /* Drops a tile's result (a later request regenerates it identically); a tile
  * not held is nothing to do. */
 EXG_API exg_result exg_tiled_volume_release_tile(exg_tiled_volume* volume, const int32_t tile_xyz[3]);
+/* API 0.7: releases every held tile that generating the `count` tiles of
+ * tiles_xyz (3 ints a tile) does not need: the tiles themselves and the cones
+ * below them stay; a streaming host passes what it plans and shows. Tiles not
+ * in the volume are nothing to keep. *released (may be NULL): how many went. */
+EXG_API exg_result exg_tiled_volume_release_except(exg_tiled_volume* volume, const int32_t* tiles_xyz, size_t count,
+                                                   size_t* released);
 
 #ifdef __cplusplus
 }
