@@ -12,6 +12,9 @@ struct exg_tiled_volume {
   float cell_size = 0;
   exg::tiles::TiledGenerator generator;
   std::vector<int32_t> tiles_xyz;
+  mutable std::vector<int32_t> cells_xyz;  // exg_tiled_volume_cells' answer: a copy of the generator's cells, made on request
+  mutable bool cells_current = false;
+  std::vector<int32_t> changed_xyz;    // the last edit's changed tiles
   bool has_lattice_key = false;  // the lattice's digest, hashed on the first cached request
   exg::CacheKey lattice_key;
 };
@@ -218,6 +221,59 @@ exg_result exg_tiled_volume_release_tile(exg_tiled_volume* v, const int32_t tile
   if (!tile_of(tile_xyz, t))
     return v->ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_tiled_volume_release_tile: tile_xyz is NULL");
   v->generator.release(t);
+  return EXG_OK;
+}
+
+exg_result exg_tiled_volume_edit_cells(exg_tiled_volume* v, exg_cell_edit edit, const int32_t* cells_xyz, size_t count,
+                                       const int32_t** changed_tiles, size_t* changed_count) {
+  if (!v) return EXG_ERROR_NULL_POINTER;
+  const char* fn = "exg_tiled_volume_edit_cells: ";
+  if ((!cells_xyz && count > 0) || !changed_tiles || !changed_count)
+    return v->ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, std::string(fn) + "cells_xyz, changed_tiles and changed_count must not be NULL");
+  const uint32_t mode = exg::api::enum_bits(edit);
+  if (mode != static_cast<uint32_t>(EXG_CELLS_ADD) && mode != static_cast<uint32_t>(EXG_CELLS_REMOVE))
+    return invalid(v->ctx, std::string(fn) + "unknown edit " + std::to_string(mode) + " (EXG_CELLS_ADD or EXG_CELLS_REMOVE)");
+  const bool add = mode == static_cast<uint32_t>(EXG_CELLS_ADD);
+  if (count > exg::tiles::kDefaultMaxLatticeCells || (add && v->generator.cells().size() + count > exg::tiles::kDefaultMaxLatticeCells))
+    return invalid(v->ctx, std::string(fn) + "the volume would pass the limit of " + std::to_string(exg::tiles::kDefaultMaxLatticeCells) + " cells");
+  try {
+    std::vector<exg::tiles::CellCoord> cells(count);
+    for (size_t i = 0; i < count; ++i) cells[i] = {cells_xyz[3 * i], cells_xyz[3 * i + 1], cells_xyz[3 * i + 2]};
+    std::vector<exg::tiles::CellCoord> changed;
+    const exg::Status st = v->generator.edit_cells(cells, add, changed);
+    if (!st.ok()) return invalid(v->ctx, std::string(fn) + st.message());
+    v->changed_xyz.clear();
+    for (const exg::tiles::CellCoord& t : changed) v->changed_xyz.insert(v->changed_xyz.end(), {t.x, t.y, t.z});
+    if (!changed.empty()) {
+      v->tiles_xyz.clear();
+      for (const exg::tiles::CellCoord& t : v->generator.tiles()) v->tiles_xyz.insert(v->tiles_xyz.end(), {t.x, t.y, t.z});
+      v->cells_current = false;
+      v->has_lattice_key = false;  // cached tiles are keyed by the lattice they came from
+    }
+    *changed_tiles = v->changed_xyz.data();
+    *changed_count = changed.size();
+    return EXG_OK;
+  } catch (const std::bad_alloc&) {
+    return v->ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, std::string(fn) + "out of memory");
+  }
+}
+
+exg_result exg_tiled_volume_cells(const exg_tiled_volume* v, const int32_t** cells_xyz, size_t* count) {
+  if (!v) return EXG_ERROR_NULL_POINTER;
+  if (!cells_xyz || !count)
+    return v->ctx->fail(EXG_ERROR_NULL_POINTER, EXG_MSG_NULL_POINTER, "exg_tiled_volume_cells: cells_xyz and count must not be NULL");
+  try {
+    if (!v->cells_current) {
+      v->cells_xyz.clear();
+      v->cells_xyz.reserve(3 * v->generator.cells().size());
+      for (const exg::tiles::CellCoord& c : v->generator.cells().cells()) v->cells_xyz.insert(v->cells_xyz.end(), {c.x, c.y, c.z});
+      v->cells_current = true;
+    }
+  } catch (const std::bad_alloc&) {
+    return v->ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_tiled_volume_cells: out of memory");
+  }
+  *cells_xyz = v->cells_xyz.data();
+  *count = v->cells_xyz.size() / 3;
   return EXG_OK;
 }
 

@@ -5,16 +5,19 @@
 
 #include <excellgen/excellgen.h>
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <iterator>
 #include <vector>
 
 #include "support/splat_hash.h"
+#include "support/tiled_desc.h"
 #include "support/trained_bundle.h"
 #include "util/thread_pool.h"
 
@@ -292,21 +295,87 @@ TEST_CASE("c api: generation is bit-identical with 1, 2 and 4 threads; budgets a
   CHECK(from_c > 0);
 }
 
+TEST_CASE("C API: edited tiled volumes regenerate only the changed tiles and equal a volume created from the edited cells") {
+  // Two tiles along x of the tiny bundle (16-cell tiles), 3 cells deep.
+  const std::vector<int32_t> cells = exg::test::box_cells(0, 32, 0, 2, 0, 3);
+  const exg_tiled_desc td = exg::test::tiled_cells_desc(cells, 5);
+  Host host;
+  const exg_context_desc cd = make_desc(host);
+  exg_context* ctx = nullptr;
+  REQUIRE(exg_context_create(&cd, &ctx) == EXG_OK);
+  exg_bundle* bundle = nullptr;
+  REQUIRE(exg_bundle_load_file(ctx, exg::test::tiny_trained_bundle().c_str(), &bundle) == EXG_OK);
+  exg_tiled_volume* vol = nullptr;
+  REQUIRE(exg_tiled_volume_create(ctx, bundle, &td, &vol) == EXG_OK);
+  auto tile_hashes = [](exg_tiled_volume* v) {
+    const int32_t* tiles = nullptr;
+    size_t count = 0;
+    REQUIRE(exg_tiled_volume_tiles(v, &tiles, &count, nullptr) == EXG_OK);
+    std::map<std::array<int32_t, 3>, uint64_t> out;
+    for (size_t i = 0; i < count; ++i) {
+      exg_splats* s = nullptr;
+      REQUIRE(exg_tiled_volume_generate_tile(v, tiles + 3 * i, &s) == EXG_OK);
+      out[{tiles[3 * i], tiles[3 * i + 1], tiles[3 * i + 2]}] = hash_splats(s);
+      exg_splats_destroy(s);
+    }
+    return out;
+  };
+  const auto before = tile_hashes(vol);
+  REQUIRE(before.size() == 2);
+
+  // Remove a column at the far end of tile 1 and add a cell that starts tile (0, 1, 0).
+  const int32_t* changed = nullptr;
+  size_t changed_count = 0;
+  const int32_t column[6] = {31, 0, 0, 31, 1, 0};
+  REQUIRE(exg_tiled_volume_edit_cells(vol, EXG_CELLS_REMOVE, column, 2, &changed, &changed_count) == EXG_OK);
+  REQUIRE(changed_count == 1);  // tile 1 (colour 1): nothing continues it
+  CHECK((changed[0] == 1 && changed[1] == 0 && changed[2] == 0));
+  const int32_t above[3] = {3, 16, 0};
+  REQUIRE(exg_tiled_volume_edit_cells(vol, EXG_CELLS_ADD, above, 1, &changed, &changed_count) == EXG_OK);
+  CHECK(changed_count == 3);  // the new tile and both neighbours it changes
+  const auto after = tile_hashes(vol);
+  CHECK(after.size() == 3);
+  CHECK(after.at({1, 0, 0}) != before.at({1, 0, 0}));
+
+  // The cells it reports make a fresh volume with the same tiles, byte for byte.
+  const int32_t* now = nullptr;
+  size_t now_count = 0;
+  REQUIRE(exg_tiled_volume_cells(vol, &now, &now_count) == EXG_OK);
+  CHECK(now_count == cells.size() / 3 - 2 + 1);
+  exg_tiled_desc fd = td;
+  std::vector<int32_t> copy(now, now + 3 * now_count);
+  fd.cells_xyz = copy.data();
+  fd.cell_count = now_count;
+  exg_tiled_volume* fresh = nullptr;
+  REQUIRE(exg_tiled_volume_create(ctx, bundle, &fd, &fresh) == EXG_OK);
+  CHECK(tile_hashes(fresh) == after);
+
+  // Refused, nothing changed.
+  const uint32_t seven = 7;
+  exg_cell_edit bad_edit;
+  std::memcpy(&bad_edit, &seven, sizeof seven);
+  CHECK(exg_tiled_volume_edit_cells(vol, bad_edit, above, 1, &changed, &changed_count) == EXG_ERROR_INVALID_ARGUMENT);
+  CHECK(host.messages.back().find("unknown edit") != std::string::npos);
+  CHECK(exg_tiled_volume_edit_cells(vol, EXG_CELLS_ADD, nullptr, 1, &changed, &changed_count) == EXG_ERROR_NULL_POINTER);
+  CHECK(exg_tiled_volume_edit_cells(vol, EXG_CELLS_ADD, above, 1, nullptr, &changed_count) == EXG_ERROR_NULL_POINTER);
+  CHECK(exg_tiled_volume_edit_cells(vol, EXG_CELLS_REMOVE, copy.data(), now_count, &changed, &changed_count) ==
+        EXG_ERROR_INVALID_ARGUMENT);
+  CHECK(host.messages.back().find("last cell") != std::string::npos);
+  const int32_t far[3] = {1 << 23, 0, 0};
+  CHECK(exg_tiled_volume_edit_cells(vol, EXG_CELLS_ADD, far, 1, &changed, &changed_count) == EXG_ERROR_INVALID_ARGUMENT);
+  CHECK(exg_tiled_volume_cells(vol, nullptr, &now_count) == EXG_ERROR_NULL_POINTER);
+  REQUIRE(exg_tiled_volume_cells(vol, &now, &now_count) == EXG_OK);
+  CHECK(now_count == cells.size() / 3 - 1);
+  exg_tiled_volume_destroy(fresh);
+  exg_tiled_volume_destroy(vol);
+  exg_bundle_destroy(bundle);
+  exg_context_destroy(ctx);
+}
+
 TEST_CASE("C API: tiled volumes give each tile the same splats in any order, with 1 and 2 threads, after release; bad input is refused") {
   // A thin slab across the corner where four tiles of the tiny bundle meet (16-cell tiles).
-  std::vector<int32_t> cells;
-  for (int32_t z = 11; z < 21; ++z)
-    for (int32_t x = 11; x < 21; ++x)
-      for (int32_t y = 0; y < 2; ++y) cells.insert(cells.end(), {x, y, z});
-  exg_tiled_desc td;
-  std::memset(&td, 0, sizeof td);
-  td.struct_size = sizeof td;
-  td.shape = EXG_TILED_CELLS;
-  td.cells_xyz = cells.data();
-  td.cell_count = cells.size() / 3;
-  td.cell_size = 0.01f;
-  td.search = EXG_SEARCH_FAST;
-  td.seed = 3;
+  const std::vector<int32_t> cells = exg::test::box_cells(11, 21, 0, 2, 11, 21);
+  const exg_tiled_desc td = exg::test::tiled_cells_desc(cells, 3);
   std::vector<uint64_t> reference;
   for (int threads : {2, 1}) {
     exg::ThreadPool pool(threads);

@@ -21,6 +21,7 @@
 #include "generate/generation_cache.h"
 #include "support/run_cli.h"
 #include "support/splat_hash.h"
+#include "support/tiled_desc.h"
 #include "support/trained_bundle.h"
 #include "util/thread_pool.h"
 
@@ -354,26 +355,12 @@ TEST_CASE("generation cache: excellgen generate --cache stores, then hits with t
 TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh generation's bytes; other seeds and lattices miss; damaged entries regenerate") {
   // Four tiles of the tiny bundle (16-cell tiles) around a corner; 1 cm cells.
   auto slab = [](int32_t extra) {
-    std::vector<int32_t> cells;
-    for (int32_t z = 11; z < 21; ++z)
-      for (int32_t x = 11; x < 21; ++x)
-        for (int32_t y = 0; y < 2; ++y) cells.insert(cells.end(), {x, y, z});
+    std::vector<int32_t> cells = exg::test::box_cells(11, 21, 0, 2, 11, 21);
     if (extra) cells.insert(cells.end(), {extra, 0, extra});  // one more cell, far from the rest
     return cells;
   };
   const std::vector<int32_t> cells = slab(0), grown = slab(60);
-  auto desc = [](const std::vector<int32_t>& c, uint64_t seed) {
-    exg_tiled_desc td;
-    std::memset(&td, 0, sizeof td);
-    td.struct_size = sizeof td;
-    td.shape = EXG_TILED_CELLS;
-    td.cells_xyz = c.data();
-    td.cell_count = c.size() / 3;
-    td.cell_size = 0.01f;
-    td.search = EXG_SEARCH_FAST;
-    td.seed = seed;
-    return td;
-  };
+  auto desc = exg::test::tiled_cells_desc;
   Log log;
   exg::ThreadPool pool(2);
   exg_context* ctx = make_context(log, &pool);

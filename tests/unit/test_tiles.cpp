@@ -354,6 +354,69 @@ TEST_CASE("tiles: the same bytes in any tile order, with 1 and 2 threads, and af
   CHECK(c.init(tc.exemplar, tc.cells, tc.config, too_wide).message().find("margin") != std::string::npos);
 }
 
+TEST_CASE("tiles: edited cells release exactly the tiles they change; the rest stay valid and the field equals a fresh one") {
+  TileCase tc;
+  const int32_t T = static_cast<int32_t>(tc.exemplar.coarse_resolution());
+  // A strip of four tiles along x, 4 cells deep in z, 2 high.
+  std::vector<CellCoord> strip;
+  for (int32_t z = 0; z < 4; ++z)
+    for (int32_t y = 0; y < 2; ++y)
+      for (int32_t x = 0; x < 4 * T; ++x) strip.push_back({x, y, z});
+  LatticeCells cells;
+  REQUIRE(cells.assign(strip).ok());
+  TiledGenerator g;
+  REQUIRE(g.init(tc.exemplar, cells, tc.config).ok());
+  REQUIRE(g.tiles().size() == 4);
+  REQUIRE(g.generate_all(Parallel{}).ok());
+  REQUIRE(g.margin() < static_cast<uint32_t>(T));
+
+  // Removing cells at the strip's start, farther than the margin from tile 1:
+  // only tile 0's window holds them; tile 1 (colour 1) continues tile 0 (colour
+  // 0) and nothing continues tile 1, so exactly tiles 0 and 1 change.
+  std::vector<CellCoord> removed, changed;
+  for (int32_t x = 0; x < 3; ++x) removed.push_back({x, 0, 0});
+  REQUIRE(g.edit_cells(removed, false, changed).ok());
+  CHECK(changed == std::vector<CellCoord>{{0, 0, 0}, {1, 0, 0}});
+  CHECK(g.find({0, 0, 0}) == nullptr);
+  CHECK(g.find({1, 0, 0}) == nullptr);
+  CHECK(g.find({2, 0, 0}) != nullptr);  // kept, not regenerated
+  CHECK(g.find({3, 0, 0}) != nullptr);
+  CHECK(g.cells().size() == strip.size() - 3);
+  // Removing them again changes nothing.
+  REQUIRE(g.edit_cells(removed, false, changed).ok());
+  CHECK(changed.empty());
+
+  // Adding cells above tile 2 makes a new tile (2, 1, 0): it and its neighbours change, and what continues them.
+  std::vector<CellCoord> added;
+  for (int32_t x = 2 * T + 2; x < 2 * T + 6; ++x) added.push_back({x, T, 1});
+  REQUIRE(g.edit_cells(added, true, changed).ok());
+  CHECK(g.has_tile({2, 1, 0}));
+  CHECK(std::find(changed.begin(), changed.end(), CellCoord{2, 1, 0}) != changed.end());
+  CHECK(std::find(changed.begin(), changed.end(), CellCoord{2, 0, 0}) != changed.end());
+  for (const CellCoord& t : changed) CHECK(g.find(t) == nullptr);
+
+  // Regenerated where needed, the field is the one a generator built on the edited cells makes.
+  REQUIRE(g.generate_all(Parallel{}).ok());
+  std::vector<CellCoord> edited = strip;
+  edited.erase(edited.begin(), edited.begin() + 3);  // (0..2, 0, 0) come first in (z, y, x) order
+  edited.insert(edited.end(), added.begin(), added.end());
+  LatticeCells final_cells;
+  REQUIRE(final_cells.assign(edited).ok());
+  CHECK(final_cells.cells() == g.cells().cells());
+  TiledGenerator fresh;
+  REQUIRE(fresh.init(tc.exemplar, final_cells, tc.config).ok());
+  REQUIRE(fresh.generate_all(Parallel{}).ok());
+  CHECK(fresh.tiles() == g.tiles());
+  CHECK(digest_of(fresh) == digest_of(g));
+
+  // Refused, changing nothing: an edit that empties the volume, a cell beyond the lattice's range.
+  const size_t before = g.cells().size(), held = g.held();
+  CHECK(g.edit_cells(g.cells().cells(), false, changed).message().find("last cell") != std::string::npos);
+  CHECK(g.edit_cells({{kMaxLatticeCoord + 1, 0, 0}}, true, changed).message().find("beyond") != std::string::npos);
+  CHECK(g.cells().size() == before);
+  CHECK(g.held() == held);
+}
+
 TEST_CASE("tiles: excellgen tiles refuses bad volumes and bundles without a physical scale by name") {
   const std::string bundle = test::tiny_trained_bundle();
   const std::string terrain = std::string(EXG_SHARED_DATA) + "/meshes/terrain.glb";

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iterator>
 #include <set>
 #include <string>
 
@@ -71,6 +72,29 @@ void sort_state(gca::StateCells& st) {
   st = std::move(sorted);
 }
 
+// The tiles reachable from `seeds` through neighbour steps (the 26 around a
+// tile) that `follow(from, to)` allows; seeds that `follow(seed, seed)` refuses
+// are not included. Used with the colour rule downward (what a tile needs) and
+// upward (what continues a tile).
+template <class Follow>
+std::set<CellCoord> closure_of(const std::vector<CellCoord>& seeds, Follow follow) {
+  std::set<CellCoord> reached;
+  std::vector<CellCoord> todo;
+  for (const CellCoord& t : seeds)
+    if (follow(t, t) && reached.insert(t).second) todo.push_back(t);
+  while (!todo.empty()) {
+    const CellCoord t = todo.back();
+    todo.pop_back();
+    for (int32_t dz = -1; dz <= 1; ++dz)
+      for (int32_t dy = -1; dy <= 1; ++dy)
+        for (int32_t dx = -1; dx <= 1; ++dx) {
+          const CellCoord n{t.x + dx, t.y + dy, t.z + dz};
+          if ((dx | dy | dz) != 0 && follow(t, n) && reached.insert(n).second) todo.push_back(n);
+        }
+  }
+  return reached;
+}
+
 }  // namespace
 
 Status TiledGenerator::init(const PreparedExemplar& exemplar, const LatticeCells& cells, const GenerationConfig& config,
@@ -126,21 +150,9 @@ void TiledGenerator::release(const CellCoord& t) { results_.erase(t); }
 
 size_t TiledGenerator::release_except(const std::vector<CellCoord>& keep) {
   // The cone below each kept tile, by the same rule generate_tile follows.
-  std::set<CellCoord> needed;
-  std::vector<CellCoord> todo;
-  for (const CellCoord& t : keep)
-    if (has_tile(t) && needed.insert(t).second) todo.push_back(t);
-  while (!todo.empty()) {
-    const CellCoord t = todo.back();
-    todo.pop_back();
-    const uint32_t c = colour(t);
-    for (int32_t dz = -1; dz <= 1; ++dz)
-      for (int32_t dy = -1; dy <= 1; ++dy)
-        for (int32_t dx = -1; dx <= 1; ++dx) {
-          const CellCoord n{t.x + dx, t.y + dy, t.z + dz};
-          if (colour(n) < c && has_tile(n) && needed.insert(n).second) todo.push_back(n);
-        }
-  }
+  const std::set<CellCoord> needed = closure_of(keep, [this](const CellCoord& from, const CellCoord& to) {
+    return has_tile(to) && (from == to || colour(to) < colour(from));
+  });
   size_t released = 0;
   for (auto it = results_.begin(); it != results_.end();)
     if (needed.count(it->first)) {
@@ -150,6 +162,56 @@ size_t TiledGenerator::release_except(const std::vector<CellCoord>& keep) {
       ++released;
     }
   return released;
+}
+
+Status TiledGenerator::edit_cells(const std::vector<CellCoord>& cells, bool add, std::vector<CellCoord>& changed) {
+  changed.clear();
+  if (exemplar_ == nullptr) return bad("not initialised");
+  LatticeCells edit;
+  EXG_RETURN_IF_ERROR(edit.assign(cells));
+  std::vector<CellCoord> toggled;  // cells whose membership the edit flips
+  for (const CellCoord& c : edit.cells())
+    if (cells_.contains(c) != add) toggled.push_back(c);
+  if (toggled.empty()) return Status();
+  std::vector<CellCoord> next;
+  if (add)
+    std::set_union(cells_.cells().begin(), cells_.cells().end(), toggled.begin(), toggled.end(), std::back_inserter(next));
+  else
+    std::set_difference(cells_.cells().begin(), cells_.cells().end(), toggled.begin(), toggled.end(), std::back_inserter(next));
+  if (next.empty()) return bad("the edit would remove the volume's last cell");
+  std::vector<CellCoord> next_tiles;
+  for (const CellCoord& c : next) next_tiles.push_back(tile_of(c));
+  std::sort(next_tiles.begin(), next_tiles.end());
+  next_tiles.erase(std::unique(next_tiles.begin(), next_tiles.end()), next_tiles.end());
+
+  // Seeds: the tiles whose window (core and margin) holds a toggled cell; a
+  // tile that appears or disappears changes its neighbours' owners and lower
+  // neighbours, so it seeds them all.
+  const int32_t T = static_cast<int32_t>(tile_), M = static_cast<int32_t>(margin_);
+  std::set<CellCoord> seeds;
+  for (const CellCoord& c : toggled)
+    for (int32_t z = floor_div(c.z - M, T); z <= floor_div(c.z + M, T); ++z)
+      for (int32_t y = floor_div(c.y - M, T); y <= floor_div(c.y + M, T); ++y)
+        for (int32_t x = floor_div(c.x - M, T); x <= floor_div(c.x + M, T); ++x) seeds.insert({x, y, z});
+  std::vector<CellCoord> flipped;
+  std::set_symmetric_difference(tiles_.begin(), tiles_.end(), next_tiles.begin(), next_tiles.end(), std::back_inserter(flipped));
+  for (const CellCoord& t : flipped)
+    for (int32_t dz = -1; dz <= 1; ++dz)
+      for (int32_t dy = -1; dy <= 1; ++dy)
+        for (int32_t dx = -1; dx <= 1; ++dx) seeds.insert({t.x + dx, t.y + dy, t.z + dz});
+  // Upward: a tile continues its lower-colour neighbours, so whatever continues
+  // a changed tile changes too (at most 7 colours up).
+  auto in_next = [&](const CellCoord& t) { return std::binary_search(next_tiles.begin(), next_tiles.end(), t); };
+  const std::set<CellCoord> closure = closure_of(std::vector<CellCoord>(seeds.begin(), seeds.end()),
+                                                 [&](const CellCoord& from, const CellCoord& to) {
+                                                   if (from == to) return in_next(to) || has_tile(to);
+                                                   return in_next(to) && colour(to) > colour(from);
+                                                 });
+  for (const CellCoord& t : closure) results_.erase(t);
+  changed.assign(closure.begin(), closure.end());
+  EXG_RETURN_IF_ERROR(cells_.assign(std::move(next)));
+  tiles_ = std::move(next_tiles);
+  return Status();
 }
 
 Status TiledGenerator::generate_tile(const CellCoord& t, const Parallel& par) {

@@ -98,6 +98,14 @@ class TiledGenerator {
   // themselves and the cones below them); returns how many were released.
   size_t release_except(const std::vector<CellCoord>& keep);
   size_t held() const { return results_.size(); }
+  // Adds (`add`) or removes lattice cells. Every tile whose result this changes
+  // is released: the tiles whose windows hold a changed cell, the neighbours of
+  // a tile that appears or disappears, and everything that continues those;
+  // `changed` lists them (sorted; tiles that lost their last cell included).
+  // Results of the other tiles stay valid: generating them again gives the same
+  // bytes as a generator built on the edited cells. invalid_argument (nothing
+  // changed) for a cell beyond kMaxLatticeCoord or an edit that empties the volume.
+  Status edit_cells(const std::vector<CellCoord>& cells, bool add, std::vector<CellCoord>& changed);
   // Tiles generated so far (dependencies included), for reports.
   uint64_t generated_count() const { return generated_; }
 

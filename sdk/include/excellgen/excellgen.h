@@ -400,6 +400,25 @@ EXG_API exg_result exg_tiled_volume_generate_tile(exg_tiled_volume* volume, cons
 /* Drops a tile's result (a later request regenerates it identically); a tile
  * not held is nothing to do. */
 EXG_API exg_result exg_tiled_volume_release_tile(exg_tiled_volume* volume, const int32_t tile_xyz[3]);
+/* API 0.7: the designer's brush on an exemplar-scale volume. EXG_CELLS_ADD adds
+ * the `count` lattice cells of cells_xyz (3 ints a cell), EXG_CELLS_REMOVE
+ * removes them. Every tile whose splats this changes is released (the tiles
+ * whose windows hold a changed cell, the neighbours of a tile that appears or
+ * disappears, and the tiles that continue those) and listed in *changed_tiles
+ * (3 ints a tile, sorted like exg_tiled_volume_tiles; tiles left without cells
+ * included; valid until the next edit or destroy): a host regenerates the ones
+ * it shows. Every other held tile stays: the volume is then the one
+ * exg_tiled_volume_create makes from the edited cells, tile for tile the same
+ * bytes. exg_tiled_volume_tiles' list is updated. Errors (nothing changed):
+ * EXG_ERROR_NULL_POINTER, EXG_ERROR_INVALID_ARGUMENT (an unknown edit, a cell
+ * beyond +-2^22, more cells than the volume's limit, an edit that would leave
+ * no cell). */
+typedef enum exg_cell_edit { EXG_CELLS_ADD = 0, EXG_CELLS_REMOVE = 1 } exg_cell_edit;
+EXG_API exg_result exg_tiled_volume_edit_cells(exg_tiled_volume* volume, exg_cell_edit edit, const int32_t* cells_xyz,
+                                               size_t count, const int32_t** changed_tiles, size_t* changed_count);
+/* API 0.7: the volume's lattice cells (3 ints a cell, sorted by z, then y, then
+ * x; valid until the next edit or destroy): what a level saves after edits. */
+EXG_API exg_result exg_tiled_volume_cells(const exg_tiled_volume* volume, const int32_t** cells_xyz, size_t* count);
 /* API 0.7: releases every held tile that generating the `count` tiles of
  * tiles_xyz (3 ints a tile) does not need: the tiles themselves and the cones
  * below them stay; a streaming host passes what it plans and shows. Tiles not
