@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 #include <set>
 
 namespace host {
@@ -32,6 +33,44 @@ size_t apply_stroke(std::vector<uint32_t>& cells, const BrushStroke& s, uint32_t
   for (const uint64_t c : set) cells.insert(cells.end(), {uint32_t(c % R), uint32_t(c / R % R), uint32_t(c / (R * R))});
   return changed;
 }
+
+namespace {
+// Cell by cell along o + t d (cell units) from t0 (Amanatides and Woo's
+// traversal), inside [lo, hi) per axis, at most max_steps cells: the first
+// occupied cell (remove) or the empty one before it (add; with add_at_exit,
+// the last empty cell when the ray leaves the box without meeting one).
+bool march(const float o[3], const float d[3], float t0, const int32_t lo[3], const int32_t hi[3], size_t max_steps,
+           const std::function<bool(const int32_t*)>& occupied, BrushMode mode, bool add_at_exit, int32_t out[3]) {
+  int32_t c[3], step[3];
+  float next[3], delta[3];
+  const float tin = t0 + 1e-4f;
+  for (int a = 0; a < 3; ++a) {
+    const float x = o[a] + tin * d[a];
+    c[a] = std::min(hi[a] - 1, std::max(lo[a], static_cast<int32_t>(std::floor(x))));
+    step[a] = d[a] > 0 ? 1 : -1;
+    delta[a] = std::fabs(d[a]) > 1e-12f ? std::fabs(1.0f / d[a]) : 1e30f;
+    const float edge = static_cast<float>(d[a] > 0 ? c[a] + 1 : c[a]);
+    next[a] = std::fabs(d[a]) > 1e-12f ? (edge - o[a]) / d[a] : 1e30f;
+  }
+  bool have_before = false;
+  int32_t before[3] = {0, 0, 0};
+  for (size_t k = 0; k < max_steps; ++k) {
+    if (occupied(c)) {
+      if (mode == BrushMode::remove) return std::copy(c, c + 3, out), true;
+      if (!have_before) return false;  // the ray starts inside the volume: nothing to add before it
+      return std::copy(before, before + 3, out), true;
+    }
+    std::copy(c, c + 3, before);
+    have_before = true;
+    const int a = next[0] < next[1] ? (next[0] < next[2] ? 0 : 2) : (next[1] < next[2] ? 1 : 2);
+    c[a] += step[a];
+    next[a] += delta[a];
+    if (c[a] < lo[a] || c[a] >= hi[a]) break;
+  }
+  if (mode == BrushMode::remove || !add_at_exit) return false;
+  return std::copy(before, before + 3, out), true;
+}
+}  // namespace
 
 bool pick_cell(const exg_placement& p, uint32_t resolution, const std::vector<uint32_t>& cells, const float origin[3],
                const float direction[3], BrushMode mode, int32_t out[3]) {
@@ -63,33 +102,21 @@ bool pick_cell(const exg_placement& p, uint32_t resolution, const std::vector<ui
   if (t0 > t1) return false;
   std::set<std::array<uint32_t, 3>> occupied;
   for (size_t i = 0; i + 2 < cells.size(); i += 3) occupied.insert({cells[i], cells[i + 1], cells[i + 2]});
-  // Cell by cell along the ray (Amanatides and Woo's traversal).
-  int32_t c[3], step[3];
-  float next[3], delta[3];
-  const float tin = t0 + 1e-4f;
-  for (int a = 0; a < 3; ++a) {
-    const float x = o[a] + tin * d[a];
-    c[a] = std::min(static_cast<int32_t>(resolution) - 1, std::max(0, static_cast<int32_t>(std::floor(x))));
-    step[a] = d[a] > 0 ? 1 : -1;
-    delta[a] = std::fabs(d[a]) > 1e-12f ? std::fabs(1.0f / d[a]) : 1e30f;
-    const float edge = static_cast<float>(d[a] > 0 ? c[a] + 1 : c[a]);
-    next[a] = std::fabs(d[a]) > 1e-12f ? (edge - o[a]) / d[a] : 1e30f;
-  }
-  int32_t before[3] = {-1, -1, -1};
-  for (;;) {
-    if (occupied.count({static_cast<uint32_t>(c[0]), static_cast<uint32_t>(c[1]), static_cast<uint32_t>(c[2])})) {
-      if (mode == BrushMode::remove) return std::copy(c, c + 3, out), true;
-      if (before[0] < 0) return false;  // the ray starts inside the volume: nothing to add before it
-      return std::copy(before, before + 3, out), true;
-    }
-    std::copy(c, c + 3, before);
-    const int a = next[0] < next[1] ? (next[0] < next[2] ? 0 : 2) : (next[1] < next[2] ? 1 : 2);
-    c[a] += step[a];
-    next[a] += delta[a];
-    if (c[a] < 0 || c[a] >= static_cast<int32_t>(resolution)) break;
-  }
-  if (mode == BrushMode::remove) return false;
-  return std::copy(before, before + 3, out), true;  // no cell met: the last empty cell inside the grid
+  const int32_t lo[3] = {0, 0, 0}, R = static_cast<int32_t>(resolution), hi[3] = {R, R, R};
+  return march(o, d, t0, lo, hi, 3 * resolution + 3,
+               [&](const int32_t* c) { return occupied.count({uint32_t(c[0]), uint32_t(c[1]), uint32_t(c[2])}) > 0; }, mode,
+               true, out);
+}
+
+bool pick_lattice_cell(float cell_metres, const std::function<bool(const int32_t*)>& occupied, const float origin[3],
+                       const float direction[3], BrushMode mode, size_t max_cells, int32_t out[3]) {
+  if (!(cell_metres > 0)) return false;
+  float o[3], d[3];
+  for (int a = 0; a < 3; ++a) o[a] = origin[a] / cell_metres, d[a] = direction[a];
+  const int32_t lo[3] = {-4194304, -4194304, -4194304}, hi[3] = {4194305, 4194305, 4194305};
+  for (int a = 0; a < 3; ++a)
+    if (!(o[a] > float(lo[a]) && o[a] < float(hi[a]))) return false;  // beyond the lattice (or not a number)
+  return march(o, d, 0, lo, hi, max_cells, occupied, mode, false, out);
 }
 
 bool parse_edit(const std::string& text, std::string& volume, BrushStroke& stroke, std::string& error) {
@@ -108,8 +135,8 @@ bool parse_edit(const std::string& text, std::string& volume, BrushStroke& strok
   for (int i = 0; i < 3; ++i) {
     char* end = nullptr;
     v[i] = std::strtol(p, &end, 10);
-    if (end == p || v[i] < 0 || v[i] > 65535 || (i < 2 ? *end != ',' : *end != '\0'))
-      return error = "--edit: the cell must be x,y,z (whole numbers in 0..65535), not \"" + xyz + "\"", false;
+    if (end == p || v[i] < -4194304 || v[i] > 4194304 || (i < 2 ? *end != ',' : *end != '\0'))
+      return error = "--edit: the cell must be x,y,z (whole numbers within +-4194304), not \"" + xyz + "\"", false;
     stroke.centre[i] = static_cast<int32_t>(v[i]);
     p = end + 1;
   }

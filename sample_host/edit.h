@@ -7,6 +7,7 @@
 #include <excellgen/excellgen.h>
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -34,13 +35,30 @@ size_t apply_stroke(std::vector<uint32_t>& cells, const BrushStroke& stroke, uin
 bool pick_cell(const exg_placement& placement, uint32_t resolution, const std::vector<uint32_t>& cells,
                const float origin[3], const float direction[3], BrushMode mode, int32_t out[3]);
 
-// "NAME:add|remove:x,y,z[:radius]" (the headless --edit option).
+// The same on an exemplar-scale volume's lattice (cell (x, y, z) spans
+// [x, x + 1) * cell_metres in world axes): the first cell `occupied` says is
+// held along the ray from `origin`, or the empty one before it; false when the
+// ray meets none within max_cells cells (nothing is added far away).
+bool pick_lattice_cell(float cell_metres, const std::function<bool(const int32_t*)>& occupied, const float origin[3],
+                       const float direction[3], BrushMode mode, size_t max_cells, int32_t out[3]);
+
+// "NAME:add|remove:x,y,z[:radius]" (the headless --edit option); coordinates
+// are whole numbers within +-4194304 (negative ones are lattice cells of
+// exemplar-scale volumes; a bundle's grid refuses them where they are used).
 bool parse_edit(const std::string& text, std::string& volume, BrushStroke& stroke, std::string& error);
 
+// An exemplar-scale volume's edits: lattice cells added to and removed from its box, band or mesh.
+struct LatticeEdits {
+  std::vector<int32_t> added, removed;  // 3 per cell
+};
+
 // Writes the level at `in_path` to `out_path` (atomically: a temporary file,
-// then a rename) with each edited node's extras.excellgen.cells set; nodes by
-// index (level::Volume::node). .glb or .gltf by out_path's extension; buffers embedded.
+// then a rename) with each edited node's extras.excellgen.cells set (`cells`)
+// or, for exemplar-scale volumes, its cells_added and cells_removed
+// (`lattice`); nodes by index (level::Volume::node). .glb or .gltf by
+// out_path's extension; buffers embedded.
 bool save_level_cells(const std::string& in_path, const std::string& out_path,
-                      const std::map<int, std::vector<uint32_t>>& cells, std::string& error);
+                      const std::map<int, std::vector<uint32_t>>& cells, const std::map<int, LatticeEdits>& lattice,
+                      std::string& error);
 
 }  // namespace host

@@ -67,7 +67,8 @@ std::string brush_click(Generator& generator, level::Level& lvl, size_t index, c
 
 bool run_edits(Generator& generator, level::Level& lvl, const std::vector<std::string>& edits,
                const GenerationOptions& options, std::vector<VolumeResult>& results, bool generate,
-               std::map<int, std::vector<uint32_t>>& edited, std::string& error) {
+               std::map<int, std::vector<uint32_t>>& edited, std::vector<std::pair<size_t, BrushStroke>>& tiled,
+               std::string& error) {
   std::map<size_t, std::pair<long, long>> changes;  // volume -> (added, removed)
   for (const std::string& text : edits) {
     std::string name;
@@ -77,8 +78,10 @@ bool run_edits(Generator& generator, level::Level& lvl, const std::vector<std::s
     for (size_t i = 0; i < lvl.volumes.size(); ++i)
       if (lvl.volumes[i].name == name) index = i;
     if (index == lvl.volumes.size()) return error = "--edit: the level has no volume named \"" + name + "\"", false;
-    if (lvl.volumes[index].exemplar_scale)
-      return error = "--edit: volume " + name + " is at the exemplar's scale (streamed in tiles); edits are for volumes at the node's scale", false;
+    if (lvl.volumes[index].exemplar_scale) {  // its tiles stream: edited once they are there
+      tiled.emplace_back(index, stroke);
+      continue;
+    }
     const long n = stroke_volume(generator, lvl, index, stroke, error);
     if (n < 0) return error = "--edit: " + error, false;
     (stroke.mode == BrushMode::add ? changes[index].first : changes[index].second) += n;
@@ -87,6 +90,44 @@ bool run_edits(Generator& generator, level::Level& lvl, const std::vector<std::s
     if (lvl.volumes[i].has_cells) edited[lvl.volumes[i].node] = lvl.volumes[i].cells;
   if (generate)
     for (const auto& [index, c] : changes) regenerate_volume(generator, lvl, index, options, results, c.first, c.second);
+  return true;
+}
+
+bool run_tile_edits(std::vector<LevelStream>& streams, const level::Level& lvl,
+                    const std::vector<std::pair<size_t, BrushStroke>>& strokes, const float focus[3], TileSink& sink,
+                    std::map<int, LatticeEdits>& saved, std::string& error) {
+  for (const auto& [index, stroke] : strokes) {
+    const level::Volume& v = lvl.volumes[index];
+    LevelStream* s = nullptr;
+    for (LevelStream& candidate : streams)
+      if (candidate.volume == index) s = &candidate;
+    if (!s) return error = "--edit: volume " + v.name + " does not stream (it failed to open)", false;
+    const auto t0 = std::chrono::steady_clock::now();
+    TileEdit report;
+    if (!s->stream->edit(stroke, sink, report, error)) return error = "--edit: volume " + v.name + ": " + error, false;
+    const auto t1 = std::chrono::steady_clock::now();
+    StepReport r;
+    unsigned regenerated = 0;
+    do {
+      r = step(*s->stream, focus, 1u << 30, sink);
+      regenerated += r.generated;
+    } while (r.error.empty() && !r.complete);
+    if (!r.error.empty()) return error = "--edit: volume " + v.name + ": tile generation: " + r.error, false;
+    const auto t2 = std::chrono::steady_clock::now();
+    const int32_t* cells = nullptr;
+    size_t count = 0;
+    s->stream->cells(cells, count);
+    std::printf("edit %s: +%zu -%zu cells (%zu now), %zu tiles changed (%zu shown), regenerated in %.1f ms (%u tiles; the edit %.1f ms)\n",
+                v.name.c_str(), report.added, report.removed, count, report.tiles_changed, report.hidden,
+                std::chrono::duration<double, std::milli>(t2 - t0).count(), regenerated,
+                std::chrono::duration<double, std::milli>(t1 - t0).count());
+  }
+  for (const LevelStream& s : streams) {
+    std::vector<int32_t> added = s.stream->cells_added(), removed = s.stream->cells_removed();
+    if (!added.empty() || !removed.empty() || !lvl.volumes[s.volume].lattice_added.empty() ||
+        !lvl.volumes[s.volume].lattice_removed.empty())
+      saved[lvl.volumes[s.volume].node] = {std::move(added), std::move(removed)};
+  }
   return true;
 }
 

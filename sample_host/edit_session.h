@@ -4,12 +4,14 @@
 #pragma once
 
 #include <map>
+#include <utility>
 #include <string>
 #include <vector>
 
 #include "edit.h"
 #include "generation.h"
 #include "level.h"
+#include "level_streams.h"
 
 namespace host {
 
@@ -36,9 +38,19 @@ std::string brush_click(Generator& generator, level::Level& lvl, size_t index, c
 
 // The --edit strokes ("NAME:add|remove:x,y,z[:r]"), then each edited volume
 // regenerated (when `generate`); `edited` maps node index -> cells for saving.
-// false with `error` for a bad stroke or an unknown or exemplar-scale volume.
+// Strokes on exemplar-scale volumes go to `tiled` (volume index, stroke) for
+// their streams. false with `error` for a bad stroke or an unknown volume.
 bool run_edits(Generator& generator, level::Level& lvl, const std::vector<std::string>& edits,
                const GenerationOptions& options, std::vector<VolumeResult>& results, bool generate,
-               std::map<int, std::vector<uint32_t>>& edited, std::string& error);
+               std::map<int, std::vector<uint32_t>>& edited, std::vector<std::pair<size_t, BrushStroke>>& tiled,
+               std::string& error);
+
+// The strokes on exemplar-scale volumes, after their streams were filled: each
+// applied, the changed tiles regenerated around `focus`; prints "edit NAME:
+// +A -R cells, K tiles changed (S shown), regenerated in T ms". Fills `saved`
+// (node -> the volume's net edits). false with `error` when a stroke fails.
+bool run_tile_edits(std::vector<LevelStream>& streams, const level::Level& lvl,
+                    const std::vector<std::pair<size_t, BrushStroke>>& strokes, const float focus[3], TileSink& sink,
+                    std::map<int, LatticeEdits>& saved, std::string& error);
 
 }  // namespace host

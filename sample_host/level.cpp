@@ -146,6 +146,26 @@ bool parse_cells(const tinygltf::Value& c, std::vector<uint32_t>& out, std::stri
   return true;
 }
 
+// "cells_added" / "cells_removed" (exemplar-scale volumes): lattice cells, 3
+// whole numbers each within +-2^22 (the SDK's lattice range), at most 2^21 cells.
+bool parse_lattice_cells(const tinygltf::Value& c, const std::string& field, std::vector<int32_t>& out, std::string& why) {
+  const std::string f = "extras.excellgen." + field;
+  if (!c.IsArray()) return why = f + " must be an array of lattice cell coordinates (x, y, z, ...)", false;
+  const size_t n = c.ArrayLen();
+  if (n % 3 != 0 || n > 3 * (size_t(1) << 21))
+    return why = f + " must hold at most 2097152 cells of 3 coordinates each, not " + std::to_string(n) + " numbers", false;
+  out.resize(n);
+  const double limit = double(1 << 22);
+  for (size_t i = 0; i < n; ++i) {
+    const tinygltf::Value& x = c.Get(static_cast<int>(i));
+    const double d = x.IsNumber() ? x.GetNumberAsDouble() : limit + 1;
+    if (!(d >= -limit && d <= limit) || d != std::floor(d))
+      return why = f + "[" + std::to_string(i) + "] must be a whole number in -4194304..4194304", false;
+    out[i] = static_cast<int32_t>(d);
+  }
+  return true;
+}
+
 // "scale": "exemplar": the node's box in world axes, and a band's ground and height.
 bool parse_exemplar_scale(const tinygltf::Value& e, const std::string& kind, Volume& v, std::string& why) {
   if (kind != "box" && kind != "band" && kind != "mesh")
@@ -215,6 +235,12 @@ bool parse_volume(const tinygltf::Model& m, const tinygltf::Node& node, const st
     if (!parse_cells(e.Get("cells"), v.cells, why)) return false;
     v.has_cells = true;
   }
+  for (const char* field : {"cells_added", "cells_removed"})
+    if (e.Has(field)) {
+      if (!v.exemplar_scale) return why = std::string("extras.excellgen.") + field + " is for volumes at the exemplar's scale", false;
+      std::vector<int32_t>& list = std::string(field) == "cells_added" ? v.lattice_added : v.lattice_removed;
+      if (!parse_lattice_cells(e.Get(field), field, list, why)) return false;
+    }
   if (v.is_mesh) {
     if (node.mesh < 0) return why = "volume \"mesh\" but the node has no mesh", false;
     if (!mesh_triangles(m, node.mesh, v.local_positions, v.indices, nullptr, why)) return false;

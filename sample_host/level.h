@@ -4,7 +4,9 @@
 // the node's local frame, which maps to the bundle's canonical cube; the node's
 // world transform is the placement.
 // An edited volume carries its coarse cells ("cells", written by the host's
-// brush; edit.h), which replace its mesh or box.
+// brush; edit.h), which replace its mesh or box; an edited exemplar-scale one
+// carries the lattice cells the brush added and removed ("cells_added",
+// "cells_removed") on top of its box, band or mesh.
 // Exemplar-scale volumes ("scale": "exemplar") keep the capture's own size
 // (the level's units are metres, as glTF's): the node's box, in world axes,
 // bounds them, and "volume" is "box" (every cell in it), "band" (the top
@@ -58,6 +60,10 @@ struct Volume {
   std::string ground;                  // the ground node's name
   std::vector<float> ground_positions;  // world space, 3 per vertex
   std::vector<uint32_t> ground_indices;
+  // Brush edits of an exemplar-scale volume ("cells_added", "cells_removed"):
+  // lattice cells (metres / cell size, world axes) added to and removed from
+  // what its box, band or mesh holds; disjoint, 3 per cell.
+  std::vector<int32_t> lattice_added, lattice_removed;
 };
 
 // One opaque mesh node: its vertices in `opaque` and its world bounds.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 
 namespace host {
@@ -51,6 +52,12 @@ bool fill_streams(std::vector<LevelStream>& streams, const level::Level& level, 
                 ms.empty() ? 0.0 : ms[ms.size() / 2], ms.empty() ? 0.0 : ms.back(), t.held().size(),
                 double(t.options().radius), static_cast<unsigned long long>(t.resident_splats()),
                 static_cast<unsigned long long>(t.options().splat_budget));
+    // Where a brush stroke (--edit NAME:...:x,y,z) meets the ground under the focus: its lattice cell.
+    const float ground[3] = {focus[0], level::ground_height(v, focus[0], focus[2]), focus[2]};
+    long cell[3];
+    for (int a = 0; a < 3; ++a) cell[a] = static_cast<long>(std::floor(ground[a] / t.cell_metres()));
+    std::printf("stream %s: the ground under the focus is lattice cell %ld,%ld,%ld (%.4f m cells)\n", v.name.c_str(), cell[0],
+                cell[1], cell[2], double(t.cell_metres()));
     if (t.refused())
       std::printf("stream %s: %llu tiles not drawn: over the budget or the renderer's capacity (--stream-splats)\n",
                   v.name.c_str(), static_cast<unsigned long long>(t.refused()));

@@ -53,7 +53,8 @@ int usage() {
                "  --splat-budget N     most splats a frame draws; the farthest volumes lose detail first (default 0: no limit)\n"
                "  --frames N           with --screenshot: draw N frames (each re-sorted) and print the median frame time\n"
                "  --edit NAME:add|remove:x,y,z[:r]  a brush stroke on a volume's coarse cells (repeatable), then it regenerates\n"
-               "  --save-level OUT     writes the level with the edited volumes' cells (extras.excellgen.cells)\n"
+               "  --save-level OUT     writes the level with the edited volumes' cells (extras.excellgen.cells; exemplar-scale\n"
+               "                       volumes: cells_added / cells_removed, lattice cells)\n"
                "  --stream-radius M    exemplar-scale volumes hold their tiles within M metres of the view's focus (default 4)\n"
                "  --stream-splats N    and at most N splats each (default 1000000)\n"
                "  --walk STEPS         with --screenshot: after the picture, fly across the first exemplar-scale volume in\n"
@@ -218,23 +219,32 @@ int main(int argc, char** argv) {
               options.exact ? "exact" : "fast", options.threads, generate ? "" : ", --no-generate", bundles_ms,
               generation_ms);
   // Hand edits (--edit), each volume regenerated after its strokes, then saved (--save-level).
+  // Strokes on exemplar-scale volumes wait for their streams (after the first fill).
+  std::map<int, std::vector<uint32_t>> edited;
+  std::map<int, host::LatticeEdits> lattice_edited;
+  std::vector<std::pair<size_t, host::BrushStroke>> tiled_strokes;
+  auto save_edits = [&] {
+    if (save_level.empty()) return 0;
+    if (!host::save_level_cells(level_path, save_level, edited, lattice_edited, error)) {
+      std::fprintf(stderr, "sample_host: --save-level: %s\n", error.c_str());
+      return 1;
+    }
+    std::printf("saved: %s (%zu volumes with edited cells)\n", save_level.c_str(), edited.size() + lattice_edited.size());
+    return 0;
+  };
   if (!edits.empty() || !save_level.empty()) {
-    std::map<int, std::vector<uint32_t>> edited;
-    if (!host::run_edits(generator, lvl, edits, options, results, generate, edited, error)) {
+    if (!host::run_edits(generator, lvl, edits, options, results, generate, edited, tiled_strokes, error) ||
+        (!tiled_strokes.empty() && (screenshot.empty() || !generate))) {
+      if (error.empty())
+        error = "--edit: volume " + lvl.volumes[tiled_strokes[0].first].name +
+                " is at the exemplar's scale: its edits need --screenshot and generation (its tiles stream around the view)";
       std::fprintf(stderr, "sample_host: %s\n", error.c_str());
       for (host::VolumeResult& r : results) exg_splats_destroy(r.splats);
       generator_storage.reset();
       exg_context_destroy(ctx);
       return 2;
     }
-    if (!save_level.empty()) {
-      if (!host::save_level_cells(level_path, save_level, edited, error)) {
-        std::fprintf(stderr, "sample_host: --save-level: %s\n", error.c_str());
-        rc_save = 1;
-      } else {
-        std::printf("saved: %s (%zu volumes with edited cells)\n", save_level.c_str(), edited.size());
-      }
-    }
+    if (screenshot.empty()) rc_save = save_edits();
   }
 
   float centre[3], diag = 0;
@@ -307,7 +317,13 @@ int main(int argc, char** argv) {
       if (generate) {
         streams = host::open_streams(ctx, generator, lvl, stream_options);
         if (!host::fill_streams(streams, lvl, centre, sink)) rc = 1;
+        if (rc == 0 && !tiled_strokes.empty() &&
+            !host::run_tile_edits(streams, lvl, tiled_strokes, centre, sink, lattice_edited, error)) {
+          std::fprintf(stderr, "sample_host: %s\n", error.c_str());
+          rc = 1;
+        }
       }
+      if (rc == 0 && (!edits.empty() || !save_level.empty())) rc = save_edits();
       const exg_view view =
           host::make_view(host::orbit_pose(centre, camera[0], camera[1], camera[2]), width, height, detail);
       Frame frame{&meshes, {}, width, height};

@@ -10,6 +10,21 @@
 
 namespace host {
 
+namespace {
+// Whether the sorted (z, then y, then x) lattice list holds cell c.
+bool contains_cell(const int32_t* cells, size_t count, const TileKey& c) {
+  size_t lo = 0, hi = count;
+  while (lo < hi) {
+    const size_t mid = (lo + hi) / 2;
+    const int32_t* m = cells + 3 * mid;
+    const bool less = m[2] != c[2] ? m[2] < c[2] : m[1] != c[1] ? m[1] < c[1] : m[0] < c[0];
+    if (less) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo < count && cells[3 * lo] == c[0] && cells[3 * lo + 1] == c[1] && cells[3 * lo + 2] == c[2];
+}
+}  // namespace
+
 TileStream::~TileStream() { exg_tiled_volume_destroy(volume_); }
 
 bool TileStream::open(exg_bundle* bundle, const level::Volume& v, const StreamOptions& options, std::string& error) {
@@ -61,15 +76,107 @@ bool TileStream::open(exg_bundle* bundle, const level::Volume& v, const StreamOp
   }
   const int32_t* tiles = nullptr;
   size_t count = 0;
-  uint32_t cells = 0;
-  exg_tiled_volume_tiles(volume_, &tiles, &count, &cells);
-  tile_metres_ = static_cast<float>(info.coarse_cell_metres) * static_cast<float>(cells);
+  uint32_t tile_cells = 0;
+  exg_tiled_volume_tiles(volume_, &tiles, &count, &tile_cells);
+  cell_metres_ = static_cast<float>(info.coarse_cell_metres);
+  tile_metres_ = cell_metres_ * static_cast<float>(tile_cells);
+  // The level's saved brush edits, on top of the box, band or mesh; the net
+  // change records only what they change (a hand-written file may list more).
+  const int32_t* now = nullptr;
+  size_t now_count = 0;
+  if (!v.lattice_removed.empty() && cells(now, now_count))
+    for (size_t i = 0; i + 2 < v.lattice_removed.size(); i += 3) {
+      const TileKey c{v.lattice_removed[i], v.lattice_removed[i + 1], v.lattice_removed[i + 2]};
+      if (contains_cell(now, now_count, c)) removed_.insert(c);
+    }
+  if (!apply_cells(EXG_CELLS_REMOVE, v.lattice_removed, error)) return error = "saved edits: " + error, false;
+  if (!v.lattice_added.empty() && cells(now, now_count))
+    for (size_t i = 0; i + 2 < v.lattice_added.size(); i += 3) {
+      const TileKey c{v.lattice_added[i], v.lattice_added[i + 1], v.lattice_added[i + 2]};
+      if (!contains_cell(now, now_count, c)) added_.insert(c), removed_.erase(c);
+    }
+  if (!apply_cells(EXG_CELLS_ADD, v.lattice_added, error)) return error = "saved edits: " + error, false;
+  refresh_tiles();
+  return true;
+}
+
+void TileStream::refresh_tiles() {
+  const int32_t* tiles = nullptr;
+  size_t count = 0;
+  exg_tiled_volume_tiles(volume_, &tiles, &count, nullptr);
+  centres_.clear();
   for (size_t i = 0; i < count; ++i) {
     const TileKey k{tiles[3 * i], tiles[3 * i + 1], tiles[3 * i + 2]};
     centres_[k] = {(static_cast<float>(k[0]) + 0.5f) * tile_metres_, (static_cast<float>(k[1]) + 0.5f) * tile_metres_,
                    (static_cast<float>(k[2]) + 0.5f) * tile_metres_};
   }
+}
+
+bool TileStream::apply_cells(exg_cell_edit mode, const std::vector<int32_t>& xyz, std::string& error) {
+  if (xyz.empty()) return true;
+  const int32_t* changed = nullptr;
+  size_t count = 0;
+  const exg_result r = exg_tiled_volume_edit_cells(volume_, mode, xyz.data(), xyz.size() / 3, &changed, &count);
+  if (r != EXG_OK) return error = std::string(exg_result_string(r)) + (last_sdk_message.empty() ? "" : " (" + last_sdk_message + ")"), false;
   return true;
+}
+
+bool TileStream::cells(const int32_t*& xyz, size_t& count) const {
+  return exg_tiled_volume_cells(volume_, &xyz, &count) == EXG_OK;
+}
+
+bool TileStream::edit(const BrushStroke& stroke, TileSink& sink, TileEdit& report, std::string& error) {
+  report = TileEdit();
+  const int32_t* now = nullptr;
+  size_t now_count = 0;
+  if (!cells(now, now_count)) return error = "cannot read the volume's cells", false;
+  auto present = [&](const TileKey& c) { return contains_cell(now, now_count, c); };
+  const bool add = stroke.mode == BrushMode::add;
+  const int32_t reach = static_cast<int32_t>(std::floor(std::fmax(0.0f, stroke.radius)));
+  std::vector<TileKey> toggled;
+  for (int32_t dz = -reach; dz <= reach; ++dz)
+    for (int32_t dy = -reach; dy <= reach; ++dy)
+      for (int32_t dx = -reach; dx <= reach; ++dx) {
+        if (static_cast<float>(dx * dx + dy * dy + dz * dz) > stroke.radius * stroke.radius) continue;
+        const TileKey c{stroke.centre[0] + dx, stroke.centre[1] + dy, stroke.centre[2] + dz};
+        if (present(c) != add) toggled.push_back(c);
+      }
+  if (toggled.empty()) return true;
+  std::vector<int32_t> xyz;
+  for (const TileKey& c : toggled) xyz.insert(xyz.end(), c.begin(), c.end());
+  const int32_t* changed = nullptr;
+  size_t changed_count = 0;
+  const exg_result r = exg_tiled_volume_edit_cells(volume_, add ? EXG_CELLS_ADD : EXG_CELLS_REMOVE, xyz.data(), toggled.size(),
+                                                   &changed, &changed_count);
+  if (r != EXG_OK) return error = std::string(exg_result_string(r)) + (last_sdk_message.empty() ? "" : " (" + last_sdk_message + ")"), false;
+  // The net change against the box, band or mesh: a cell added back after a removal is no edit.
+  for (const TileKey& c : toggled) {
+    std::set<TileKey>& undo = add ? removed_ : added_;
+    if (!undo.erase(c)) (add ? added_ : removed_).insert(c);
+  }
+  (add ? report.added : report.removed) = toggled.size();
+  report.tiles_changed = changed_count;
+  for (size_t i = 0; i < changed_count; ++i) {
+    const auto h = held_.find({changed[3 * i], changed[3 * i + 1], changed[3 * i + 2]});
+    if (h == held_.end()) continue;
+    if (h->second.set) sink.hide(h->second.set);
+    held_.erase(h);
+    ++report.hidden;
+  }
+  refresh_tiles();
+  return true;
+}
+
+std::vector<int32_t> TileStream::cells_added() const {
+  std::vector<int32_t> out;
+  for (const TileKey& c : added_) out.insert(out.end(), c.begin(), c.end());
+  return out;
+}
+
+std::vector<int32_t> TileStream::cells_removed() const {
+  std::vector<int32_t> out;
+  for (const TileKey& c : removed_) out.insert(out.end(), c.begin(), c.end());
+  return out;
 }
 
 double TileStream::estimate() const {

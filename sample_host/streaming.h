@@ -13,9 +13,11 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
+#include "edit.h"
 #include "level.h"
 
 namespace host {
@@ -28,6 +30,13 @@ struct StreamOptions {
 };
 
 using TileKey = std::array<int32_t, 3>;
+
+// What a brush stroke on an exemplar-scale volume did.
+struct TileEdit {
+  size_t added = 0, removed = 0;  // lattice cells the stroke changed
+  size_t tiles_changed = 0;       // tiles whose splats change (the SDK released them)
+  size_t hidden = 0;              // of those, shown ones taken down: the plan asks for them again
+};
 
 struct StreamedTile {
   TileKey key{};
@@ -80,6 +89,19 @@ class TileStream {
   // bounded as the camera moves. Same thread as generate().
   void release_far(const std::vector<TileKey>& keep);
 
+  // A brush stroke on the lattice: the cells within the radius of the centre
+  // cell (lattice coordinates) added or removed; shown tiles it changes are
+  // taken down (generate them again through plan / next_missing). Same thread
+  // as generate(). false with the reason when the SDK refuses it (nothing changes).
+  bool edit(const BrushStroke& stroke, TileSink& sink, TileEdit& report, std::string& error);
+  // The lattice cells edits added to and removed from the volume's box, band or
+  // mesh (the level's "cells_added" / "cells_removed"), 3 per cell, disjoint.
+  std::vector<int32_t> cells_added() const;
+  std::vector<int32_t> cells_removed() const;
+  // The volume's current lattice cells (3 per cell, sorted by z, y, x).
+  bool cells(const int32_t*& xyz, size_t& count) const;
+  float cell_metres() const { return cell_metres_; }
+
   const std::map<TileKey, StreamedTile>& held() const { return held_; }
   uint64_t resident_splats() const;
   uint64_t generated() const { return generated_; }  // tiles committed or dropped so far
@@ -90,11 +112,14 @@ class TileStream {
 
  private:
   double estimate() const;  // splats a tile not generated yet is expected to hold
+  void refresh_tiles();     // centres_ from the SDK's tile list
+  bool apply_cells(exg_cell_edit mode, const std::vector<int32_t>& xyz, std::string& error);
 
   exg_context* ctx_;
   exg_tiled_volume* volume_ = nullptr;
   StreamOptions options_;
-  float tile_metres_ = 0;
+  float tile_metres_ = 0, cell_metres_ = 0;
+  std::set<TileKey> added_, removed_;  // the edits' net change of the lattice
   std::map<TileKey, std::array<float, 3>> centres_;  // world centre of each tile with cells
   std::map<TileKey, StreamedTile> held_;
   uint64_t generated_ = 0, generated_splats_ = 0, refused_ = 0;

@@ -467,7 +467,12 @@ int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_pat
       std::map<int, std::vector<uint32_t>> edited;
       for (const level::Volume& v : lvl.volumes)
         if (v.has_cells) edited[v.node] = v.cells;
-      edit_message = save_level_cells(level_path, save_path, edited, error) ? "saved " + save_path : "save failed: " + error;
+      std::map<int, LatticeEdits> lattice;
+      for (const LevelStream& s : streams)
+        if (!s.stream->cells_added().empty() || !s.stream->cells_removed().empty())
+          lattice[lvl.volumes[s.volume].node] = {s.stream->cells_added(), s.stream->cells_removed()};
+      edit_message =
+          save_level_cells(level_path, save_path, edited, lattice, error) ? "saved " + save_path : "save failed: " + error;
       std::printf("%s\n", edit_message.c_str());
     }
     if (in.brush) in.show_voxels = true;

@@ -2,6 +2,7 @@
 // definition, and picking against a brute-force march along the ray.
 #include <doctest/doctest.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -96,6 +97,62 @@ TEST_CASE("edit: picking meets the first occupied cell along the ray, as a brute
     }
   }
   CHECK(met > 20);
+}
+
+TEST_CASE("edit: picking on an exemplar-scale lattice meets the first held cell, as a brute-force march does") {
+  // Lattice cells of 2 cm around the origin, negative coordinates included; rays from up to 0.6 m away.
+  const float cell = 0.02f;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1, 1);
+  int met = 0, added = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    std::set<std::array<int32_t, 3>> held;
+    for (int k = 0; k < 80; ++k) held.insert({int32_t(rng() % 16) - 8, int32_t(rng() % 16) - 8, int32_t(rng() % 16) - 8});
+    auto occupied = [&](const int32_t* c) { return held.count({c[0], c[1], c[2]}) > 0; };
+    float origin[3], dir[3];
+    for (int a = 0; a < 3; ++a) origin[a] = 0.6f * u(rng), dir[a] = 0.1f * u(rng) - origin[a];
+    // The march: small steps of a hundredth of a cell, up to 256 cells along the ray.
+    const float len = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    bool expected = false;
+    int32_t want[3] = {0, 0, 0}, previous[3] = {0, 0, 0};
+    bool have_previous = false;
+    int32_t want_add[3] = {0, 0, 0};
+    bool expected_add = false;
+    for (float t = 0; t < 256 * cell && !expected; t += 0.01f * cell) {
+      int32_t c[3];
+      for (int a = 0; a < 3; ++a) c[a] = static_cast<int32_t>(std::floor((origin[a] + t * dir[a] / len) / cell));
+      if (occupied(c)) {
+        expected = true;
+        std::copy(c, c + 3, want);
+        if (have_previous) expected_add = true, std::copy(previous, previous + 3, want_add);
+      } else {
+        std::copy(c, c + 3, previous);
+        have_previous = true;
+      }
+    }
+    int32_t got[3] = {0, 0, 0};
+    const bool found = host::pick_lattice_cell(cell, occupied, origin, dir, host::BrushMode::remove, 256, got);
+    CHECK(found == expected);
+    if (found && expected) {
+      ++met;
+      CHECK((got[0] == want[0] && got[1] == want[1] && got[2] == want[2]));
+    }
+    const bool found_add = host::pick_lattice_cell(cell, occupied, origin, dir, host::BrushMode::add, 256, got);
+    CHECK(found_add == expected_add);
+    if (found_add && expected_add) {
+      ++added;
+      CHECK((got[0] == want_add[0] && got[1] == want_add[1] && got[2] == want_add[2]));
+    }
+  }
+  CHECK(met > 20);
+  CHECK(added > 20);
+  // A ray that meets nothing adds nothing far away; a bad cell size or a far origin is a miss.
+  int32_t c[3];
+  const float o[3] = {0, 1, 0}, up[3] = {0, 1, 0}, far[3] = {1e9f, 0, 0};
+  auto none = [](const int32_t*) { return false; };
+  CHECK(!host::pick_lattice_cell(cell, none, o, up, host::BrushMode::add, 256, c));
+  CHECK(!host::pick_lattice_cell(0, none, o, up, host::BrushMode::remove, 256, c));
+  CHECK(!host::pick_lattice_cell(cell, none, far, up, host::BrushMode::remove, 256, c));
 }
 
 TEST_CASE("edit: strokes are parsed with their volume, brush, cell and radius; bad ones are named") {

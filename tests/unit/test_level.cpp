@@ -298,20 +298,32 @@ TEST_CASE("level: exemplar-scale volumes take the node's world box, a band's gro
 
 TEST_CASE("level: hand-edited cells replace a volume's box or mesh; bad cell lists are refused by name") {
   Tree tree;
-  const std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1, 2, 3, 4, 5]}],
+  const std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]}],
     "nodes": [{"name": "edited", "extras": {"excellgen": {"bundle": "ok.exgb", "volume": "box", "cells": [1, 2, 3, 4, 5, 6]}}},
               {"name": "not_array", "extras": {"excellgen": {"bundle": "ok.exgb", "cells": 5}}},
               {"name": "ragged", "extras": {"excellgen": {"bundle": "ok.exgb", "cells": [1, 2]}}},
               {"name": "negative", "extras": {"excellgen": {"bundle": "ok.exgb", "cells": [1, -2, 3]}}},
               {"name": "fraction", "extras": {"excellgen": {"bundle": "ok.exgb", "cells": [1, 2.5, 3]}}},
-              {"name": "tiled", "extras": {"excellgen": {"bundle": "ok.exgb", "scale": "exemplar", "cells": [1, 2, 3]}}}]})";
+              {"name": "tiled", "extras": {"excellgen": {"bundle": "ok.exgb", "scale": "exemplar", "cells": [1, 2, 3]}}},
+              {"name": "tiled_edits", "extras": {"excellgen": {"bundle": "ok.exgb", "scale": "exemplar", "cells_added": [-1, 2, -3],
+                                                               "cells_removed": [4194304, 0, -4194304, 7, 8, 9]}}},
+              {"name": "node_edits", "extras": {"excellgen": {"bundle": "ok.exgb", "cells_added": [1, 2, 3]}}},
+              {"name": "far_edits", "extras": {"excellgen": {"bundle": "ok.exgb", "scale": "exemplar", "cells_removed": [4194305, 0, 0]}}},
+              {"name": "ragged_edits", "extras": {"excellgen": {"bundle": "ok.exgb", "scale": "exemplar", "cells_added": [1, 2]}}}]})";
   level::Level lvl;
   std::string error;
   REQUIRE(load_json(json, tree.levels(), lvl, error));
-  REQUIRE(lvl.volumes.size() == 1);
+  REQUIRE(lvl.volumes.size() == 2);
   CHECK(lvl.volumes[0].has_cells);
   CHECK(lvl.volumes[0].cells == std::vector<uint32_t>{1, 2, 3, 4, 5, 6});
   CHECK(lvl.volumes[0].node == 0);
+  // An exemplar-scale volume's brush edits: signed lattice cells within +-2^22.
+  CHECK(lvl.volumes[1].name == "tiled_edits");
+  CHECK(lvl.volumes[1].lattice_added == std::vector<int32_t>{-1, 2, -3});
+  CHECK(lvl.volumes[1].lattice_removed == std::vector<int32_t>{4194304, 0, -4194304, 7, 8, 9});
+  CHECK(warned(lvl, "volume node_edits: skipped: extras.excellgen.cells_added is for volumes at the exemplar's scale"));
+  CHECK(warned(lvl, "volume far_edits: skipped: extras.excellgen.cells_removed[0] must be a whole number in -4194304..4194304"));
+  CHECK(warned(lvl, "volume ragged_edits: skipped: extras.excellgen.cells_added must hold at most 2097152 cells of 3 coordinates each, not 2"));
   CHECK(warned(lvl, "volume not_array: skipped: extras.excellgen.cells must be an array"));
   CHECK(warned(lvl, "volume ragged: skipped: extras.excellgen.cells must hold 1..2097152 cells of 3 coordinates each, not 2"));
   CHECK(warned(lvl, "volume negative: skipped: extras.excellgen.cells[1] must be a whole number in 0..65535"));

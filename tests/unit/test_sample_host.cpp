@@ -253,6 +253,37 @@ TEST_CASE("sample host: an exemplar-scale ground cover streams its tiles within 
   REQUIRE_MESSAGE(r.exit_code == 0, r.out);
   CHECK(read_png(shot).rgb == two);
 
+  // A brush edit of the streamed volume: a sphere of radius 3 cells removed at lattice cell (5, 0, 5), a
+  // cell added above the band; the changed tiles regenerate, the saved level loads back to the same picture.
+  // Independently: the band's lattice cells there are y 0 and 1 (4 cm over the ground at y 0, 2.5 cm cells).
+  size_t in_sphere = 0;
+  for (int dz = -3; dz <= 3; ++dz)
+    for (int dy = -3; dy <= 3; ++dy)
+      for (int dx = -3; dx <= 3; ++dx) in_sphere += dx * dx + dy * dy + dz * dz <= 9 && dy >= 0 && dy <= 1;
+  const std::string edited = folder.path("cover_edited.gltf"), edited_shot = folder.path("cover_edited.png");
+  const std::string stream = " --width 160 --height 90 --threads 2 --stream-radius 0.25 --stream-splats " + std::to_string(budget);
+  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + level + " --screenshot " + shot + stream +
+                                            " --edit cover:remove:5,0,5:3 --edit cover:add:5,6,5:0 --save-level " + edited);
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  CHECK_MESSAGE(r.out.find("edit cover: +0 -" + std::to_string(in_sphere) + " cells") != std::string::npos, r.out);
+  CHECK_MESSAGE(r.out.find("edit cover: +1 -0 cells") != std::string::npos, r.out);
+  CHECK(field(r.out, "edit cover: +0", "now),") >= 1);  // tiles changed
+  const std::vector<uint8_t> with_edit = read_png(shot).rgb;
+  CHECK(with_edit != two);
+  level::Level saved;
+  std::string error;
+  REQUIRE_MESSAGE(level::load_level(edited, saved, error), error);
+  REQUIRE(saved.volumes.size() == 1);
+  CHECK(saved.volumes[0].lattice_removed.size() == 3 * in_sphere);
+  CHECK(saved.volumes[0].lattice_added == std::vector<int32_t>{5, 6, 5});
+  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + edited + " --screenshot " + edited_shot + stream);
+  REQUIRE_MESSAGE(r.exit_code == 0, r.out);
+  CHECK(read_png(edited_shot).rgb == with_edit);
+  // Edits of a streamed volume need its tiles: without a picture they are refused by name.
+  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + level + " --edit cover:add:1,1,1");
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("is at the exemplar's scale: its edits need --screenshot") != std::string::npos);
+
   // A bundle without a physical scale: the volume fails by name, the level still loads.
   std::ofstream(level) << ground_cover_level(unscaled, "cover.bin", folder.path("cover.bin"));
   r = run_program(EXG_SAMPLE_HOST_PATH, common);
