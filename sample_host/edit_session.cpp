@@ -65,6 +65,26 @@ std::string brush_click(Generator& generator, level::Level& lvl, size_t index, c
   return std::to_string(n) + " cells " + (mode == BrushMode::add ? "added" : "removed") + " in " + v.name;
 }
 
+std::string tile_brush_click(LevelStream& s, const level::Volume& v, const float eye[3], const float direction[3],
+                             BrushMode mode, float radius, TileSink& sink, bool& changed) {
+  changed = false;
+  BrushStroke stroke;
+  stroke.mode = mode;
+  stroke.radius = radius;
+  auto occupied = [&](const int32_t* c) { return s.stream->has_cell({c[0], c[1], c[2]}); };
+  if (!pick_lattice_cell(s.stream->cell_metres(), occupied, eye, direction, mode, 4096, stroke.centre))
+    return "the brush missed " + v.name;
+  TileEdit report;
+  std::string error;
+  if (!s.stream->edit(stroke, sink, report, error)) return v.name + ": " + error;
+  changed = report.added + report.removed > 0;
+  char line[160];
+  std::snprintf(line, sizeof line, "%zu cells %s in %s, %zu tiles changed (%zu shown, streaming again)",
+                report.added + report.removed, mode == BrushMode::add ? "added" : "removed", v.name.c_str(),
+                report.tiles_changed, report.hidden);
+  return line;
+}
+
 bool run_edits(Generator& generator, level::Level& lvl, const std::vector<std::string>& edits,
                const GenerationOptions& options, std::vector<VolumeResult>& results, bool generate,
                std::map<int, std::vector<uint32_t>>& edited, std::vector<std::pair<size_t, BrushStroke>>& tiled,

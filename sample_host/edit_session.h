@@ -36,6 +36,13 @@ std::string brush_click(Generator& generator, level::Level& lvl, size_t index, c
                         BrushMode mode, float radius, const GenerationOptions& options, std::vector<VolumeResult>& results,
                         bool& changed);
 
+// A click of the brush on an exemplar-scale volume's stream: the lattice cell
+// the ray meets (within 4096 cells), the stroke there; shown tiles it changes
+// are taken down (the stream brings them back). Same thread as the stream's
+// generation. Returns what happened, for the title bar; `changed` when cells changed.
+std::string tile_brush_click(LevelStream& stream, const level::Volume& volume, const float eye[3], const float direction[3],
+                             BrushMode mode, float radius, TileSink& sink, bool& changed);
+
 // The --edit strokes ("NAME:add|remove:x,y,z[:r]"), then each edited volume
 // regenerated (when `generate`); `edited` maps node index -> cells for saving.
 // Strokes on exemplar-scale volumes go to `tiled` (volume index, stroke) for

@@ -26,6 +26,10 @@ bool save_level_cells(const std::string& in_path, const std::string& out_path,
     tinygltf::Value::Object extras = n.extras.Get<tinygltf::Value::Object>();
     tinygltf::Value::Object e = extras["excellgen"].Get<tinygltf::Value::Object>();
     for (const auto& [field, xyz] : fields) {
+      if (xyz.empty() && field != "cells") {  // no edits of that kind: no field (an empty array would read back as null)
+        e.erase(field);
+        continue;
+      }
       tinygltf::Value::Array list;
       list.reserve(xyz.size());
       for (int32_t v : xyz) list.emplace_back(static_cast<int>(v));

@@ -39,6 +39,12 @@ class StreamWorker {
     }
     cv_.notify_all();
   }
+  // Blocks until the tile in progress (if any) is done: then the render thread
+  // may use the tiled volumes itself (a brush edit), until it posts again.
+  void wait_idle() {
+    std::unique_lock<std::mutex> lock(m_);
+    done_.wait(lock, [&] { return !has_job_; });
+  }
   // The finished tile, if any: (stream, key, splats or nullptr with error, ms).
   bool take(size_t& stream, TileKey& key, exg_splats*& splats, std::string& error, double& ms) {
     std::lock_guard<std::mutex> lock(m_);
@@ -66,11 +72,12 @@ class StreamWorker {
       const std::string error = r == EXG_OK ? "" : std::string(exg_result_string(r)) + " (" + last_sdk_message + ")";
       lock.lock();
       result_ = out, error_ = error, ms_ = ms, has_job_ = false, has_result_ = true;
+      done_.notify_all();
     }
   }
   std::vector<LevelStream>& streams_;
   std::mutex m_;
-  std::condition_variable cv_;
+  std::condition_variable cv_, done_;
   bool stop_ = false, has_job_ = false, has_result_ = false;
   size_t stream_ = 0;
   TileKey key_{};

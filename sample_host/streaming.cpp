@@ -79,6 +79,7 @@ bool TileStream::open(exg_bundle* bundle, const level::Volume& v, const StreamOp
   uint32_t tile_cells = 0;
   exg_tiled_volume_tiles(volume_, &tiles, &count, &tile_cells);
   cell_metres_ = static_cast<float>(info.coarse_cell_metres);
+  tile_cells_ = tile_cells;
   tile_metres_ = cell_metres_ * static_cast<float>(tile_cells);
   // The level's saved brush edits, on top of the box, band or mesh; the net
   // change records only what they change (a hand-written file may list more).
@@ -123,6 +124,12 @@ bool TileStream::apply_cells(exg_cell_edit mode, const std::vector<int32_t>& xyz
 
 bool TileStream::cells(const int32_t*& xyz, size_t& count) const {
   return exg_tiled_volume_cells(volume_, &xyz, &count) == EXG_OK;
+}
+
+bool TileStream::has_cell(const TileKey& cell) const {
+  const int32_t* xyz = nullptr;
+  size_t count = 0;
+  return cells(xyz, count) && contains_cell(xyz, count, cell);
 }
 
 bool TileStream::edit(const BrushStroke& stroke, TileSink& sink, TileEdit& report, std::string& error) {

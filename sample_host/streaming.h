@@ -100,7 +100,9 @@ class TileStream {
   std::vector<int32_t> cells_removed() const;
   // The volume's current lattice cells (3 per cell, sorted by z, y, x).
   bool cells(const int32_t*& xyz, size_t& count) const;
+  bool has_cell(const TileKey& cell) const;
   float cell_metres() const { return cell_metres_; }
+  uint32_t tile_cells() const { return tile_cells_; }  // lattice cells along a tile's side
 
   const std::map<TileKey, StreamedTile>& held() const { return held_; }
   uint64_t resident_splats() const;
@@ -119,6 +121,7 @@ class TileStream {
   exg_tiled_volume* volume_ = nullptr;
   StreamOptions options_;
   float tile_metres_ = 0, cell_metres_ = 0;
+  uint32_t tile_cells_ = 0;
   std::set<TileKey> added_, removed_;  // the edits' net change of the lattice
   std::map<TileKey, std::array<float, 3>> centres_;  // world centre of each tile with cells
   std::map<TileKey, StreamedTile> held_;

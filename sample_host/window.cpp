@@ -10,7 +10,9 @@
 // Exemplar-scale volumes stream their tiles around the view's focus: a host
 // thread generates one tile at a time while frames go on; the render thread
 // shows what it finished (at most one tile a frame) and drops what fell out.
-// EXG_HOST_FRAMES=N renders N frames and exits (smoke tests under Xvfb).
+// EXG_HOST_FRAMES=N renders N frames and exits (smoke tests under Xvfb);
+// EXG_HOST_INPUT="F:ACTION ..." replays input at frame F (tab, brush, voxels,
+// save, left@X,Y and right@X,Y clicks in window pixels) for those tests.
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
 
@@ -18,6 +20,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <sstream>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
@@ -289,12 +292,35 @@ void destroy(Vk& vk) {
   if (vk.instance) vkDestroyInstance(vk.instance, nullptr);
 }
 
-// Small cubes at the conditioning cells, for the V key.
-std::vector<level::OpaqueVertex> voxel_cubes(Generator& g, const level::Level& lvl) {
+// The centres of a stream's lattice cells inside its shown tiles (world space).
+std::vector<float> streamed_centres(const TileStream& t, uint32_t tile_cells) {
+  std::vector<float> out;
+  const int32_t* cells = nullptr;
+  size_t count = 0;
+  if (!t.cells(cells, count) || tile_cells == 0) return out;
+  const int32_t T = static_cast<int32_t>(tile_cells);
+  auto tile = [T](int32_t c) { return c >= 0 ? c / T : -((-c + T - 1) / T); };
+  for (size_t i = 0; i < count; ++i) {
+    const int32_t* c = cells + 3 * i;
+    if (!t.held().count({tile(c[0]), tile(c[1]), tile(c[2])})) continue;
+    for (int a = 0; a < 3; ++a) out.push_back((static_cast<float>(c[a]) + 0.5f) * t.cell_metres());
+  }
+  return out;
+}
+
+// Small cubes at the conditioning cells, for the V key (a streamed volume's in its shown tiles).
+std::vector<level::OpaqueVertex> voxel_cubes(Generator& g, const level::Level& lvl, const std::vector<LevelStream>& streams) {
   std::vector<level::OpaqueVertex> out;
-  for (const level::Volume& v : lvl.volumes) {
+  for (size_t vi = 0; vi < lvl.volumes.size(); ++vi) {
+    const level::Volume& v = lvl.volumes[vi];
     float size = 0;
-    const std::vector<float> c = g.conditioning_centres(v, size);
+    std::vector<float> c;
+    if (v.exemplar_scale) {
+      for (const LevelStream& s : streams)
+        if (s.volume == vi) c = streamed_centres(*s.stream, s.stream->tile_cells()), size = s.stream->cell_metres();
+    } else {
+      c = g.conditioning_centres(v, size);
+    }
     const float h = 0.35f * size;
     static const int faces[6][4][3] = {{{-1, -1, 1}, {1, -1, 1}, {1, 1, 1}, {-1, 1, 1}},   {{-1, -1, -1}, {-1, 1, -1}, {1, 1, -1}, {1, -1, -1}},
                                        {{-1, 1, -1}, {-1, 1, 1}, {1, 1, 1}, {1, 1, -1}},   {{-1, -1, -1}, {1, -1, -1}, {1, -1, 1}, {-1, -1, 1}},
@@ -313,6 +339,38 @@ std::vector<level::OpaqueVertex> voxel_cubes(Generator& g, const level::Level& l
         }
   }
   return out;
+}
+
+// One scripted input of EXG_HOST_INPUT.
+struct ScriptedInput {
+  uint32_t frame = 0;
+  std::string action;  // tab, brush, voxels, save, left, right
+  double x = 0, y = 0;
+};
+
+// "F:ACTION" tokens separated by spaces; false with the bad token.
+bool parse_input_script(const char* text, std::vector<ScriptedInput>& out, std::string& bad) {
+  std::istringstream in(text ? text : "");
+  std::string token;
+  while (in >> token) {
+    ScriptedInput e;
+    const size_t colon = token.find(':');
+    char* end = nullptr;
+    const unsigned long f = colon == std::string::npos ? 0 : std::strtoul(token.c_str(), &end, 10);
+    if (colon == std::string::npos || end != token.c_str() + colon) return bad = token, false;
+    e.frame = static_cast<uint32_t>(f);
+    e.action = token.substr(colon + 1);
+    const size_t at = e.action.find('@');
+    if (at != std::string::npos) {
+      if (std::sscanf(e.action.c_str() + at + 1, "%lf,%lf", &e.x, &e.y) != 2) return bad = token, false;
+      e.action.resize(at);
+    }
+    if (e.action != "tab" && e.action != "brush" && e.action != "voxels" && e.action != "save" &&
+        !((e.action == "left" || e.action == "right") && at != std::string::npos))
+      return bad = token, false;
+    out.push_back(e);
+  }
+  return true;
 }
 
 struct Input {
@@ -378,8 +436,7 @@ int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_pat
   glfwSetKeyCallback(window, key_callback);
   glfwSetScrollCallback(window, scroll_callback);
   glfwSetMouseButtonCallback(window, button_callback);
-  size_t selected = 0;  // the brush's volume: the first at the node's scale
-  while (selected < lvl.volumes.size() && lvl.volumes[selected].exemplar_scale) ++selected;
+  size_t selected = 0;  // the brush's volume
   std::string edit_message;
   Vk vk;
   int rc = 0;
@@ -399,7 +456,7 @@ int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_pat
     if (exg_renderer_create(ctx, &d, &renderer) != EXG_OK) rc = 1;
   }
   if (rc == 0 && (!meshes.create(vk.physical, vk.device, vk.pass, lvl.opaque, error) ||
-                  !voxels.create(vk.physical, vk.device, vk.pass, voxel_cubes(generator, lvl), error))) {
+                  !voxels.create(vk.physical, vk.device, vk.pass, voxel_cubes(generator, lvl, {}), error))) {
     std::fprintf(stderr, "sample_host: %s\n", error.c_str());
     rc = 1;
   }
@@ -420,13 +477,28 @@ int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_pat
   std::optional<StreamWorker> worker;
   if (!streams.empty()) worker.emplace(streams);
   double last_tile_ms = 0;
+  bool voxels_stale = !streams.empty();  // the voxel mesh lags the streamed tiles or an edit
   const char* frames_env = std::getenv("EXG_HOST_FRAMES");
   const long max_frames = frames_env ? std::strtol(frames_env, nullptr, 10) : -1;
+  std::vector<ScriptedInput> script;
+  std::string bad_input;
+  if (!parse_input_script(std::getenv("EXG_HOST_INPUT"), script, bad_input)) {
+    std::fprintf(stderr, "sample_host: EXG_HOST_INPUT: \"%s\" is not F:tab|brush|voxels|save|left@X,Y|right@X,Y\n", bad_input.c_str());
+    rc = 1;
+  }
   double last_generation_ms = 0, frame_ms = 0;
   uint64_t seed_round = 0;
   for (uint32_t frame = 0; rc == 0 && !glfwWindowShouldClose(window) && (max_frames < 0 || frame < max_frames); ++frame) {
     const auto t0 = std::chrono::steady_clock::now();
     glfwPollEvents();
+    for (const ScriptedInput& e : script) {
+      if (e.frame != frame) continue;
+      if (e.action == "tab") in.next_volume = true;
+      else if (e.action == "brush") in.brush = !in.brush;
+      else if (e.action == "voxels") in.show_voxels = !in.show_voxels;
+      else if (e.action == "save") in.save = true;
+      else if (in.brush) in.stroke = e.action == "left" ? GLFW_MOUSE_BUTTON_LEFT : GLFW_MOUSE_BUTTON_RIGHT, in.stroke_x = e.x, in.stroke_y = e.y;
+    }
     double x, y;
     glfwGetCursorPos(window, &x, &y);
     const bool down = glfwGetMouseButton(window, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
@@ -452,11 +524,16 @@ int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_pat
       }
       in.regenerate = -2;
     }
+    auto stream_of = [&](size_t volume) -> LevelStream* {
+      for (LevelStream& st : streams)
+        if (st.volume == volume) return &st;
+      return nullptr;
+    };
     if (in.next_volume) {
       in.next_volume = false;
       for (size_t k = 1; k <= lvl.volumes.size(); ++k) {
         const size_t i = (selected + k) % lvl.volumes.size();
-        if (!lvl.volumes[i].exemplar_scale) {
+        if (!lvl.volumes[i].exemplar_scale || stream_of(i)) {
           selected = i;
           break;
         }
@@ -503,6 +580,7 @@ int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_pat
       if (worker->take(si, key, splats, tile_error, ms)) {
         if (splats) {
           streams[si].stream->commit(key, splats, ms, plans[si], sink), last_tile_ms = ms;
+          voxels_stale = voxels_stale || streams[si].volume == selected;
           plans[si] = streams[si].stream->plan(pose.target);  // the held counts changed: so may the budget's cut
         } else {
           std::fprintf(stderr, "sample_host: volume %s: tile generation failed: %s\n", lvl.volumes[streams[si].volume].name.c_str(),
@@ -512,7 +590,7 @@ int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_pat
       bool asked = !worker->idle();
       for (size_t i = 0; i < streams.size(); ++i) {
         const std::vector<TileKey>& planned = plans[i];
-        streams[i].stream->evict(planned, sink);
+        if (streams[i].stream->evict(planned, sink) && streams[i].volume == selected) voxels_stale = true;
         TileKey next{};
         if (!asked && streams[i].stream->next_missing(planned, nullptr, next)) {
           worker->post(i, next, streams[i].stream->keep(planned));
@@ -528,16 +606,36 @@ int run_window(exg_context* ctx, level::Level& lvl, const std::string& level_pat
       float dir[3];
       for (int a = 0; a < 3; ++a) dir[a] = view.rotation[a] * px + view.rotation[3 + a] * py + view.rotation[6 + a];
       bool changed = false;
-      edit_message = brush_click(generator, lvl, selected, pose.eye, dir, mode, in.brush_radius, options, results, changed);
-      if (changed) {
-        upload(selected);
-        last_generation_ms = results[selected].ms;
-        vkDeviceWaitIdle(vk.device);  // the voxel mesh may be in flight
-        voxels.destroy();
-        if (!voxels.create(vk.physical, vk.device, vk.pass, voxel_cubes(generator, lvl), error)) rc = 1;
+      if (LevelStream* st = lvl.volumes[selected].exemplar_scale ? stream_of(selected) : nullptr) {
+        // The streaming thread owns the tiled volume while it generates: the click waits for its tile.
+        worker->wait_idle();
+        size_t si = 0;
+        TileKey key{};
+        exg_splats* splats = nullptr;
+        std::string tile_error;
+        double ms = 0;
+        if (worker->take(si, key, splats, tile_error, ms) && splats)
+          streams[si].stream->commit(key, splats, ms, streams[si].stream->plan(pose.target), sink);
+        edit_message = tile_brush_click(*st, lvl.volumes[selected], pose.eye, dir, mode, in.brush_radius, sink, changed);
+        std::printf("brush: %s\n", edit_message.c_str());
+        voxels_stale = voxels_stale || changed;
+      } else {
+        edit_message = brush_click(generator, lvl, selected, pose.eye, dir, mode, in.brush_radius, options, results, changed);
+        std::printf("brush: %s\n", edit_message.c_str());
+        if (changed) {
+          upload(selected);
+          last_generation_ms = results[selected].ms;
+          voxels_stale = true;
+        }
       }
     }
     in.stroke = -1;
+    if (voxels_stale && in.show_voxels) {
+      voxels_stale = false;
+      vkDeviceWaitIdle(vk.device);  // the voxel mesh may be in flight
+      voxels.destroy();
+      if (!voxels.create(vk.physical, vk.device, vk.pass, voxel_cubes(generator, lvl, streams), error)) rc = 1;
+    }
     float vp[16];
     view_projection(view, vp);
 

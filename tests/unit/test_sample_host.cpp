@@ -279,6 +279,26 @@ TEST_CASE("sample host: an exemplar-scale ground cover streams its tiles within 
   r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + edited + " --screenshot " + edited_shot + stream);
   REQUIRE_MESSAGE(r.exit_code == 0, r.out);
   CHECK(read_png(edited_shot).rgb == with_edit);
+  // The window's brush on the streamed volume (scripted input under Xvfb): a right click at the view's
+  // centre removes the cells around the one under it; Ctrl+S saves them as the level's net edits.
+  if (std::system("command -v xvfb-run > /dev/null 2>&1") == 0) {
+    const std::string window_saved = folder.path("cover_window.gltf");
+    r = run_program("EXG_HOST_FRAMES=8 EXG_HOST_INPUT='1:brush 3:right@640,360 6:save' xvfb-run -a -s '-screen 0 1280x720x24'",
+                    std::string(EXG_SAMPLE_HOST_PATH) + " --level " + level + " --threads 2 --stream-radius 0.25 --save-level " +
+                        window_saved);
+    CHECK_MESSAGE(r.exit_code == 0, r.out);
+    const double removed = field(r.out, "brush:", "brush:");
+    CHECK_MESSAGE(removed > 0, r.out);
+    level::Level from_window;
+    REQUIRE_MESSAGE(level::load_level(window_saved, from_window, error), error);
+    REQUIRE(from_window.volumes.size() == 1);
+    CHECK(double(from_window.volumes[0].lattice_removed.size()) == 3 * removed);
+    CHECK(from_window.volumes[0].lattice_added.empty());
+    r = run_program("EXG_HOST_FRAMES=2 EXG_HOST_INPUT='1:paint' xvfb-run -a -s '-screen 0 1280x720x24'",
+                    std::string(EXG_SAMPLE_HOST_PATH) + " --level " + level + " --no-generate");
+    CHECK(r.exit_code != 0);
+    CHECK_MESSAGE(r.out.find("EXG_HOST_INPUT: \"1:paint\"") != std::string::npos, r.out);
+  }
   // Edits of a streamed volume need its tiles: without a picture they are refused by name.
   r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + level + " --edit cover:add:1,1,1");
   CHECK(r.exit_code == 2);
