@@ -6,6 +6,8 @@
 #include <cstring>
 #include <set>
 
+#include <excellgen/excellgen_vulkan.h>
+
 #include "generation.h"
 
 namespace host {
@@ -225,7 +227,10 @@ bool TileStream::next_missing(const std::vector<TileKey>& planned, const TileKey
 
 exg_result TileStream::generate(const TileKey& key, exg_splats** out, double& ms) {
   const auto t0 = std::chrono::steady_clock::now();
-  const exg_result r = exg_tiled_volume_generate_tile(volume_, key.data(), out);
+  exg_result r = exg_tiled_volume_generate_tile(volume_, key.data(), out);
+  // The renderer's levels of detail here too (the generation thread), so showing the tile only uploads it.
+  if (r == EXG_OK) r = exg_splats_build_lod(*out);
+  if (r != EXG_OK && *out) exg_splats_destroy(*out), *out = nullptr;
   ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

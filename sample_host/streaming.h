@@ -73,7 +73,8 @@ class TileStream {
   std::vector<TileKey> plan(const float focus[3]) const;
   // The first planned tile neither held nor in `busy`; false when all are held.
   bool next_missing(const std::vector<TileKey>& planned, const TileKey* busy, TileKey& out) const;
-  // Generates one tile (thread: the one using this stream's tiled volume).
+  // Generates one tile and its renderer levels of detail (thread: the one
+  // using this stream's tiled volume; showing it then only uploads).
   // The SDK keeps what the tile's higher neighbours continue; release_far()
   // drops that again.
   exg_result generate(const TileKey& key, exg_splats** out, double& ms);

@@ -14,6 +14,7 @@
 #include "core/parallel.h"
 #include "generate/generation_cache.h"
 #include "generate/scene_generator.h"
+#include "lod/merge_levels.h"
 #include "grid/voxel_set.h"
 
 struct exg_context {
@@ -61,6 +62,9 @@ struct exg_splats {
   exg_splats_data data{};
   exg_generate_stats stats{};
   float voxel_size = 0;  // the generation's fine voxel in the splats' space (renderer LOD cells)
+  // exg_splats_build_lod's levels, built ahead (off the render thread) for exg_renderer_add_splats.
+  bool has_lod = false;
+  std::vector<exg::LodLevel> lod;
 };
 
 namespace exg::api {

@@ -114,6 +114,21 @@ TEST_CASE("vulkan c api: generated splats render through the headless host like 
     CHECK(fs.sets_drawn == 1);
     CHECK(fs.splats_selected < d.count / 4);
     MESSAGE("at 10x the distance with lod_pixels 0.5: " << fs.splats_selected << " of " << d.count << " splats drawn");
+    // Levels built ahead (exg_splats_build_lod, as a streaming host does off its render thread) draw the same bytes.
+    std::vector<uint8_t> built_here(4 * 160 * 120), built_ahead(4 * 160 * 120);
+    REQUIRE(exg_headless_render(h, &far, nullptr, built_here.data(), nullptr) == EXG_OK);
+    const uint64_t selected_here = fs.splats_selected;
+    CHECK(exg_splats_build_lod(nullptr) == EXG_ERROR_NULL_POINTER);
+    REQUIRE(exg_splats_build_lod(s) == EXG_OK);
+    REQUIRE(exg_splats_build_lod(s) == EXG_OK);  // once is enough: nothing to do
+    uint32_t ahead = 0;
+    REQUIRE(exg_renderer_add_splats(r, s, nullptr, &ahead) == EXG_OK);
+    REQUIRE(exg_renderer_remove_set(r, id) == EXG_OK);
+    id = ahead;
+    REQUIRE(exg_headless_render(h, &far, nullptr, built_ahead.data(), nullptr) == EXG_OK);
+    REQUIRE(exg_renderer_frame_stats(r, &fs) == EXG_OK);
+    CHECK(fs.splats_selected == selected_here);
+    CHECK(built_ahead == built_here);
     far.lod_pixels = -1.0f;
     CHECK(exg_headless_render(h, &far, nullptr, nullptr, nullptr) == EXG_ERROR_INVALID_ARGUMENT);
     fs.struct_size = 3;

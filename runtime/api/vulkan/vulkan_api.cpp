@@ -144,6 +144,7 @@ exg_result exg_renderer_add_splats(exg_renderer* r, const exg_splats* splats, co
     exg::SplatSetDesc d;
     d.placement = placement;
     d.lod_cell = splats->voxel_size;  // levels merged per fine voxel, 2 and 4 of them
+    if (splats->has_lod) d.levels = &splats->lod;  // exg_splats_build_lod made them with these settings
     exg::SplatSetId id = exg::kInvalidSplatSet;
     const exg::Status st = r->r->add_set(scene_of(*splats), d, &id);
     if (!st.ok()) return renderer_fail(r->ctx, st, "exg_renderer_add_splats");
@@ -151,6 +152,26 @@ exg_result exg_renderer_add_splats(exg_renderer* r, const exg_splats* splats, co
     return EXG_OK;
   } catch (...) {
     return r->ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_renderer_add_splats: out of memory");
+  }
+}
+
+exg_result exg_splats_build_lod(exg_splats* splats) {
+  if (!splats) return EXG_ERROR_NULL_POINTER;
+  const exg_context* ctx = splats->ctx;
+  if (splats->has_lod) return EXG_OK;
+  try {
+    std::vector<exg::LodLevel> levels;
+    if (splats->voxel_size > 0) {
+      // The settings exg_renderer_add_splats builds with (SplatSetDesc's defaults).
+      const exg::SplatSetDesc d;
+      const exg::Status st = exg::build_lod_levels(scene_of(*splats), splats->voxel_size, d.lod_levels, levels, ctx->parallel, d.lod_pixels);
+      if (!st.ok()) return ctx->fail(exg::api::result_of(st.code()), EXG_MSG_INVALID_ARGUMENT, "exg_splats_build_lod: " + st.message());
+    }
+    splats->lod = std::move(levels);
+    splats->has_lod = true;
+    return EXG_OK;
+  } catch (const std::bad_alloc&) {
+    return ctx->fail(EXG_ERROR_OUT_OF_MEMORY, EXG_MSG_ALLOCATION_FAILED, "exg_splats_build_lod: out of memory");
   }
 }
 

@@ -103,6 +103,9 @@ struct SplatSetDesc {
   // where each is drawn); views using another lod_pixels still work, a little
   // less faithfully.
   float lod_pixels = kSuggestedLodPixels;
+  // The coarser levels built ahead (build_lod_levels of this scene with the
+  // fields above); null: built while adding.
+  const std::vector<LodLevel>* levels = nullptr;
 };
 
 using SplatSetId = uint32_t;

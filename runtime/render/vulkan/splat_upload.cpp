@@ -92,8 +92,10 @@ Status VulkanSplatRenderer::Impl::upload_set(const GaussianScene& scene, const S
   }
   if (!(d.lod_cell >= 0) || !std::isfinite(d.lod_cell))
     return make_error(StatusCode::invalid_argument, "vulkan renderer", "lod_cell must be finite and not negative");
-  std::vector<LodLevel> coarse;
-  if (d.lod_cell > 0 && d.lod_levels > 0) EXG_RETURN_IF_ERROR(build_lod_levels(scene, d.lod_cell, d.lod_levels, coarse, desc.parallel, d.lod_pixels));
+  std::vector<LodLevel> built;
+  if (d.levels == nullptr && d.lod_cell > 0 && d.lod_levels > 0)
+    EXG_RETURN_IF_ERROR(build_lod_levels(scene, d.lod_cell, d.lod_levels, built, desc.parallel, d.lod_pixels));
+  const std::vector<LodLevel>& coarse = d.levels != nullptr ? *d.levels : built;
   uint64_t n = scene.size();
   for (const LodLevel& c : coarse) n += c.scene.size();
   if (static_cast<uint64_t>(total) + n > max_total_splats_limit())

@@ -96,6 +96,14 @@ EXG_API void exg_renderer_destroy(exg_renderer* renderer);
  * 4x4 applied on top of the generation's own placement, NULL: none. */
 EXG_API exg_result exg_renderer_add_splats(exg_renderer* renderer, const exg_splats* splats, const float* placement,
                                    uint32_t* set_id);
+/* API 0.7: builds the levels of detail exg_renderer_add_splats would build for
+ * these splats and keeps them with them, on the calling thread (through the
+ * context's parallel hook), so that adding them later only uploads: a host
+ * streaming tiles calls it on its generation thread and keeps the render
+ * thread's cost of a new tile to the copy. Splats without a generation's voxel
+ * size get no levels (as when added). The same picture either way (tests). One
+ * thread at a time per exg_splats. */
+EXG_API exg_result exg_splats_build_lod(exg_splats* splats);
 /* Removes a set (EXG_ERROR_INVALID_ARGUMENT for an unknown id); its memory is
  * reused once the frames in flight that drew it are done. */
 EXG_API exg_result exg_renderer_remove_set(exg_renderer* renderer, uint32_t set_id);
