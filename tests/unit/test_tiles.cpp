@@ -82,6 +82,14 @@ TEST_CASE("tiles: box and surface-band lattices equal brute force; bad input is 
   const float away_lo[2] = {5, 5}, away_hi[2] = {6, 6};
   CHECK(lattice_from_surface_band(pos, idx, away_lo, away_hi, 0.1f, cs, out).message().find("covers no column") !=
         std::string::npos);
+  // Sorted input is taken as it is; unsorted, repeated or far cells are refused.
+  LatticeCells sorted;
+  REQUIRE(sorted.assign_sorted({{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}).ok());
+  CHECK(sorted.size() == 3);
+  CHECK(sorted.assign_sorted({{0, 1, 0}, {1, 0, 0}}).message().find("sorted") != std::string::npos);
+  CHECK(sorted.assign_sorted({{1, 0, 0}, {1, 0, 0}}).message().find("unique") != std::string::npos);
+  CHECK(sorted.assign_sorted({{kMaxLatticeCoord + 1, 0, 0}}).message().find("beyond") != std::string::npos);
+  CHECK(sorted.size() == 3);
 }
 
 TEST_CASE("tiles: a mesh's lattice (surface and solid) equals brute force for a box mesh; bad meshes are refused by name") {

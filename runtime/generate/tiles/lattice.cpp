@@ -40,6 +40,17 @@ Status LatticeCells::assign(std::vector<CellCoord> cells) {
   return Status();
 }
 
+Status LatticeCells::assign_sorted(std::vector<CellCoord> cells) {
+  for (size_t i = 0; i < cells.size(); ++i) {
+    const CellCoord& c = cells[i];
+    if (std::abs(c.x) > kMaxLatticeCoord || std::abs(c.y) > kMaxLatticeCoord || std::abs(c.z) > kMaxLatticeCoord)
+      return bad("a cell lies beyond +-" + std::to_string(kMaxLatticeCoord) + " on the lattice");
+    if (i > 0 && !(cells[i - 1] < c)) return bad("cells must be sorted by (z, y, x) and unique");
+  }
+  cells_ = std::move(cells);
+  return Status();
+}
+
 void LatticeCells::cells_in(const CellCoord& lo, const CellCoord& hi, std::vector<CellCoord>& out) const {
   out.clear();
   // Cells are sorted by z, y, x: walk the z-y rows of the box.

@@ -37,6 +37,8 @@ class LatticeCells {
   bool contains(const CellCoord& c) const;
   // Replaces the set; duplicates are merged. invalid_argument when a cell lies beyond kMaxLatticeCoord.
   Status assign(std::vector<CellCoord> cells);
+  // The same for cells already sorted and unique (an edit's merge): no sort.
+  Status assign_sorted(std::vector<CellCoord> cells);
   // The cells inside [lo, hi) (per axis, lattice units), in order.
   void cells_in(const CellCoord& lo, const CellCoord& hi, std::vector<CellCoord>& out) const;
 

@@ -179,15 +179,23 @@ Status TiledGenerator::edit_cells(const std::vector<CellCoord>& cells, bool add,
   else
     std::set_difference(cells_.cells().begin(), cells_.cells().end(), toggled.begin(), toggled.end(), std::back_inserter(next));
   if (next.empty()) return bad("the edit would remove the volume's last cell");
-  std::vector<CellCoord> next_tiles;
-  for (const CellCoord& c : next) next_tiles.push_back(tile_of(c));
-  std::sort(next_tiles.begin(), next_tiles.end());
-  next_tiles.erase(std::unique(next_tiles.begin(), next_tiles.end()), next_tiles.end());
+  LatticeCells next_cells;
+  EXG_RETURN_IF_ERROR(next_cells.assign_sorted(std::move(next)));  // a merge of two sorted sets
+  // Only the tiles of toggled cells can appear or disappear.
+  const int32_t T = static_cast<int32_t>(tile_), M = static_cast<int32_t>(margin_);
+  std::set<CellCoord> tile_set(tiles_.begin(), tiles_.end()), touched;
+  for (const CellCoord& c : toggled) touched.insert(tile_of(c));
+  std::vector<CellCoord> in_tile;
+  for (const CellCoord& t : touched) {
+    next_cells.cells_in({t.x * T, t.y * T, t.z * T}, {t.x * T + T, t.y * T + T, t.z * T + T}, in_tile);
+    if (in_tile.empty()) tile_set.erase(t);
+    else tile_set.insert(t);
+  }
+  std::vector<CellCoord> next_tiles(tile_set.begin(), tile_set.end());
 
   // Seeds: the tiles whose window (core and margin) holds a toggled cell; a
   // tile that appears or disappears changes its neighbours' owners and lower
   // neighbours, so it seeds them all.
-  const int32_t T = static_cast<int32_t>(tile_), M = static_cast<int32_t>(margin_);
   std::set<CellCoord> seeds;
   for (const CellCoord& c : toggled)
     for (int32_t z = floor_div(c.z - M, T); z <= floor_div(c.z + M, T); ++z)
@@ -209,7 +217,7 @@ Status TiledGenerator::edit_cells(const std::vector<CellCoord>& cells, bool add,
                                                  });
   for (const CellCoord& t : closure) results_.erase(t);
   changed.assign(closure.begin(), closure.end());
-  EXG_RETURN_IF_ERROR(cells_.assign(std::move(next)));
+  cells_ = std::move(next_cells);
   tiles_ = std::move(next_tiles);
   return Status();
 }
