@@ -4,6 +4,7 @@
 
 #include "api/api_internal.h"
 #include "api/sized_struct.h"
+#include "generate/tiles/tile_state_codec.h"
 #include "generate/tiles/tiled_generator.h"
 
 struct exg_tiled_volume {
@@ -181,7 +182,22 @@ exg_result exg_tiled_volume_generate_tile(exg_tiled_volume* v, const int32_t til
       if (v->ctx->cache->read(key.name(), bytes)) {
         exg::GaussianScene scene;
         const exg::Status st = exg::decode_cache_entry(key, bytes.data(), bytes.size(), scene);
-        if (st.ok()) return cached_tile(v, scene, out);
+        if (st.ok()) {
+          // Its generator state too, when stored: the tiles that continue it need it.
+          if (!v->generator.find(t)) {
+            const exg::CacheKey sk = exg::tiles::tile_state_key(key);
+            exg::CacheBlob state_bytes;
+            exg::tiles::TileResult state;
+            if (v->ctx->cache->read(sk.name(), state_bytes)) {
+              exg::Status ss = exg::tiles::decode_tile_state(sk, t, state_bytes.data(), state_bytes.size(), state);
+              if (ss.ok()) ss = v->generator.adopt(std::move(state));
+              if (!ss.ok())
+                v->ctx->log(EXG_LOG_WARNING, EXG_MSG_CACHE_PROBLEM,
+                            "exg_tiled_volume_generate_tile: " + ss.message() + "; the tile is generated again when another needs it");
+            }
+          }
+          return cached_tile(v, scene, out);
+        }
         problem = st.message() + "; regenerated";
       }
     }
@@ -191,7 +207,10 @@ exg_result exg_tiled_volume_generate_tile(exg_tiled_volume* v, const int32_t til
     if (st.ok()) st = v->generator.assemble_tile(t, v->cell_size, scene);
     if (!st.ok()) return v->ctx->fail(exg::api::result_of(st.code()), EXG_MSG_GENERATION_FAILED, "exg_tiled_volume_generate_tile: " + st.message());
     if (v->ctx->cache) {
-      const exg::Status stored = v->ctx->cache->write(key.name(), exg::encode_cache_entry(key, scene));
+      exg::Status stored = v->ctx->cache->write(key.name(), exg::encode_cache_entry(key, scene));
+      // The state after the splats: an entry's state is only read once its splats are there.
+      const exg::CacheKey sk = exg::tiles::tile_state_key(key);
+      if (stored.ok()) stored = v->ctx->cache->write(sk.name(), exg::tiles::encode_tile_state(sk, *v->generator.find(t)));
       if (!stored.ok()) problem += (problem.empty() ? "" : "; ") + stored.message();
     }
     if (!problem.empty()) v->ctx->log(EXG_LOG_WARNING, EXG_MSG_CACHE_PROBLEM, "exg_tiled_volume_generate_tile: " + problem);

@@ -41,6 +41,7 @@ constexpr uint32_t kTiledGeneratorVersion = 2;
 // A 128-bit digest of raw bytes (a tiled volume's whole lattice, hashed once).
 CacheKey digest_bytes(const void* bytes, size_t size);
 // A tile of an exemplar-scale volume: its bytes follow from the bundle, the
+// (Its generator state is a second entry, generate/tiles/tile_state_codec.h.)
 // whole lattice (its digest), the tile's coordinate, the margin, the cell size
 // (the output is in metres) and the generation parameters.
 CacheKey tile_cache_key(const Bundle& bundle, const CacheKey& lattice, const int32_t tile_xyz[3], uint32_t margin,

@@ -352,6 +352,14 @@ TEST_CASE("generation cache: excellgen generate --cache stores, then hits with t
   std::system(("rm -rf '" + folder + "'").c_str());
 }
 
+// A tiled volume's tile list.
+static const int32_t* ptiles_of(exg_tiled_volume* v) {
+  const int32_t* tiles = nullptr;
+  size_t count = 0;
+  REQUIRE(exg_tiled_volume_tiles(v, &tiles, &count, nullptr) == EXG_OK);
+  return tiles;
+}
+
 TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh generation's bytes; other seeds and lattices miss; damaged entries regenerate") {
   // Four tiles of the tiny bundle (16-cell tiles) around a corner; 1 cm cells.
   auto slab = [](int32_t extra) {
@@ -410,13 +418,13 @@ TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh ge
   const auto miss = tile(td, 0);
   CHECK(miss.first == reference);
   CHECK(miss.second == 0);
-  CHECK(entries_in(folder).size() == 1);
+  CHECK(entries_in(folder).size() == 2);  // its splats and its generator state
   const auto hit = tile(td, 0);
   CHECK(hit.first == reference);
   CHECK(hit.second == 1);
   CHECK(tile(desc(cells, 4), 0).second == 0);   // another seed
   CHECK(tile(desc(grown, 3), 0).second == 0);   // another lattice (one cell more, far away)
-  CHECK(entries_in(folder).size() == 3);
+  CHECK(entries_in(folder).size() == 6);
   // Every entry damaged: reported, regenerated to the same bytes, stored again.
   for (const std::string& e : entries_in(folder)) {
     std::vector<char> bytes = bytes_of(e);
@@ -429,6 +437,38 @@ TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh ge
   CHECK(again.second == 0);
   CHECK(log.count(EXG_MSG_CACHE_PROBLEM) == 1);
   CHECK(tile(td, 0).second == 1);
+
+  // A cached tile brings its generator state: tile 1 (colour 1) continues tile 0, and with tile 0 read
+  // from the cache only tile 1 itself is generated, to the bytes of a volume without a cache.
+  exg_context* fresh = make_context(log, &pool);
+  exg_bundle* fb = nullptr;
+  REQUIRE(exg_bundle_load_file(fresh, exg::test::tiny_trained_bundle().c_str(), &fb) == EXG_OK);
+  exg_tiled_volume* fv = nullptr;
+  REQUIRE(exg_tiled_volume_create(fresh, fb, &td, &fv) == EXG_OK);
+  exg_splats* fs = nullptr;
+  REQUIRE(exg_tiled_volume_generate_tile(fv, ptiles_of(fv) + 3, &fs) == EXG_OK);
+  const uint64_t reference_1 = exg::test::hash_splats(fs);
+  exg_splats_destroy(fs);
+  exg_tiled_volume_destroy(fv);
+  exg_bundle_destroy(fb);
+  exg_context_destroy(fresh);
+  exg_tiled_volume* v = nullptr;
+  REQUIRE(exg_tiled_volume_create(ctx, b, &td, &v) == EXG_OK);
+  exg_splats* s0 = nullptr;
+  REQUIRE(exg_tiled_volume_generate_tile(v, ptiles_of(v), &s0) == EXG_OK);  // a hit
+  exg_splats_destroy(s0);
+  log.clear();
+  exg_splats* s1 = nullptr;
+  REQUIRE(exg_tiled_volume_generate_tile(v, ptiles_of(v) + 3, &s1) == EXG_OK);
+  CHECK(exg::test::hash_splats(s1) == reference_1);
+  {
+    std::lock_guard<std::mutex> lock(log.mutex);
+    bool one = false;
+    for (const std::string& m : log.messages) one = one || m.find("1 tiles generated for it") != std::string::npos;
+    CHECK_MESSAGE(one, "tile 1 generated more than itself");
+  }
+  exg_splats_destroy(s1);
+  exg_tiled_volume_destroy(v);
   exg_bundle_destroy(b);
   exg_context_destroy(ctx);
   std::system(("rm -rf '" + folder + "'").c_str());

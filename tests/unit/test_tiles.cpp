@@ -15,6 +15,7 @@
 #include "generate/patch/patch_consistency.h"
 #include "generate/tiles/lattice.h"
 #include "generate/tiles/ownership.h"
+#include "generate/tiles/tile_state_codec.h"
 #include "generate/tiles/tiled_generator.h"
 #include "support/trained_bundle.h"
 #include "support/voxel_fixtures.h"
@@ -360,6 +361,54 @@ TEST_CASE("tiles: the same bytes in any tile order, with 1 and 2 threads, and af
   TileParams too_wide;
   too_wide.margin = tc.exemplar.coarse_resolution();
   CHECK(c.init(tc.exemplar, tc.cells, tc.config, too_wide).message().find("margin") != std::string::npos);
+}
+
+TEST_CASE("tiles: a tile's generator state survives its cache entry exactly; truncated, damaged and foreign entries are refused by name") {
+  TileCase tc;
+  TiledGenerator g;
+  REQUIRE(g.init(tc.exemplar, tc.cells, tc.config).ok());
+  REQUIRE(g.generate_all(Parallel{}).ok());
+  const CellCoord t = g.tiles().back();  // the highest colour: it claims bands in its neighbours
+  const TileResult& r = *g.find(t);
+  REQUIRE(!r.claimed.empty());
+  REQUIRE(!r.trajectory.empty());
+  const CacheKey key = tile_state_key(CacheKey{1, 2});
+  CHECK(!(key == CacheKey{1, 2}));
+  const std::vector<uint8_t> bytes = encode_tile_state(key, r);
+  TileResult back;
+  REQUIRE(decode_tile_state(key, t, bytes.data(), bytes.size(), back).ok());
+  // Adopted by a fresh generator, it gives the same digest as generating it.
+  TiledGenerator h;
+  REQUIRE(h.init(tc.exemplar, tc.cells, tc.config).ok());
+  for (const CellCoord& u : g.tiles()) {
+    TileResult copy;
+    const std::vector<uint8_t> b = encode_tile_state(key, *g.find(u));
+    REQUIRE(decode_tile_state(key, u, b.data(), b.size(), copy).ok());
+    REQUIRE(h.adopt(std::move(copy)).ok());
+  }
+  CHECK(h.generated_count() == 0);
+  CHECK(digest_of(h) == digest_of(g));
+  CHECK(back.ms == r.ms);
+  CHECK(back.window_voxels == r.window_voxels);
+  // Refusals, each named; truncation at every 997th length and bit flips across the entry.
+  auto refused = [&](const std::vector<uint8_t>& b, const char* says) {
+    TileResult x;
+    const Status st = decode_tile_state(key, t, b.data(), b.size(), x);
+    CHECK_MESSAGE(!st.ok(), says);
+    CHECK_MESSAGE(st.message().find(says) != std::string::npos, st.message());
+  };
+  for (size_t n = 0; n < bytes.size(); n += 997) refused(std::vector<uint8_t>(bytes.begin(), bytes.begin() + n), "tile state entry");
+  for (size_t at = 0; at < bytes.size(); at += bytes.size() / 13 + 1) {
+    std::vector<uint8_t> flipped = bytes;
+    flipped[at] ^= 0x10;
+    refused(flipped, "tile state entry");
+  }
+  TileResult x;
+  CHECK(decode_tile_state(CacheKey{3, 4}, t, bytes.data(), bytes.size(), x).message().find("another key") != std::string::npos);
+  CHECK(decode_tile_state(key, {t.x + 5, t.y, t.z}, bytes.data(), bytes.size(), x).message().find("another tile") != std::string::npos);
+  TileResult far;
+  far.tile = far.core.tile = {9, 9, 9};
+  CHECK(h.adopt(far).message().find("holds no cell") != std::string::npos);
 }
 
 TEST_CASE("tiles: edited cells release exactly the tiles they change; the rest stay valid and the field equals a fresh one") {

@@ -146,6 +146,13 @@ const TileResult* TiledGenerator::find(const CellCoord& t) const {
   return it == results_.end() ? nullptr : &it->second;
 }
 
+Status TiledGenerator::adopt(TileResult result) {
+  if (!has_tile(result.tile)) return bad("tile " + name(result.tile) + " holds no cell of the volume");
+  if (result.core.tile != result.tile) return bad("the adopted result's core is another tile's");
+  if (!results_.count(result.tile)) results_.emplace(result.tile, std::move(result));
+  return Status();
+}
+
 void TiledGenerator::release(const CellCoord& t) { results_.erase(t); }
 
 size_t TiledGenerator::release_except(const std::vector<CellCoord>& keep) {

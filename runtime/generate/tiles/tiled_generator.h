@@ -93,6 +93,11 @@ class TiledGenerator {
   // Every tile, colour by colour.
   Status generate_all(const Parallel& par);
   const TileResult* find(const CellCoord& t) const;
+  // Takes a tile's result made earlier by a generator on the same exemplar,
+  // lattice and parameters (read back from the generation cache): it then
+  // serves the tiles that continue it as if generated here. A held tile is
+  // kept; invalid_argument for a tile not in tiles().
+  Status adopt(TileResult result);
   void release(const CellCoord& t);
   // Releases every held tile that generating `keep` does not need (the tiles
   // themselves and the cones below them); returns how many were released.
