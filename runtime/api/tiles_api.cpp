@@ -22,6 +22,45 @@ struct exg_tiled_volume {
 
 namespace {
 
+// The digest of the volume's whole lattice, hashed on the first cached request after a change.
+const exg::CacheKey& lattice_key(exg_tiled_volume* v) {
+  if (!v->has_lattice_key) {
+    const std::vector<exg::tiles::CellCoord>& c = v->generator.cells().cells();
+    v->lattice_key = exg::digest_bytes(c.data(), c.size() * sizeof(exg::tiles::CellCoord));
+    v->has_lattice_key = true;
+  }
+  return v->lattice_key;
+}
+
+exg::CacheKey tile_key(exg_tiled_volume* v, const exg::tiles::CellCoord& t) {
+  const int32_t xyz[3] = {t.x, t.y, t.z};
+  return exg::tile_cache_key(v->bundle->bundle, lattice_key(v), xyz, v->generator.margin(), v->cell_size, v->generator.config());
+}
+
+// Tile results kept in the context's generation cache (when it has one) for
+// every tile the generator makes or needs: a tile generated once, by any run on
+// the same lattice, is not generated again while its entry lasts.
+exg::tiles::TileStateStore cache_state_store(exg_tiled_volume* v) {
+  exg::tiles::TileStateStore s;
+  s.load = [v](const exg::tiles::CellCoord& t, exg::tiles::TileResult& out) {
+    if (!v->ctx->cache) return false;
+    const exg::CacheKey sk = exg::tiles::tile_state_key(tile_key(v, t));
+    exg::CacheBlob bytes;
+    if (!v->ctx->cache->read(sk.name(), bytes)) return false;
+    const exg::Status st = exg::tiles::decode_tile_state(sk, t, bytes.data(), bytes.size(), out);
+    if (!st.ok())
+      v->ctx->log(EXG_LOG_WARNING, EXG_MSG_CACHE_PROBLEM, "exg_tiled_volume_generate_tile: " + st.message() + "; generated again");
+    return st.ok();
+  };
+  s.store = [v](const exg::tiles::TileResult& r) {
+    if (!v->ctx->cache) return;
+    const exg::CacheKey sk = exg::tiles::tile_state_key(tile_key(v, r.tile));
+    const exg::Status st = v->ctx->cache->write(sk.name(), exg::tiles::encode_tile_state(sk, r));
+    if (!st.ok()) v->ctx->log(EXG_LOG_WARNING, EXG_MSG_CACHE_PROBLEM, "exg_tiled_volume_generate_tile: " + st.message());
+  };
+  return s;
+}
+
 exg_result invalid(const exg_context* ctx, const std::string& m) {
   return ctx->fail(EXG_ERROR_INVALID_ARGUMENT, EXG_MSG_INVALID_ARGUMENT, m);
 }
@@ -134,6 +173,7 @@ exg_result exg_tiled_volume_create(exg_context* ctx, const exg_bundle* bundle, c
     v->ctx = ctx;
     v->bundle = bundle;
     v->cell_size = cell;
+    v->generator.set_state_store(cache_state_store(v));
     for (const exg::tiles::CellCoord& t : v->generator.tiles()) v->tiles_xyz.insert(v->tiles_xyz.end(), {t.x, t.y, t.z});
     *out = v;
     return EXG_OK;
@@ -171,30 +211,17 @@ exg_result exg_tiled_volume_generate_tile(exg_tiled_volume* v, const int32_t til
     exg::CacheKey key;
     std::string problem;
     if (v->ctx->cache) {
-      if (!v->has_lattice_key) {
-        const std::vector<exg::tiles::CellCoord>& c = v->generator.cells().cells();
-        v->lattice_key = exg::digest_bytes(c.data(), c.size() * sizeof(exg::tiles::CellCoord));
-        v->has_lattice_key = true;
-      }
-      key = exg::tile_cache_key(v->bundle->bundle, v->lattice_key, tile_xyz, v->generator.margin(), v->cell_size,
-                                v->generator.config());
+      key = tile_key(v, t);
       exg::CacheBlob bytes;
       if (v->ctx->cache->read(key.name(), bytes)) {
         exg::GaussianScene scene;
         const exg::Status st = exg::decode_cache_entry(key, bytes.data(), bytes.size(), scene);
         if (st.ok()) {
           // Its generator state too, when stored: the tiles that continue it need it.
-          if (!v->generator.find(t)) {
-            const exg::CacheKey sk = exg::tiles::tile_state_key(key);
-            exg::CacheBlob state_bytes;
-            exg::tiles::TileResult state;
-            if (v->ctx->cache->read(sk.name(), state_bytes)) {
-              exg::Status ss = exg::tiles::decode_tile_state(sk, t, state_bytes.data(), state_bytes.size(), state);
-              if (ss.ok()) ss = v->generator.adopt(std::move(state));
-              if (!ss.ok())
-                v->ctx->log(EXG_LOG_WARNING, EXG_MSG_CACHE_PROBLEM,
-                            "exg_tiled_volume_generate_tile: " + ss.message() + "; the tile is generated again when another needs it");
-            }
+          exg::tiles::TileResult state;
+          if (!v->generator.find(t) && cache_state_store(v).load(t, state)) {
+            const exg::Status adopted = v->generator.adopt(std::move(state));
+            if (!adopted.ok()) v->ctx->log(EXG_LOG_WARNING, EXG_MSG_CACHE_PROBLEM, "exg_tiled_volume_generate_tile: " + adopted.message());
           }
           return cached_tile(v, scene, out);
         }
@@ -207,10 +234,8 @@ exg_result exg_tiled_volume_generate_tile(exg_tiled_volume* v, const int32_t til
     if (st.ok()) st = v->generator.assemble_tile(t, v->cell_size, scene);
     if (!st.ok()) return v->ctx->fail(exg::api::result_of(st.code()), EXG_MSG_GENERATION_FAILED, "exg_tiled_volume_generate_tile: " + st.message());
     if (v->ctx->cache) {
-      exg::Status stored = v->ctx->cache->write(key.name(), exg::encode_cache_entry(key, scene));
-      // The state after the splats: an entry's state is only read once its splats are there.
-      const exg::CacheKey sk = exg::tiles::tile_state_key(key);
-      if (stored.ok()) stored = v->ctx->cache->write(sk.name(), exg::tiles::encode_tile_state(sk, *v->generator.find(t)));
+      // (The generator stored the state of every tile it generated for this one.)
+      const exg::Status stored = v->ctx->cache->write(key.name(), exg::encode_cache_entry(key, scene));
       if (!stored.ok()) problem += (problem.empty() ? "" : "; ") + stored.message();
     }
     if (!problem.empty()) v->ctx->log(EXG_LOG_WARNING, EXG_MSG_CACHE_PROBLEM, "exg_tiled_volume_generate_tile: " + problem);

@@ -216,7 +216,7 @@ TEST_CASE("generation cache: hits give a fresh generation's bytes; changed input
     put(entry, damage);
     log.clear();
     CHECK(generate(cached, b, base) == fresh);
-    CHECK(log.count(EXG_MSG_CACHE_PROBLEM) == 1);
+    CHECK(log.count(EXG_MSG_CACHE_PROBLEM) == 2);  // its splats and its state, each reported once
     CHECK(bytes_of(entry) == good);
     log.clear();
     CHECK(generate(cached, b, base) == fresh);
@@ -435,7 +435,7 @@ TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh ge
   const auto again = tile(td, 0);
   CHECK(again.first == reference);
   CHECK(again.second == 0);
-  CHECK(log.count(EXG_MSG_CACHE_PROBLEM) == 1);
+  CHECK(log.count(EXG_MSG_CACHE_PROBLEM) == 2);  // its splats and its state, each reported once
   CHECK(tile(td, 0).second == 1);
 
   // A cached tile brings its generator state: tile 1 (colour 1) continues tile 0, and with tile 0 read
@@ -468,6 +468,20 @@ TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh ge
     CHECK_MESSAGE(one, "tile 1 generated more than itself");
   }
   exg_splats_destroy(s1);
+  exg_tiled_volume_destroy(v);
+  // Dependencies come from the cache too: in a new volume, tile 3 (colour 6) continues tiles 0, 1 and 2;
+  // 0 and 1 are stored, so only tile 2 and tile 3 are generated.
+  REQUIRE(exg_tiled_volume_create(ctx, b, &td, &v) == EXG_OK);
+  log.clear();
+  exg_splats* s3 = nullptr;
+  REQUIRE(exg_tiled_volume_generate_tile(v, ptiles_of(v) + 9, &s3) == EXG_OK);
+  {
+    std::lock_guard<std::mutex> lock(log.mutex);
+    bool two = false;
+    for (const std::string& m : log.messages) two = two || m.find("2 tiles generated for it") != std::string::npos;
+    CHECK_MESSAGE(two, "tile 3 did not take tiles 0 and 1 from the cache");
+  }
+  exg_splats_destroy(s3);
   exg_tiled_volume_destroy(v);
   exg_bundle_destroy(b);
   exg_context_destroy(ctx);

@@ -233,6 +233,10 @@ Status TiledGenerator::generate_tile(const CellCoord& t, const Parallel& par) {
   if (exemplar_ == nullptr) return bad("not initialised");
   if (!has_tile(t)) return bad("tile " + name(t) + " holds no cell of the volume");
   if (results_.count(t)) return Status();
+  if (store_.load) {
+    TileResult kept;
+    if (store_.load(t, kept) && kept.tile == t && adopt(std::move(kept)).ok()) return Status();
+  }
   const uint32_t c = colour(t);
   for (int32_t dz = -1; dz <= 1; ++dz)
     for (int32_t dy = -1; dy <= 1; ++dy)
@@ -240,7 +244,9 @@ Status TiledGenerator::generate_tile(const CellCoord& t, const Parallel& par) {
         const CellCoord n{t.x + dx, t.y + dy, t.z + dz};
         if (colour(n) < c && has_tile(n)) EXG_RETURN_IF_ERROR(generate_tile(n, par));
       }
-  return generate_one(t, par);
+  EXG_RETURN_IF_ERROR(generate_one(t, par));
+  if (store_.store) store_.store(results_.at(t));
+  return Status();
 }
 
 Status TiledGenerator::generate_all(const Parallel& par) {

@@ -24,6 +24,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <vector>
 
@@ -65,6 +66,14 @@ struct TileResult {
   uint32_t window_voxels = 0;    // voxels patch consistency worked on in the window
 };
 
+// Where tile results made earlier are kept between generators (the generation
+// cache): load fills a result for a tile, or says there is none (false);
+// store is given every tile this generator generates.
+struct TileStateStore {
+  std::function<bool(const CellCoord& tile, TileResult& out)> load;
+  std::function<void(const TileResult& result)> store;
+};
+
 class TiledGenerator {
  public:
   // `exemplar` must outlive the generator. The configuration's placement is
@@ -98,6 +107,10 @@ class TiledGenerator {
   // serves the tiles that continue it as if generated here. A held tile is
   // kept; invalid_argument for a tile not in tiles().
   Status adopt(TileResult result);
+  // With a store, a tile that is not held is first looked for there (a
+  // dependency too), and each generated tile is stored. The store keys what
+  // it keeps by the current lattice (an edit makes other keys).
+  void set_state_store(TileStateStore store) { store_ = std::move(store); }
   void release(const CellCoord& t);
   // Releases every held tile that generating `keep` does not need (the tiles
   // themselves and the cones below them); returns how many were released.
@@ -135,6 +148,7 @@ class TiledGenerator {
   std::vector<CellCoord> tiles_;
   std::map<CellCoord, TileResult> results_;
   SceneWorkspace workspace_;
+  TileStateStore store_;
   uint64_t generated_ = 0;
 };
 
