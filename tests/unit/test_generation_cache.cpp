@@ -352,6 +352,14 @@ TEST_CASE("generation cache: excellgen generate --cache stores, then hits with t
   std::system(("rm -rf '" + folder + "'").c_str());
 }
 
+// Whether a logged message holds `text`.
+static bool logged(Log& log, const std::string& text) {
+  std::lock_guard<std::mutex> lock(log.mutex);
+  for (const std::string& m : log.messages)
+    if (m.find(text) != std::string::npos) return true;
+  return false;
+}
+
 // A tiled volume's tile list.
 static const int32_t* ptiles_of(exg_tiled_volume* v) {
   const int32_t* tiles = nullptr;
@@ -461,12 +469,7 @@ TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh ge
   exg_splats* s1 = nullptr;
   REQUIRE(exg_tiled_volume_generate_tile(v, ptiles_of(v) + 3, &s1) == EXG_OK);
   CHECK(exg::test::hash_splats(s1) == reference_1);
-  {
-    std::lock_guard<std::mutex> lock(log.mutex);
-    bool one = false;
-    for (const std::string& m : log.messages) one = one || m.find("1 tiles generated for it") != std::string::npos;
-    CHECK_MESSAGE(one, "tile 1 generated more than itself");
-  }
+  CHECK_MESSAGE(logged(log, "1 tiles generated for it"), "tile 1 generated more than itself");
   exg_splats_destroy(s1);
   exg_tiled_volume_destroy(v);
   // Dependencies come from the cache too: in a new volume, tile 3 (colour 6) continues tiles 0, 1 and 2;
@@ -475,12 +478,7 @@ TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh ge
   log.clear();
   exg_splats* s3 = nullptr;
   REQUIRE(exg_tiled_volume_generate_tile(v, ptiles_of(v) + 9, &s3) == EXG_OK);
-  {
-    std::lock_guard<std::mutex> lock(log.mutex);
-    bool two = false;
-    for (const std::string& m : log.messages) two = two || m.find("2 tiles generated for it") != std::string::npos;
-    CHECK_MESSAGE(two, "tile 3 did not take tiles 0 and 1 from the cache");
-  }
+  CHECK_MESSAGE(logged(log, "2 tiles generated for it"), "tile 3 did not take tiles 0 and 1 from the cache");
   exg_splats_destroy(s3);
   exg_tiled_volume_destroy(v);
   exg_bundle_destroy(b);
