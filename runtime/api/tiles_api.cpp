@@ -16,25 +16,18 @@ struct exg_tiled_volume {
   mutable std::vector<int32_t> cells_xyz;  // exg_tiled_volume_cells' answer: a copy of the generator's cells, made on request
   mutable bool cells_current = false;
   std::vector<int32_t> changed_xyz;    // the last edit's changed tiles
-  bool has_lattice_key = false;  // the lattice's digest, hashed on the first cached request
-  exg::CacheKey lattice_key;
 };
 
 namespace {
 
-// The digest of the volume's whole lattice, hashed on the first cached request after a change.
-const exg::CacheKey& lattice_key(exg_tiled_volume* v) {
-  if (!v->has_lattice_key) {
-    const std::vector<exg::tiles::CellCoord>& c = v->generator.cells().cells();
-    v->lattice_key = exg::digest_bytes(c.data(), c.size() * sizeof(exg::tiles::CellCoord));
-    v->has_lattice_key = true;
-  }
-  return v->lattice_key;
-}
-
-exg::CacheKey tile_key(exg_tiled_volume* v, const exg::tiles::CellCoord& t) {
+// A tile's cache key: the digest of what its result depends on (its cone's
+// windows and tile neighbourhoods), so an edit elsewhere leaves it valid.
+exg::CacheKey tile_key(const exg_tiled_volume* v, const exg::tiles::CellCoord& t) {
+  std::vector<int32_t> record;
+  v->generator.dependency_record(t, record);
   const int32_t xyz[3] = {t.x, t.y, t.z};
-  return exg::tile_cache_key(v->bundle->bundle, lattice_key(v), xyz, v->generator.margin(), v->cell_size, v->generator.config());
+  return exg::tile_cache_key(v->bundle->bundle, exg::digest_bytes(record.data(), record.size() * sizeof(int32_t)), xyz,
+                             v->generator.margin(), v->cell_size, v->generator.config());
 }
 
 // Tile results kept in the context's generation cache (when it has one) for
@@ -292,7 +285,6 @@ exg_result exg_tiled_volume_edit_cells(exg_tiled_volume* v, exg_cell_edit edit, 
       v->tiles_xyz.clear();
       for (const exg::tiles::CellCoord& t : v->generator.tiles()) v->tiles_xyz.insert(v->tiles_xyz.end(), {t.x, t.y, t.z});
       v->cells_current = false;
-      v->has_lattice_key = false;  // cached tiles are keyed by the lattice they came from
     }
     *changed_tiles = v->changed_xyz.data();
     *changed_count = changed.size();

@@ -92,14 +92,14 @@ CacheKey digest_bytes(const void* bytes, size_t size) {
   return CacheKey{h.a, h.b};
 }
 
-CacheKey tile_cache_key(const Bundle& bundle, const CacheKey& lattice, const int32_t tile_xyz[3], uint32_t margin,
+CacheKey tile_cache_key(const Bundle& bundle, const CacheKey& region, const int32_t tile_xyz[3], uint32_t margin,
                         float cell_size, const GenerationConfig& p) {
   KeyHasher h;
   h.value(kGeneratorVersion);
   h.value(kTiledGeneratorVersion);
   h.value(bundle.content_id());
-  h.value(lattice.a);
-  h.value(lattice.b);
+  h.value(region.a);
+  h.value(region.b);
   for (int k = 0; k < 3; ++k) h.value(tile_xyz[k]);
   h.value(margin);
   h.value(cell_size);

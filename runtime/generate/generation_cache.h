@@ -35,16 +35,18 @@ struct CacheKey {
 CacheKey generation_cache_key(const Bundle& bundle, const VoxelSet& conditioning, const GenerationConfig& params);
 
 // Bumped whenever tiled generation (generate/tiles) would give other bytes for
-// the same inputs, on top of kGeneratorVersion. 2: colours ranked as a Gray code.
-constexpr uint32_t kTiledGeneratorVersion = 2;
+// the same inputs, on top of kGeneratorVersion. 2: colours ranked as a Gray code;
+// 3: keys from the tile's dependencies, not the whole lattice.
+constexpr uint32_t kTiledGeneratorVersion = 3;
 
-// A 128-bit digest of raw bytes (a tiled volume's whole lattice, hashed once).
+// A 128-bit digest of raw bytes (a tile's dependency record).
 CacheKey digest_bytes(const void* bytes, size_t size);
-// A tile of an exemplar-scale volume: its bytes follow from the bundle, the
-// (Its generator state is a second entry, generate/tiles/tile_state_codec.h.)
-// whole lattice (its digest), the tile's coordinate, the margin, the cell size
-// (the output is in metres) and the generation parameters.
-CacheKey tile_cache_key(const Bundle& bundle, const CacheKey& lattice, const int32_t tile_xyz[3], uint32_t margin,
+// A tile of an exemplar-scale volume: its bytes follow from the bundle, what
+// it depends on in the lattice (`region`: a digest of
+// TiledGenerator::dependency_record), the tile's coordinate, the margin, the
+// cell size (the output is in metres) and the generation parameters. (Its
+// generator state is a second entry, generate/tiles/tile_state_codec.h.)
+CacheKey tile_cache_key(const Bundle& bundle, const CacheKey& region, const int32_t tile_xyz[3], uint32_t margin,
                         float cell_size, const GenerationConfig& params);
 
 // An entry's bytes as read: a read-only mapping of its file (no copy, no

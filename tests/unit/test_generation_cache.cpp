@@ -216,7 +216,7 @@ TEST_CASE("generation cache: hits give a fresh generation's bytes; changed input
     put(entry, damage);
     log.clear();
     CHECK(generate(cached, b, base) == fresh);
-    CHECK(log.count(EXG_MSG_CACHE_PROBLEM) == 2);  // its splats and its state, each reported once
+    CHECK(log.count(EXG_MSG_CACHE_PROBLEM) == 1);
     CHECK(bytes_of(entry) == good);
     log.clear();
     CHECK(generate(cached, b, base) == fresh);
@@ -375,7 +375,7 @@ TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh ge
     if (extra) cells.insert(cells.end(), {extra, 0, extra});  // one more cell, far from the rest
     return cells;
   };
-  const std::vector<int32_t> cells = slab(0), grown = slab(60);
+  const std::vector<int32_t> cells = slab(0), grown = slab(60);  // grown: one more cell, far from the rest
   auto desc = exg::test::tiled_cells_desc;
   Log log;
   exg::ThreadPool pool(2);
@@ -431,7 +431,12 @@ TEST_CASE("generation cache: tiles of exemplar-scale volumes hit with a fresh ge
   CHECK(hit.first == reference);
   CHECK(hit.second == 1);
   CHECK(tile(desc(cells, 4), 0).second == 0);   // another seed
-  CHECK(tile(desc(grown, 3), 0).second == 0);   // another lattice (one cell more, far away)
+  // A tile's key is what it depends on: a cell more far away (a new tile three tiles off) leaves it a
+  // hit; a cell more in its window is another tile.
+  CHECK(tile(desc(grown, 3), 0).second == 1);
+  std::vector<int32_t> near = cells;
+  near.insert(near.end(), {12, 5, 12});
+  CHECK(tile(desc(near, 3), 0).second == 0);
   CHECK(entries_in(folder).size() == 6);
   // Every entry damaged: reported, regenerated to the same bytes, stored again.
   for (const std::string& e : entries_in(folder)) {

@@ -432,7 +432,16 @@ TEST_CASE("tiles: edited cells release exactly the tiles they change; the rest s
   // 0) and nothing continues tile 1, so exactly tiles 0 and 1 change.
   std::vector<CellCoord> removed, changed;
   for (int32_t x = 0; x < 3; ++x) removed.push_back({x, 0, 0});
+  std::map<CellCoord, std::vector<int32_t>> records;  // the cache's view: what each tile depends on
+  for (const CellCoord& t : g.tiles()) g.dependency_record(t, records[t]);
   REQUIRE(g.edit_cells(removed, false, changed).ok());
+  // A tile's dependency record changes exactly when the edit changes the tile.
+  for (const CellCoord& t : g.tiles()) {
+    std::vector<int32_t> now;
+    g.dependency_record(t, now);
+    const bool was_changed = std::find(changed.begin(), changed.end(), t) != changed.end();
+    CHECK_MESSAGE((now != records[t]) == was_changed, t.x << "," << t.y << "," << t.z);
+  }
   CHECK(changed == std::vector<CellCoord>{{0, 0, 0}, {1, 0, 0}});
   CHECK(g.find({0, 0, 0}) == nullptr);
   CHECK(g.find({1, 0, 0}) == nullptr);
@@ -446,8 +455,16 @@ TEST_CASE("tiles: edited cells release exactly the tiles they change; the rest s
   // Adding cells above tile 2 makes a new tile (2, 1, 0): it and its neighbours change, and what continues them.
   std::vector<CellCoord> added;
   for (int32_t x = 2 * T + 2; x < 2 * T + 6; ++x) added.push_back({x, T, 1});
+  for (const CellCoord& t : g.tiles()) g.dependency_record(t, records[t]);
   REQUIRE(g.edit_cells(added, true, changed).ok());
   CHECK(g.has_tile({2, 1, 0}));
+  for (const CellCoord& t : g.tiles()) {
+    if (!records.count(t)) continue;  // new
+    std::vector<int32_t> now;
+    g.dependency_record(t, now);
+    const bool was_changed = std::find(changed.begin(), changed.end(), t) != changed.end();
+    CHECK_MESSAGE((now != records[t]) == was_changed, t.x << "," << t.y << "," << t.z);
+  }
   CHECK(std::find(changed.begin(), changed.end(), CellCoord{2, 1, 0}) != changed.end());
   CHECK(std::find(changed.begin(), changed.end(), CellCoord{2, 0, 0}) != changed.end());
   for (const CellCoord& t : changed) CHECK(g.find(t) == nullptr);

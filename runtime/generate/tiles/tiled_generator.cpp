@@ -146,6 +146,27 @@ const TileResult* TiledGenerator::find(const CellCoord& t) const {
   return it == results_.end() ? nullptr : &it->second;
 }
 
+void TiledGenerator::dependency_record(const CellCoord& t, std::vector<int32_t>& out) const {
+  out.clear();
+  const std::set<CellCoord> cone = closure_of({t}, [this](const CellCoord& from, const CellCoord& to) {
+    return has_tile(to) && (from == to || colour(to) < colour(from));
+  });
+  const int32_t T = static_cast<int32_t>(tile_), M = static_cast<int32_t>(margin_);
+  std::vector<CellCoord> in_window;
+  for (const CellCoord& c : cone) {
+    out.insert(out.end(), {c.x, c.y, c.z});
+    uint32_t present = 0;
+    int bit = 0;
+    for (int32_t dz = -1; dz <= 1; ++dz)
+      for (int32_t dy = -1; dy <= 1; ++dy)
+        for (int32_t dx = -1; dx <= 1; ++dx) present |= uint32_t(has_tile({c.x + dx, c.y + dy, c.z + dz})) << bit++;
+    out.push_back(static_cast<int32_t>(present));
+    cells_.cells_in({c.x * T - M, c.y * T - M, c.z * T - M}, {c.x * T + T + M, c.y * T + T + M, c.z * T + T + M}, in_window);
+    out.push_back(static_cast<int32_t>(in_window.size()));
+    for (const CellCoord& w : in_window) out.insert(out.end(), {w.x, w.y, w.z});
+  }
+}
+
 Status TiledGenerator::adopt(TileResult result) {
   if (!has_tile(result.tile)) return bad("tile " + name(result.tile) + " holds no cell of the volume");
   if (result.core.tile != result.tile) return bad("the adopted result's core is another tile's");

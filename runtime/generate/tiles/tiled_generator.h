@@ -137,6 +137,12 @@ class TiledGenerator {
   // metres: the union over all tiles is the field, each splat once.
   Status assemble_tile(const CellCoord& t, float cell_size, GaussianScene& out) const;
   OwnerLookup owners_around(const CellCoord& t) const;
+  // Everything a tile's result depends on beside the exemplar and parameters,
+  // as integers: for each tile of its cone (itself and what it continues,
+  // recursively), its coordinate, which of its 27 neighbourhood tiles exist
+  // (owners and lower neighbours follow from them) and the cells of its window.
+  // Equal records give equal results: a cache key that survives edits elsewhere.
+  void dependency_record(const CellCoord& t, std::vector<int32_t>& out) const;
 
  private:
   Status generate_one(const CellCoord& t, const Parallel& par);
