@@ -262,7 +262,10 @@ TEST_CASE("sample host: an exemplar-scale ground cover streams its tiles within 
       for (int dx = -3; dx <= 3; ++dx) in_sphere += dx * dx + dy * dy + dz * dz <= 9 && dy >= 0 && dy <= 1;
   const std::string edited = folder.path("cover_edited.gltf"), edited_shot = folder.path("cover_edited.png");
   const std::string stream = " --width 160 --height 90 --threads 2 --stream-radius 0.25 --stream-splats " + std::to_string(budget);
-  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + level + " --screenshot " + shot + stream +
+  // Through a cache: the reload below then reads the tiles the edit regenerated (a tile the edit left
+  // stale would be keyed by its new dependencies, miss, and come out fresh: another picture).
+  const std::string cache = " --cache " + folder.path("cache");
+  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + level + " --screenshot " + shot + stream + cache +
                                             " --edit cover:remove:5,0,5:3 --edit cover:add:5,6,5:0 --save-level " + edited);
   REQUIRE_MESSAGE(r.exit_code == 0, r.out);
   CHECK_MESSAGE(r.out.find("edit cover: +0 -" + std::to_string(in_sphere) + " cells") != std::string::npos, r.out);
@@ -276,7 +279,7 @@ TEST_CASE("sample host: an exemplar-scale ground cover streams its tiles within 
   REQUIRE(saved.volumes.size() == 1);
   CHECK(saved.volumes[0].lattice_removed.size() == 3 * in_sphere);
   CHECK(saved.volumes[0].lattice_added == std::vector<int32_t>{5, 6, 5});
-  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + edited + " --screenshot " + edited_shot + stream);
+  r = run_program(EXG_SAMPLE_HOST_PATH, "--level " + edited + " --screenshot " + edited_shot + stream + cache);
   REQUIRE_MESSAGE(r.exit_code == 0, r.out);
   CHECK(read_png(edited_shot).rgb == with_edit);
   // The window's brush on the streamed volume (scripted input under Xvfb): a right click at the view's
